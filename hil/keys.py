@@ -1,0 +1,105 @@
+"""Key expressions of the rig, under one configurable prefix.
+
+Two rigs on one network stay apart by using different prefixes. Slave and joint
+numbers start at 1: slave j is the drive of joint j.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from hil.errors import ConfigError
+
+_PREFIX = re.compile(r"^[A-Za-z0-9_\-]+(/[A-Za-z0-9_\-]+)*$")
+
+
+@dataclass(frozen=True)
+class Keys:
+    """Every key expression of one rig."""
+
+    prefix: str = "hil"
+    """First chunks of every key, e.g. ``hil`` or ``lab/rig2``."""
+
+    def __post_init__(self) -> None:
+        if not _PREFIX.match(self.prefix):
+            raise ConfigError(
+                "key prefix must be chunks of letters, digits, '_' or '-' separated by '/', "
+                f"got {self.prefix!r}"
+            )
+
+    @property
+    def output_frame(self) -> str:
+        """Master → slaves, :class:`~hil.wire.OutputFrame` each cycle."""
+        return f"{self.prefix}/ecat/out"
+
+    def input_frame(self, slave: int) -> str:
+        """Slave → master, :class:`~hil.wire.InputFrame` each cycle."""
+        return f"{self.prefix}/ecat/in/{slave}"
+
+    @property
+    def input_frames(self) -> str:
+        """All slaves' input frames."""
+        return f"{self.prefix}/ecat/in/*"
+
+    def mailbox(self, slave: int) -> str:
+        """Queryable of a slave: SDO and application-layer requests."""
+        return f"{self.prefix}/ecat/sdo/{slave}"
+
+    def slave_alive(self, slave: int) -> str:
+        """Liveliness token of a slave."""
+        return f"{self.prefix}/ecat/alive/{slave}"
+
+    @property
+    def slaves_alive(self) -> str:
+        """All slaves' liveliness tokens."""
+        return f"{self.prefix}/ecat/alive/*"
+
+    @property
+    def plant_alive(self) -> str:
+        """Liveliness token of the plant."""
+        return f"{self.prefix}/plant/alive"
+
+    @property
+    def master_alive(self) -> str:
+        """Liveliness token of the master."""
+        return f"{self.prefix}/master/alive"
+
+    @property
+    def all_alive(self) -> str:
+        """Every liveliness token of the rig."""
+        return f"{self.prefix}/**/alive/**"
+
+    def plant_command(self, joint: int) -> str:
+        """Drive → plant, :class:`~hil.wire.PlantCommand` each cycle."""
+        return f"{self.prefix}/plant/cmd/{joint}"
+
+    @property
+    def plant_commands(self) -> str:
+        """All joints' plant commands."""
+        return f"{self.prefix}/plant/cmd/*"
+
+    @property
+    def plant_state(self) -> str:
+        """Plant → drives, :class:`~hil.wire.PlantState` each cycle."""
+        return f"{self.prefix}/plant/state"
+
+    @property
+    def telemetry(self) -> str:
+        """Master → display and recorder, :class:`~hil.wire.Telemetry`."""
+        return f"{self.prefix}/telemetry/master"
+
+    @property
+    def master_command(self) -> str:
+        """Queryable of the master: status and run control (JSON)."""
+        return f"{self.prefix}/master/cmd"
+
+    @property
+    def inject(self) -> str:
+        """Fault-injection queryables, one per process that applies them."""
+        return f"{self.prefix}/inject/**"
+
+
+def trailing_number(key: str) -> int:
+    """The number in a key's last chunk (a slave or joint), or raise ValueError."""
+    return int(key.rsplit("/", 1)[1])

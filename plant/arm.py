@@ -1,0 +1,234 @@
+"""The arm in PyBullet behind a small interface: reset, step one bus cycle, close.
+
+The plant integrates one bus cycle [k·T, (k+1)·T) in ``substeps`` equal steps. Each
+joint's new torque takes effect at its own offset inside the cycle (the drive's Sync0
+instant); a sub-step that straddles the switch gets the time-weighted mean of the old
+and new torque, so the impulse delivered over the cycle is exact whatever the offset.
+Friction (:mod:`plant.friction`) is applied explicitly each sub-step. A joint whose
+brake is engaged is held by PyBullet's velocity motor with the brake's holding torque,
+which is implicit and so stable: it stops a moving joint as a real brake would.
+
+PyBullet has no rotor inertia (armature). The plant adds it exactly: each sub-step it
+solves (M(q) + diag(Ia)) q̈ = τ − τ_f − h(q, q̇) with pinocchio's ABA on the true robot's
+URDF (the two engines agree on it to machine precision, see the tests) and hands
+PyBullet τ − τ_f − Ia·q̈, the torque under which PyBullet's rigid arm accelerates as
+the arm with rotors would. Braked joints skip the correction: the brake holds them.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio
+import pybullet
+
+from hil.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
+from hil.errors import ConfigError
+from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
+from plant.truth import PAYLOAD_LINK, TrueRobot
+
+GRAVITY_M_S2 = 9.81
+"""Standard gravity, along −z of the base frame [m/s²]."""
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """What a drive asks of one joint for one cycle."""
+
+    torque_nm: float
+    """Motor torque from the switch instant on [N·m]."""
+    offset_s: float
+    """Switch instant after the cycle's start [s]; clipped to [0, T]."""
+    brake_engaged: bool
+    """Holding brake closed from the switch instant on."""
+
+
+HOLD = JointCommand(0.0, 0.0, True)
+"""The command of a joint whose drive is silent: no torque, brake closed."""
+
+
+@dataclass(frozen=True)
+class CycleResult:
+    """The plant at the end of a cycle."""
+
+    positions_rad: np.ndarray
+    """True joint positions [rad]."""
+    velocities_rad_s: np.ndarray
+    """True joint velocities [rad/s]."""
+    applied_torques_nm: np.ndarray
+    """Motor torque applied over the cycle, time-averaged [N·m]."""
+
+
+class ArmPlant:
+    """PyBullet simulation of the true robot, one bus cycle per :meth:`step`."""
+
+    def __init__(
+        self,
+        robot: TrueRobot,
+        cycle_s: float = 1e-3,
+        substeps: int = 4,
+        brake_torque_nm: Sequence[float] | None = None,
+        friction_smoothing_rad_s: float = DEFAULT_SMOOTHING_RAD_S,
+    ) -> None:
+        if not 1e-4 <= cycle_s <= 0.1:
+            raise ConfigError(f"cycle must be in [0.1, 100] ms, got {cycle_s * 1e3} ms")
+        if not isinstance(substeps, int) or not 1 <= substeps <= 100:
+            raise ConfigError(f"substeps must be a whole number in [1, 100], got {substeps}")
+        if not friction_smoothing_rad_s > 0:
+            raise ConfigError(f"friction smoothing must be > 0, got {friction_smoothing_rad_s}")
+        self.robot = robot
+        self.cycle_s = cycle_s
+        self.substeps = substeps
+        self.substep_s = cycle_s / substeps
+        self.friction_smoothing_rad_s = friction_smoothing_rad_s
+        self.brake_torque_nm = np.asarray(
+            brake_torque_nm if brake_torque_nm is not None else [j.max_torque_nm for j in JOINTS],
+            dtype=float,
+        )
+        self._client = pybullet.connect(pybullet.DIRECT)
+        pybullet.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=self._client)
+        pybullet.setPhysicsEngineParameter(
+            fixedTimeStep=self.substep_s, numSubSteps=0, physicsClientId=self._client
+        )
+        handle, path = tempfile.mkstemp(suffix=".urdf", prefix="xb4-true-")
+        try:
+            with os.fdopen(handle, "w") as file:
+                file.write(robot.urdf)
+            self._body = pybullet.loadURDF(
+                path,
+                useFixedBase=True,
+                flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+                physicsClientId=self._client,
+            )
+        finally:
+            os.unlink(path)
+        names = {}
+        for index in range(pybullet.getNumJoints(self._body, physicsClientId=self._client)):
+            info = pybullet.getJointInfo(self._body, index, physicsClientId=self._client)
+            names[info[1].decode()] = index
+            names[info[12].decode()] = index  # child link name → its index
+            # PyBullet damps every link by default; the true robot's losses are its friction.
+            pybullet.changeDynamics(
+                self._body,
+                index,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                physicsClientId=self._client,
+            )
+        self._joints = [names[name] for name in JOINT_NAMES]
+        self._payload_link = names[PAYLOAD_LINK]
+        self._torques = np.zeros(JOINT_COUNT)
+        self._brakes = np.ones(JOINT_COUNT, dtype=bool)
+        self._motor_brakes: bytes | None = None
+        self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
+        self._model = pinocchio.buildModelFromXML(robot.urdf)
+        self._model.armature = self._armature.copy()  # ABA then solves (M + diag(Ia)) q̈ = τ − h
+        self._data = self._model.createData()
+        self.reset(np.zeros(JOINT_COUNT))
+
+    # ------------------------------------------------------------------ interface
+
+    def reset(self, positions_rad: Sequence[float], velocities_rad_s=None) -> None:
+        """Put the arm at rest (or at ``velocities_rad_s``), brakes closed, no torque."""
+        positions = np.asarray(positions_rad, dtype=float)
+        velocities = (
+            np.zeros(JOINT_COUNT) if velocities_rad_s is None else np.asarray(velocities_rad_s)
+        )
+        if positions.shape != (JOINT_COUNT,) or velocities.shape != (JOINT_COUNT,):
+            raise ConfigError(f"reset needs {JOINT_COUNT} positions and velocities")
+        for joint, spec, q, v in zip(self._joints, JOINTS, positions, velocities, strict=True):
+            if not spec.position_min_rad <= q <= spec.position_max_rad:
+                raise ConfigError(
+                    f"{spec.name}: start position {q:.4f} rad outside "
+                    f"[{spec.position_min_rad:.4f}, {spec.position_max_rad:.4f}]"
+                )
+            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=self._client)
+        self._torques[:] = 0.0
+        self._brakes[:] = True
+        self._set_brakes(self._brakes)
+
+    def step(self, commands: Sequence[JointCommand]) -> CycleResult:
+        """Integrate one bus cycle under ``commands`` (one per joint)."""
+        if len(commands) != JOINT_COUNT:
+            raise ConfigError(f"step needs {JOINT_COUNT} commands, got {len(commands)}")
+        new_torques = np.array([c.torque_nm for c in commands])
+        new_brakes = np.array([c.brake_engaged for c in commands])
+        offsets = np.clip([c.offset_s for c in commands], 0.0, self.cycle_s)
+        client = self._client
+        # Per sub-step (rows) and joint (columns): the share of the sub-step after the
+        # joint's switch instant, the mean torque and the brake state it gets.
+        ends = (np.arange(1, self.substeps + 1) * self.substep_s)[:, None]
+        share = np.clip((ends - offsets) / self.substep_s, 0.0, 1.0)
+        brakes = np.where(share >= 0.5, new_brakes, self._brakes)
+        torques = np.where(brakes, 0.0, self._torques + share * (new_torques - self._torques))
+        with_armature = self._armature.any()
+        for torque, brake in zip(torques, brakes, strict=True):
+            self._set_brakes(brake)
+            positions, velocities = self.joint_state()
+            net = torque - friction_torque(
+                velocities,
+                self.robot.coulomb_nm,
+                self.robot.viscous_nm_s_rad,
+                self.friction_smoothing_rad_s,
+            )
+            if with_armature:
+                accelerations = pinocchio.aba(self._model, self._data, positions, velocities, net)
+                net = np.where(brake, net, net - self._armature * accelerations)
+            pybullet.setJointMotorControlArray(
+                self._body,
+                self._joints,
+                pybullet.TORQUE_CONTROL,
+                forces=net.tolist(),
+                physicsClientId=client,
+            )
+            pybullet.stepSimulation(physicsClientId=client)
+        applied = torques.mean(axis=0)
+        self._torques = new_torques
+        self._brakes = new_brakes
+        positions, velocities = self.joint_state()
+        return CycleResult(positions, velocities, applied)
+
+    def _set_brakes(self, brakes: np.ndarray) -> None:
+        """Close or open the brakes (PyBullet velocity motors) where they change."""
+        key = brakes.tobytes()
+        if key == self._motor_brakes:
+            return
+        pybullet.setJointMotorControlArray(
+            self._body,
+            self._joints,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=[0.0] * JOINT_COUNT,
+            forces=np.where(brakes, self.brake_torque_nm, 0.0).tolist(),
+            physicsClientId=self._client,
+        )
+        self._motor_brakes = key
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """True joint positions [rad] and velocities [rad/s]."""
+        states = pybullet.getJointStates(self._body, self._joints, physicsClientId=self._client)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def set_payload_mass(self, mass_kg: float) -> None:
+        """Change the payload's mass at run time [kg] (its offset stays)."""
+        if not 0.0 <= mass_kg <= 10.0:
+            raise ConfigError(f"payload must be in [0, 10] kg, got {mass_kg}")
+        pybullet.changeDynamics(
+            self._body, self._payload_link, mass=max(mass_kg, 1e-6), physicsClientId=self._client
+        )
+
+    def close(self) -> None:
+        """Release the PyBullet client (idempotent)."""
+        if self._client is not None:
+            pybullet.disconnect(physicsClientId=self._client)
+            self._client = None
+
+    def __enter__(self) -> ArmPlant:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
