@@ -115,32 +115,25 @@ class ObjectDictionary:
         """Register a read-only entry with a fixed value."""
         self.add(Entry(index, subindex, name, data_type, False, lambda: value))
 
-    def variable(
+    def add_live(
+        self, index: int, subindex: int, name: str, data_type: DataType, get: Callable[[], int]
+    ) -> None:
+        """Register a read-only entry whose value the drive keeps elsewhere."""
+        self.add(Entry(index, subindex, name, data_type, False, get))
+
+    def add_writable(
         self,
         index: int,
         subindex: int,
         name: str,
         data_type: DataType,
-        initial: int,
+        get: Callable[[], int],
+        set: Callable[[int], SdoAbort],
         minimum: int | None = None,
         maximum: int | None = None,
-        on_change: Callable[[int], SdoAbort] | None = None,
-    ) -> Callable[[], int]:
-        """Register a read-write entry stored here; return its getter."""
-        cell = [initial]
-
-        def write(value: int) -> SdoAbort:
-            if on_change is not None:
-                result = on_change(value)
-                if result is not SdoAbort.OK:
-                    return result
-            cell[0] = value
-            return SdoAbort.OK
-
-        self.add(
-            Entry(index, subindex, name, data_type, True, lambda: cell[0], write, minimum, maximum)
-        )
-        return lambda: cell[0]
+    ) -> None:
+        """Register a read-write entry; ``set`` applies a value already range-checked."""
+        self.add(Entry(index, subindex, name, data_type, True, get, set, minimum, maximum))
 
     def __contains__(self, key: tuple[int, int]) -> bool:
         return key in self._entries

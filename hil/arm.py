@@ -25,6 +25,10 @@ FLANGE_FRAME = "flange"
 URDF_PATH = Path(str(resources.files("hil") / "robot" / "xb4.urdf"))
 """The nominal CAD model, read by pinocchio (controller) and PyBullet (plant)."""
 
+HOME_POSE_DEG = (0.0, 20.0, -10.0, 0.0, 60.0, 0.0)
+"""The rig's home pose [deg]: upper arm leaning forward, tool pitched down. The plant
+starts here by default and the joint test trajectory is centred on it."""
+
 ENCODER_COUNTS_PER_MOTOR_REV = 1 << 17
 """17-bit absolute motor encoder [counts / motor revolution]."""
 

@@ -85,6 +85,11 @@ class Keys:
         return f"{self.prefix}/plant/state"
 
     @property
+    def plant_control(self) -> str:
+        """Queryable of the plant: start-of-run synchronisation, status (JSON)."""
+        return f"{self.prefix}/plant/control"
+
+    @property
     def telemetry(self) -> str:
         """Master → display and recorder, :class:`~hil.wire.Telemetry`."""
         return f"{self.prefix}/telemetry/master"

@@ -6,8 +6,8 @@ Built from the nominal CAD model by seeded, documented changes:
   U(−c, c) per axis, and its principal moments of inertia scaled by U(1 − p, 1 + p)
   (redrawn until the triangle inequality of a physical body holds);
   p = ``inertia_perturbation`` (default 10 %), c = ``com_perturbation_m`` (5 mm);
-* each joint's rotor inertia reflected through its gear (armature,
-  ``JointSpec.rotor_inertia_kg_m2``), added to the diagonal of the mass matrix by the
+* each joint's rotor inertia reflected through its gear (armature: the catalogue
+  value ``JointSpec.rotor_inertia_kg_m2`` scaled by U(1 − p, 1 + p)), added to the diagonal of the mass matrix by the
   plant (PyBullet has no armature, and a link-mounted rotor cannot stand in for it: a
   body with 3.6 kg·m² about one axis and almost none about the others breaks the
   triangle inequality PyBullet checks);
@@ -176,7 +176,8 @@ def build_true_robot(
     return TrueRobot(
         urdf=ET.tostring(root, encoding="unicode"),
         links=tuple(links),
-        rotor_inertia_kg_m2=np.array([j.rotor_inertia_kg_m2 for j in JOINTS]),
+        rotor_inertia_kg_m2=np.array([j.rotor_inertia_kg_m2 for j in JOINTS])
+        * rng.uniform(1 - inertia_perturbation, 1 + inertia_perturbation, len(JOINTS)),
         coulomb_nm=np.array([j.coulomb_nm for j in JOINTS]),
         viscous_nm_s_rad=np.array([j.viscous_nm_s_rad for j in JOINTS]),
         payload_kg=float(payload_kg),

@@ -1,0 +1,1 @@
+"""Control laws, one per module, each implementing :class:`controller.law.ControlLaw`."""

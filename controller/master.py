@@ -1,0 +1,458 @@
+"""The EtherCAT master's bus cycle, with the motion controller inside it.
+
+Cycle k: wait for the cycle's start (realtime) → take the slaves' replies to frame
+k−1 → count the working counter → step the phase (bring-up, run, stop) → compute the
+set-points → send frame k. Mailbox requests (application-layer changes) happen only
+between taking the replies and sending the next frame, when no frame is in flight, so
+a lockstep run is the same every time.
+
+The same code runs over zenoh (:class:`~controller.zenoh_bus.ZenohBus`) and
+in-process (:class:`~hil.local_rig.LocalBus`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.bringup import configure_slave, request_state
+from controller.bus import Bus
+from controller.law import ControlInput, ControlLaw, Reference
+from controller.model import DynamicsModel
+from controller.pacer import LockstepPacer, RealtimePacer
+from controller.scaling import SlaveScaling, positions_rad, torques_per_mille
+from controller.trajectory import TRAJECTORIES, PointToPoint, move_duration
+from hil import __version__
+from hil.cia402 import (
+    CONTROLWORD_QUICK_STOP,
+    CONTROLWORD_SHUTDOWN,
+    InvalidStatuswordError,
+    PowerState,
+    next_enabling_controlword,
+    power_state_from_statusword,
+)
+from hil.errors import ConfigError, HilError
+from hil.ethercat import AL_STATE_MASK, AlState
+from hil.pacing import Pacing
+from hil.process import StopSignal
+from hil.wire import InputFrame, MasterPhase, OutputFrame, RxPdo, Telemetry
+
+MODE_CST = 10
+"""Modes of operation: cyclic synchronous torque."""
+
+APPROACH_TOLERANCE_RAD = 0.02
+"""A run starting farther than this from its reference first moves there smoothly."""
+
+
+@dataclass(frozen=True)
+class MasterConfig:
+    """How the master runs a bus and a run."""
+
+    slave_count: int = 6
+    """Slaves expected on the bus."""
+    cycle_s: float = 1e-3
+    """Bus cycle T [s]."""
+    pacing: Pacing = Pacing.LOCKSTEP
+    """Virtual or wall-clock time."""
+    seed: int = 0
+    """Seed of the run (recorded; the master itself draws nothing)."""
+    trajectory: str = "joint_test"
+    """Name of the reference trajectory (see :data:`controller.trajectory.TRAJECTORIES`)."""
+    duration_s: float | None = 10.0
+    """Length of the run along the trajectory [s]; None runs until stopped."""
+    safe_op_cycles: int = 10
+    """Cycles of complete SAFE-OP exchange before requesting OP."""
+    enable_timeout_cycles: int = 3000
+    """Cycles allowed for OP and Operation enabled on every slave."""
+    stop_timeout_cycles: int = 2000
+    """Cycles allowed for the drives to report disabled at the end."""
+    telemetry_every: int = 10
+    """Publish telemetry every this many cycles (decimation for display)."""
+    max_consecutive_failures: int = 10
+    """Cycles in a row with a short working counter before a safety stop."""
+    mailbox_timeout_s: float = 2.0
+    """Timeout of one mailbox exchange [s]."""
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.slave_count <= 255:
+            raise ConfigError(f"slave count must be 1..255, got {self.slave_count}")
+        if not 1e-4 <= self.cycle_s <= 0.1:
+            raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
+        if self.trajectory not in TRAJECTORIES:
+            raise ConfigError(
+                f"trajectory must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}"
+            )
+        if self.duration_s is not None and not 0 < self.duration_s <= 86400:
+            raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+        for name in ("safe_op_cycles", "enable_timeout_cycles", "stop_timeout_cycles",
+                     "telemetry_every", "max_consecutive_failures"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be ≥ 1, got {getattr(self, name)}")
+
+
+@dataclass
+class BusStatistics:
+    """Counters of the cyclic exchange."""
+
+    cycles: int = 0
+    """Cycles exchanged so far (all phases)."""
+    wkc_errors: int = 0
+    """Cycles whose working counter was short."""
+    missed_cycles: int = 0
+    """Cycles in which some slave's reply was missing or late, or the master overran."""
+    consecutive_failures: int = 0
+    """Short working counters in a row, now."""
+    execution_ns: list[int] = field(default_factory=list)
+    """Master execution time per cycle [ns]."""
+    lateness_ns: list[int] = field(default_factory=list)
+    """Master wake-up lateness per cycle [ns]."""
+
+
+def _percentiles_us(values: list[int]) -> dict[str, float]:
+    if not values:
+        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    array = np.asarray(values, dtype=float) / 1e3
+    return {
+        "p50": float(np.percentile(array, 50)),
+        "p99": float(np.percentile(array, 99)),
+        "max": float(array.max()),
+    }
+
+
+class Master:
+    """Runs one bus from bring-up to disabled drives; :meth:`run` returns the result."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        law: ControlLaw,
+        model: DynamicsModel,
+        config: MasterConfig,
+        stop: StopSignal | None = None,
+    ) -> None:
+        self.bus = bus
+        self.law = law
+        self.model = model
+        self.config = config
+        self.stop = stop or StopSignal()
+        self.phase = MasterPhase.BRINGING_UP
+        self.stats = BusStatistics()
+        self.scalings: list[SlaveScaling] = []
+        self.inputs: dict[int, InputFrame] = {}
+        self.error: str | None = None
+        self.error_cycle: int | None = None
+        self.bring_up_cycles = 0
+        self.pacer = LockstepPacer() if config.pacing is Pacing.LOCKSTEP else RealtimePacer(config.cycle_s)
+        n = config.slave_count
+        self._controlwords = [0] * n
+        self._torques_nm = np.zeros(n)
+        self._cycle = 0
+        self._phase_cycle = 0
+        self._op_requested = False
+        self._run_start_cycle = 0
+        self._trajectory = TRAJECTORIES[config.trajectory](config.duration_s)
+        self._approach: PointToPoint | None = None
+        self._hold_reference: Reference | None = None
+        self._squared_error = np.zeros(n)
+        self._run_cycles = 0
+        self._run_time_s = 0.0
+        self._last_reference = np.zeros(n)
+        self._last_measured = np.zeros(n)
+
+    # ------------------------------------------------------------------ helpers
+
+    def _expected_wkc(self) -> int:
+        return 3 * self.config.slave_count
+
+    def _measured(self) -> np.ndarray:
+        counts = np.array(
+            [self.inputs[s].position_counts if s in self.inputs else 0 for s in self._slaves()],
+            dtype=float,
+        )
+        return positions_rad(counts, self.scalings)
+
+    def _slaves(self) -> range:
+        return range(1, self.config.slave_count + 1)
+
+    def power_states(self) -> list[PowerState | None]:
+        """Each slave's CiA 402 state from its latest statusword (None if unknown)."""
+        states = []
+        for slave in self._slaves():
+            try:
+                states.append(power_state_from_statusword(self.inputs[slave].statusword))
+            except (KeyError, InvalidStatuswordError):
+                states.append(None)
+        return states
+
+    def al_states(self) -> list[int | None]:
+        """Each slave's AL state from its latest TxPDO (None if unknown)."""
+        return [
+            self.inputs[s].al_state & AL_STATE_MASK if s in self.inputs else None
+            for s in self._slaves()
+        ]
+
+    def _fail(self, message: str) -> None:
+        """Enter the safety stop (once), remembering why."""
+        if self.error is None:
+            self.error = message
+            self.error_cycle = self._cycle
+        if self.phase not in (MasterPhase.SAFETY_STOP, MasterPhase.STOPPED):
+            self._enter(MasterPhase.SAFETY_STOP)
+
+    def _enter(self, phase: MasterPhase) -> None:
+        self.phase = phase
+        self._phase_cycle = self._cycle
+
+    def _cycles_in_phase(self) -> int:
+        return self._cycle - self._phase_cycle
+
+    def reference_at(self, t: float) -> Reference:
+        """The reference at run time ``t`` [s], the approach move included."""
+        if self._approach is not None:
+            if t < self._approach.duration_s:
+                return self._approach.sample(t)
+            t -= self._approach.duration_s
+        return self._trajectory.sample(t)
+
+    def _run_length_s(self) -> float | None:
+        if self.config.duration_s is None:
+            return None
+        return self.config.duration_s + (self._approach.duration_s if self._approach else 0.0)
+
+    # ------------------------------------------------------------------- phases
+
+    def _step_bring_up(self, measured: np.ndarray) -> None:
+        cycles = self._cycles_in_phase()
+        if not self._op_requested:
+            if self.stats.consecutive_failures == 0 and cycles >= self.config.safe_op_cycles:
+                for slave in self._slaves():
+                    request_state(self.bus, slave, AlState.OP, self.config.mailbox_timeout_s)
+                self._op_requested = True
+        else:
+            states = self.power_states()
+            for i, slave in enumerate(self._slaves()):
+                if slave in self.inputs:
+                    self._controlwords[i] = next_enabling_controlword(
+                        self.inputs[slave].statusword, self._controlwords[i]
+                    )
+            if all(state is PowerState.OPERATION_ENABLED for state in states):
+                self._start_run(measured)
+                return
+        if cycles > self.config.enable_timeout_cycles:
+            described = ", ".join(
+                f"{slave}: AL {al} {state.name if state else '?'}"
+                for slave, al, state in zip(self._slaves(), self.al_states(), self.power_states(), strict=True)
+            )
+            self._fail(f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})")
+            return
+        self._hold(measured)
+
+    def _hold(self, measured: np.ndarray) -> None:
+        """Hold the first measured pose while enabling, so releasing a brake drops nothing."""
+        if self._hold_reference is None:
+            zero = np.zeros_like(measured)
+            self._hold_reference = Reference(measured.copy(), zero, zero)
+            self.law.reset(self.model, self.config.cycle_s, measured)
+        self._torques_nm = self.law.compute(ControlInput(0.0, self._hold_reference, measured))
+
+    def _start_run(self, measured: np.ndarray) -> None:
+        self.bring_up_cycles = self._cycle
+        start = self._trajectory.sample(0.0).position_rad
+        if np.max(np.abs(start - measured)) > APPROACH_TOLERANCE_RAD:
+            self._approach = PointToPoint(
+                tuple(measured), tuple(start), move_duration(measured, start)
+            )
+        self.law.reset(self.model, self.config.cycle_s, measured)
+        # The replies just taken were latched at the previous cycle's Sync0: t = 0.
+        self._run_start_cycle = self._cycle - 1
+        self._enter(MasterPhase.RUNNING)
+        self._step_run(measured)
+
+    def _step_run(self, measured: np.ndarray) -> None:
+        t = (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s
+        length = self._run_length_s()
+        if length is not None and t > length + 1e-12:
+            self._enter(MasterPhase.STOPPING)
+            self._step_stop(measured)
+            return
+        reference = self.reference_at(t)
+        self._torques_nm = self.law.compute(ControlInput(t, reference, measured))
+        approach = self._approach.duration_s if self._approach else 0.0
+        if t >= approach:
+            self._squared_error += (measured - reference.position_rad) ** 2
+            self._run_cycles += 1
+            self._run_time_s = t - approach
+        self._last_reference = reference.position_rad
+        for state in self.power_states():
+            if state is not PowerState.OPERATION_ENABLED:
+                self._fail(f"a drive left Operation enabled ({[s and s.name for s in self.power_states()]})")
+                return
+
+    def _step_stop(self, measured: np.ndarray) -> None:
+        """Disable every drive (brakes on); leave OP once they report it."""
+        quick = self.phase is MasterPhase.SAFETY_STOP
+        word = CONTROLWORD_QUICK_STOP if quick else CONTROLWORD_SHUTDOWN
+        self._controlwords = [word] * self.config.slave_count
+        self._torques_nm = np.zeros(self.config.slave_count)
+        settled = {PowerState.READY_TO_SWITCH_ON, PowerState.SWITCH_ON_DISABLED, PowerState.FAULT, None}
+        done = all(state in settled for state in self.power_states())
+        if done or self._cycles_in_phase() > self.config.stop_timeout_cycles:
+            for slave in self._slaves():
+                if slave in self.inputs and (slave not in self._lost_slaves()):
+                    try:
+                        request_state(self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s)
+                    except HilError:
+                        pass  # a slave that cannot answer is already safe by its watchdog
+            self._enter(MasterPhase.STOPPED)
+
+    def _lost_slaves(self) -> set[int]:
+        lost = set()
+        for key in self.bus.lost_peers():
+            chunks = key.split("/")
+            if len(chunks) >= 2 and chunks[-2] == "alive" and chunks[-1].isdigit():
+                lost.add(int(chunks[-1]))
+        return lost
+
+    # -------------------------------------------------------------------- cycle
+
+    def _account(self, replies: dict[int, InputFrame]) -> None:
+        wkc = sum(reply.working_counter for reply in replies.values())
+        self._wkc = wkc
+        for slave, reply in replies.items():
+            if reply.working_counter:
+                self.inputs[slave] = reply
+        if wkc < self._expected_wkc():
+            self.stats.wkc_errors += 1
+            self.stats.consecutive_failures += 1
+        else:
+            self.stats.consecutive_failures = 0
+        if len(replies) < self.config.slave_count:
+            self.stats.missed_cycles += 1
+
+    def _check_faults(self) -> None:
+        lost = self.bus.lost_peers()
+        if lost:
+            self._fail(f"lost {', '.join(sorted(lost))}")
+        elif self.stats.consecutive_failures >= self.config.max_consecutive_failures:
+            self._fail(
+                f"{self.stats.consecutive_failures} cycles in a row with a short working counter"
+            )
+        if self.stop.is_set() and self.phase in (MasterPhase.RUNNING, MasterPhase.BRINGING_UP):
+            self._enter(MasterPhase.STOPPING)
+
+    def _frame(self) -> OutputFrame:
+        torques = torques_per_mille(self._torques_nm, self.scalings)
+        outputs = tuple(
+            RxPdo(word, MODE_CST, torque)
+            for word, torque in zip(self._controlwords, torques, strict=True)
+        )
+        return OutputFrame(self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs)
+
+    def _publish_telemetry(self, lateness_ns: int, execution_ns: int) -> None:
+        n = self.config.slave_count
+        run_time = (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s
+        message = Telemetry(
+            cycle=self._cycle,
+            time_ns=round(run_time * 1e9) if self.phase is MasterPhase.RUNNING else 0,
+            phase=self.phase,
+            working_counter=min(self._wkc, 0xFFFF),
+            expected_working_counter=self._expected_wkc(),
+            wkc_errors=self.stats.wkc_errors,
+            missed_cycles=self.stats.missed_cycles,
+            lateness_ns=max(-(1 << 31), min((1 << 31) - 1, lateness_ns)),
+            execution_ns=max(-(1 << 31), min((1 << 31) - 1, execution_ns)),
+            reference_rad=tuple(float(v) for v in self._last_reference[:n]),
+            measured_rad=tuple(float(v) for v in self._last_measured[:n]),
+            torque_nm=tuple(float(v) for v in self._torques_nm[:n]),
+        )
+        self.bus.publish_telemetry(message.encode())
+
+    def run(self) -> dict:
+        """Bring the bus up, run the trajectory, disable the drives; return the result."""
+        config = self.config
+        self._wkc = 0
+        wall_start = time.perf_counter()
+        try:
+            self.scalings = [
+                configure_slave(self.bus, slave, config.mailbox_timeout_s) for slave in self._slaves()
+            ]
+            self.bus.sync_plant(0, config.mailbox_timeout_s)
+        except HilError as error:
+            self.error = f"bring-up: {error}"
+            return self.result(time.perf_counter() - wall_start)
+        self._enter(MasterPhase.BRINGING_UP)
+        self.pacer.start()
+        try:
+            while self.phase is not MasterPhase.STOPPED:
+                lateness = self.pacer.wait(self._cycle)
+                woke = time.perf_counter_ns()
+                if self._cycle > 0:
+                    self._account(self.bus.receive(self._cycle - 1, self.pacer.reply_deadline()))
+                    self._check_faults()
+                measured = self._measured() if self.inputs else np.zeros(config.slave_count)
+                self._last_measured = measured
+                if self._cycle > 0:
+                    if self.phase is MasterPhase.BRINGING_UP:
+                        self._step_bring_up(measured)
+                    elif self.phase is MasterPhase.RUNNING:
+                        self._step_run(measured)
+                    else:
+                        self._step_stop(measured)
+                if self.phase is MasterPhase.STOPPED:
+                    break
+                self.bus.send(self._frame())
+                execution = time.perf_counter_ns() - woke
+                if config.pacing is Pacing.REALTIME:
+                    self.stats.lateness_ns.append(lateness)
+                    if lateness + execution > config.cycle_s * 1e9:
+                        self.stats.missed_cycles += 1
+                self.stats.execution_ns.append(execution)
+                if self._cycle % config.telemetry_every == 0:
+                    self._publish_telemetry(lateness, execution)
+                self._cycle += 1
+                self.stats.cycles = self._cycle
+        except HilError as error:
+            self.error = self.error or str(error)
+            self.error_cycle = self.error_cycle or self._cycle
+        return self.result(time.perf_counter() - wall_start)
+
+    # ------------------------------------------------------------------- result
+
+    def result(self, wall_s: float) -> dict:
+        """The run's result as written to result.json.
+
+        Everything outside ``timing`` is determined by the seed in lockstep.
+        """
+        if self._run_cycles:
+            rms = np.degrees(np.sqrt(self._squared_error / self._run_cycles))
+        else:
+            rms = np.full(self.config.slave_count, float("nan"))
+        return {
+            "version": __version__,
+            "law": self.law.name,
+            "trajectory": self.config.trajectory,
+            "model": self.model.name,
+            "mode": self.config.pacing.value,
+            "seed": self.config.seed,
+            "cycle_s": self.config.cycle_s,
+            "cycles": self._run_cycles,
+            "duration_s": round(self._run_time_s, 9),
+            "bus_cycles": self.stats.cycles,
+            "bring_up_cycles": self.bring_up_cycles,
+            "approach_s": self._approach.duration_s if self._approach else 0.0,
+            "mrmse_joint_deg": float(np.max(rms)) if self._run_cycles else None,
+            "rms_joint_deg": [float(v) for v in rms] if self._run_cycles else None,
+            "wkc_errors": self.stats.wkc_errors,
+            "missed_cycles": self.stats.missed_cycles,
+            "error": self.error,
+            "error_cycle": self.error_cycle,
+            "timing": {
+                "wall_s": wall_s,
+                "cycles_per_s": self.stats.cycles / wall_s if wall_s > 0 else 0.0,
+                "execution_us": _percentiles_us(self.stats.execution_ns),
+                "lateness_us": _percentiles_us(self.stats.lateness_ns),
+                "scheduling": getattr(self.pacer, "scheduling", "lockstep"),
+            },
+        }

@@ -1,0 +1,309 @@
+"""One CiA 402 servo drive in cyclic synchronous torque mode, as pure logic.
+
+No zenoh here: :class:`Drive` takes a cycle's output frame and the plant's state and
+returns its TxPDO and the torque for the plant; the process layer
+(:mod:`drive_emulator.process`) moves bytes.
+
+What happens at cycle k (see the README, "Time"):
+
+1. The drive draws its Sync0 offset j_k from its jitter model (every cycle, so the
+   random stream is the same whatever else happens).
+2. The output frame left the master ``output_lead_s`` before k·T and reaches this
+   slave ``bus_latency_s`` later. If it arrives after Sync0 (k·T + j_k), the set-point
+   missed its Sync0: the drive keeps the previous one and counts a missed SM event
+   (object 0x1C32:0B). A frame that never came also resets nothing: the watchdog
+   counts the cycles without one and, after ``watchdog_s``, drops the slave out of OP
+   with torque off and the brake on.
+3. At Sync0 the encoder is latched (true position extrapolated to k·T + j_k,
+   quantised to motor counts) and the new torque takes effect in the plant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drive_emulator.application_layer import ApplicationLayer
+from drive_emulator.encoder import latch_position, position_counts, velocity_counts_per_s
+from drive_emulator.jitter import JitterModel, NoJitter
+from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
+from drive_emulator.power_state_machine import PowerStateMachine
+from hil.arm import ENCODER_COUNTS_PER_MOTOR_REV, JOINT_COUNT, JOINTS
+from hil.cia402 import PowerState
+from hil.errors import ConfigError
+from hil.ethercat import AlState
+from hil.wire import InputFrame, MailboxRequest, MailboxResponse, MailboxService, PlantCommand, RxPdo
+
+MODE_CYCLIC_SYNCHRONOUS_TORQUE = 10
+"""Modes of operation value of CST (0x6060)."""
+
+WATCHDOG_ERROR_CODE = 0x8130
+"""Error code (0x603F) after a process-data watchdog expiry: CiA 301's
+"life guard or heartbeat error", the communication-loss code drives report."""
+
+DEVICE_TYPE = 0x00020192
+"""Object 0x1000: CiA 402 profile (0x192), servo drive (type 2)."""
+
+VENDOR_ID = 0x00000E4B
+"""Object 0x1018:01 of the emulated drives (an unassigned-looking emulator id)."""
+
+PRODUCT_CODE = 0x00584234
+"""Object 0x1018:02 ("XB4" in ASCII)."""
+
+_INTERNAL_LIMIT_BIT = 1 << 11
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """How one emulated drive behaves."""
+
+    slave: int
+    """Bus position 1 to 6; slave j drives joint j."""
+    cycle_s: float = 1e-3
+    """Bus cycle T [s]."""
+    jitter: JitterModel = field(default_factory=NoJitter)
+    """Distribution of the Sync0 offset from k·T."""
+    output_lead_s: float = 0.5e-3
+    """How long before k·T the master sends cycle k's frame [s]."""
+    bus_latency_s: float = 5e-6
+    """Frame transit from the master to this slave [s]."""
+    watchdog_s: float = 0.1
+    """Process-data watchdog: time without a frame before leaving OP [s]."""
+    quick_stop_option_code: int = 2
+    """Object 0x605A: what quick stop does (2: stop, then Switch on disabled)."""
+    standstill_rad_s: float = 0.01
+    """Joint speed under which a quick stop counts as completed [rad/s]."""
+    seed: int = 0
+    """Seed of this drive's random draws (combined with the slave number)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.slave, int) or not 1 <= self.slave <= JOINT_COUNT:
+            raise ConfigError(f"slave must be 1 to {JOINT_COUNT}, got {self.slave!r}")
+        if not 1e-4 <= self.cycle_s <= 0.1:
+            raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
+        if not 0.0 <= self.output_lead_s <= self.cycle_s:
+            raise ConfigError(
+                f"output lead must be in [0, T = {self.cycle_s}] s, got {self.output_lead_s}"
+            )
+        if not 0.0 <= self.bus_latency_s <= 1.0:
+            raise ConfigError(f"bus latency must be in [0, 1] s, got {self.bus_latency_s}")
+        if not self.cycle_s <= self.watchdog_s <= 60.0:
+            raise ConfigError(f"watchdog must be in [T, 60] s, got {self.watchdog_s}")
+        if not self.standstill_rad_s > 0:
+            raise ConfigError(f"standstill speed must be > 0, got {self.standstill_rad_s}")
+
+
+@dataclass(frozen=True)
+class SyncInput:
+    """What the plant told the drive, for the encoder latch at Sync0."""
+
+    position_rad: float
+    """True joint position at the state's instant [rad]."""
+    velocity_rad_s: float
+    """True joint velocity at the state's instant [rad/s]."""
+    age_s: float
+    """How long before this cycle's k·T the state was taken (0 in lockstep) [s]."""
+
+
+class Drive:
+    """A CST drive: AL and CiA 402 state machines, object dictionary, encoder, Sync0."""
+
+    def __init__(self, config: DriveConfig) -> None:
+        self.config = config
+        self.joint = JOINTS[config.slave - 1]
+        self.application_layer = ApplicationLayer()
+        self.power = PowerStateMachine(quick_stop_option_code=config.quick_stop_option_code)
+        self._rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0x64, config.slave]))
+        self._watchdog_cycles = max(1, round(config.watchdog_s / config.cycle_s))
+        self._cycles_without_frame = 0
+        self._controlword = 0
+        self._target_torque = 0
+        self._requested_mode = 0
+        self._mode_display = 0
+        self._torque_actual = 0
+        self._counts: int | None = None
+        self._velocity_counts_s = 0
+        self._missed_sync_events = 0
+        self._cycles = 0
+        self._max_torque = self.joint.max_torque_per_mille
+        self.od = self._build_dictionary()
+
+    # ------------------------------------------------------------- cyclic exchange
+
+    def cycle(
+        self, cycle: int, output: RxPdo | None, sync: SyncInput
+    ) -> tuple[InputFrame, PlantCommand]:
+        """Run Sync0 of cycle ``cycle``; ``output`` is None when the frame never came."""
+        config = self.config
+        self._cycles += 1
+        offset_s = config.jitter.draw(self._rng, cycle)
+        received = output is not None
+        al = self.application_layer
+        if received:
+            self._cycles_without_frame = 0
+            al.outputs_valid = True
+        else:
+            self._cycles_without_frame += 1
+            if self._cycles_without_frame >= self._watchdog_cycles:
+                self.communication_lost()
+
+        if al.processes_outputs:
+            in_time = -config.output_lead_s + config.bus_latency_s <= offset_s
+            if received and in_time:
+                self._controlword = output.controlword
+                self._target_torque = output.target_torque_per_mille
+                self._requested_mode = output.mode_of_operation
+            else:
+                self._missed_sync_events = (self._missed_sync_events + 1) & 0xFFFF
+            controlword = self._controlword
+        else:
+            # Outside OP the outputs are ignored: the drive sees no enabling command.
+            controlword = 0
+
+        counts = position_counts(
+            latch_position(sync.position_rad, sync.velocity_rad_s, sync.age_s + offset_s),
+            self.joint.counts_per_rad,
+        )
+        if self._counts is not None:
+            self._velocity_counts_s = velocity_counts_per_s(self._counts, counts, config.cycle_s)
+        self._counts = counts
+        standstill = abs(self._velocity_counts_s) < config.standstill_rad_s * self.joint.counts_per_rad
+        self.power.step(controlword, standstill=standstill)
+
+        if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
+            self._mode_display = self._requested_mode
+        limited = False
+        if self.power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
+            torque = self._target_torque
+            limited = abs(torque) > self._max_torque
+            self._torque_actual = max(-self._max_torque, min(self._max_torque, torque))
+        else:
+            self._torque_actual = 0
+        statusword = self.power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)
+
+        working_counter = al.working_counter_increment if received else 0
+        inputs = InputFrame(
+            cycle=cycle,
+            slave=config.slave,
+            al_state=al.al_status_register,
+            al_status_code=al.status_code,
+            statusword=statusword,
+            mode_display=self._mode_display,
+            position_counts=counts,
+            velocity_counts_s=self._velocity_counts_s,
+            torque_per_mille=self._torque_actual,
+            error_code=self.power.error_code,
+            working_counter=working_counter,
+            missed_sync_events=self._missed_sync_events,
+            sync0_offset_ns=_ns(offset_s),
+        )
+        command = PlantCommand(
+            cycle=cycle,
+            joint=config.slave,
+            brake_engaged=self.power.brake_engaged,
+            offset_ns=_ns(offset_s),
+            torque_nm=self._torque_actual * self.joint.rated_torque_nm / 1000.0,
+        )
+        return inputs, command
+
+    def communication_lost(self) -> None:
+        """The watchdog expired or the master vanished: leave OP, torque off, brake on."""
+        if self.application_layer.state == AlState.OP:
+            self.application_layer.watchdog_expired()
+        self.application_layer.outputs_valid = False
+        if self.power.state in (
+            PowerState.OPERATION_ENABLED,
+            PowerState.QUICK_STOP_ACTIVE,
+            PowerState.SWITCHED_ON,
+        ):
+            self.power.raise_fault(WATCHDOG_ERROR_CODE)
+
+    # -------------------------------------------------------------------- mailbox
+
+    def mailbox(self, request: MailboxRequest) -> MailboxResponse:
+        """Answer an SDO or application-layer request; never raises on bad content."""
+        al = self.application_layer
+        if request.service in (MailboxService.AL_CONTROL, MailboxService.AL_STATUS):
+            if request.service is MailboxService.AL_CONTROL:
+                al.request(request.index, acknowledge_error=bool(request.subindex & 1))
+            return MailboxResponse(
+                request.service,
+                al.al_status_register,
+                request.subindex,
+                al.status_code,
+                b"",
+                request.cycle,
+            )
+        if not al.sdo_available:
+            abort, data = SdoAbort.DEVICE_STATE, b""
+        elif request.service is MailboxService.SDO_UPLOAD:
+            abort, data = self.od.upload(request.index, request.subindex)
+        else:
+            abort, data = self.od.download(request.index, request.subindex, request.data), b""
+        return MailboxResponse(
+            request.service, request.index, request.subindex, int(abort), data, request.cycle
+        )
+
+    # ---------------------------------------------------------- object dictionary
+
+    def _build_dictionary(self) -> ObjectDictionary:
+        od = ObjectDictionary()
+        joint = self.joint
+        u8, u16, u32 = DataType.UNSIGNED8, DataType.UNSIGNED16, DataType.UNSIGNED32
+        i8, i16, i32 = DataType.INTEGER8, DataType.INTEGER16, DataType.INTEGER32
+        od.constant(0x1000, 0, "Device type", u32, DEVICE_TYPE)
+        od.add_live(0x1001, 0, "Error register", u8, lambda: 1 if self.power.error_code else 0)
+        od.constant(0x1018, 1, "Vendor ID", u32, VENDOR_ID)
+        od.constant(0x1018, 2, "Product code", u32, PRODUCT_CODE)
+        od.constant(0x1018, 3, "Revision number", u32, 1)
+        od.constant(0x1018, 4, "Serial number", u32, self.config.slave)
+        od.constant(0x1C32, 1, "Sync mode (2 = DC Sync0)", u16, 2)
+        od.constant(0x1C32, 2, "Cycle time [ns]", u32, round(self.config.cycle_s * 1e9))
+        od.add_live(0x1C32, 0x0B, "SM event missed counter", u16, lambda: self._missed_sync_events)
+        od.add_live(0x1C32, 0x20, "Sync error", DataType.BOOLEAN, lambda: 0)
+        od.add_live(0x603F, 0, "Error code", u16, lambda: self.power.error_code)
+        od.add_live(0x6040, 0, "Controlword", u16, lambda: self._controlword)
+        od.add_live(0x6041, 0, "Statusword", u16, lambda: self.power.statusword)
+        od.constant(0x605A, 0, "Quick stop option code", i16, self.config.quick_stop_option_code)
+        od.add_live(0x6060, 0, "Modes of operation", i8, lambda: self._requested_mode)
+        od.add_live(0x6061, 0, "Modes of operation display", i8, lambda: self._mode_display)
+        od.add_live(0x6064, 0, "Position actual value [counts]", i32, lambda: self._counts or 0)
+        od.add_live(0x606C, 0, "Velocity actual value [counts/s]", i32, lambda: self._velocity_counts_s)
+        od.add_live(0x6071, 0, "Target torque [per mille]", i16, lambda: self._target_torque)
+        od.add_writable(
+            0x6072,
+            0,
+            "Max torque [per mille]",
+            u16,
+            get=lambda: self._max_torque,
+            set=self._set_max_torque,
+            maximum=joint.max_torque_per_mille,
+        )
+        od.constant(0x6076, 0, "Motor rated torque [mN·m]", u32, round(joint.motor_rated_torque_nm * 1000))
+        od.add_live(0x6077, 0, "Torque actual value [per mille]", i16, lambda: self._torque_actual)
+        od.constant(0x608F, 1, "Encoder increments", u32, ENCODER_COUNTS_PER_MOTOR_REV)
+        od.constant(0x608F, 2, "Motor revolutions", u32, 1)
+        motor_revolutions, shaft_revolutions = _gear_fraction(joint.gear_ratio)
+        od.constant(0x6091, 1, "Gear ratio: motor revolutions", u32, motor_revolutions)
+        od.constant(0x6091, 2, "Gear ratio: shaft revolutions", u32, shaft_revolutions)
+        od.constant(0x6502, 0, "Supported drive modes (bit 9: CST)", u32, 1 << 9)
+        return od
+
+    def _set_max_torque(self, value: int) -> SdoAbort:
+        self._max_torque = value
+        return SdoAbort.OK
+
+
+def _gear_fraction(ratio: float) -> tuple[int, int]:
+    """Gear ratio as motor : shaft revolutions in whole numbers (72.857 → 72857 : 1000)."""
+    for shaft in (1, 10, 100, 1000, 10000):
+        motor = ratio * shaft
+        if math.isclose(motor, round(motor), abs_tol=1e-9):
+            return round(motor), shaft
+    return round(ratio * 10000), 10000
+
+
+def _ns(seconds: float) -> int:
+    return max(-(1 << 31), min((1 << 31) - 1, round(seconds * 1e9)))

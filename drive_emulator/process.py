@@ -1,0 +1,276 @@
+"""The drive process: one (or several) :class:`~drive_emulator.drive.Drive` on zenoh.
+
+Reactive: a drive runs cycle k when it has the master's frame for k and, in lockstep,
+the plant's state at k·T (in realtime, the latest state it has). It answers with its
+TxPDO to the master and its torque to the plant. Malformed messages are counted and
+dropped. If the master's liveliness token disappears, or (realtime) no frame comes for
+the watchdog time, the drive leaves OP with torque off and its brake on, and waits for
+a master to bring it up again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from collections import Counter
+
+import zenoh
+
+from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.jitter import parse_jitter
+from hil.arm import JOINT_COUNT
+from hil.errors import ConfigError, HilError, WireError
+from hil.keys import Keys
+from hil.pacing import Pacing
+from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.wire import MailboxRequest, OutputFrame, PlantState
+
+REPLY_CACHE_CYCLES = 8
+"""Cycles of replies kept to answer a retransmitted frame identically."""
+
+PLANT_LOST_ERROR_CODE = 0x7300
+"""Error code (0x603F) when the encoder's source, the plant, vanishes: "sensor"."""
+
+
+class DriveNode:
+    """One drive behind zenoh."""
+
+    def __init__(
+        self, drive: Drive, session: zenoh.Session, keys: Keys, pacing: Pacing, stop: StopSignal
+    ) -> None:
+        self.drive = drive
+        self.keys = keys
+        self.pacing = pacing
+        self.stop = stop
+        self.slave = drive.config.slave
+        self.dropped: Counter[str] = Counter()
+        self._lock = threading.Lock()
+        self._frames: dict[int, object] = {}
+        self._states: dict[int, PlantState] = {}
+        self._latest_state: PlantState | None = None
+        self._next_cycle: int | None = None
+        self._replies: dict[int, tuple[bytes, bytes]] = {}
+        self._last_frame_wall = time.monotonic()
+        self._master_present = False
+        self._plant_lost = False
+        self._input_publisher = session.declare_publisher(
+            keys.input_frame(self.slave), express=True
+        )
+        self._plant_publisher = session.declare_publisher(
+            keys.plant_command(self.slave), express=True
+        )
+        self._subscribers = [
+            session.declare_subscriber(keys.output_frame, self._on_frame),
+            session.declare_subscriber(keys.plant_state, self._on_state),
+        ]
+        self._queryable = session.declare_queryable(keys.mailbox(self.slave), self._on_query)
+        self._master_watch = PeerWatch(session, keys.master_alive, self._on_master)
+        self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
+        self._token = session.liveliness().declare_token(keys.slave_alive(self.slave))
+
+    # ------------------------------------------------------------------ inputs
+
+    def _on_frame(self, sample: zenoh.Sample) -> None:
+        try:
+            frame = OutputFrame.decode(sample.payload.to_bytes())
+            if len(frame.outputs) < self.slave:
+                raise WireError(
+                    f"frame has {len(frame.outputs)} slaves, this is slave {self.slave}"
+                )
+        except (WireError, ValueError) as error:
+            self._count_drop("output frame", error)
+            return
+        with self._lock:
+            self._last_frame_wall = time.monotonic()
+            cached = self._replies.get(frame.cycle)
+            if cached is not None:
+                # A retransmission: answer exactly as the first time.
+                self._input_publisher.put(cached[0])
+                self._plant_publisher.put(cached[1])
+                return
+            if self._next_cycle is not None and frame.cycle < self._next_cycle:
+                if self._next_cycle - frame.cycle <= REPLY_CACHE_CYCLES:
+                    self._count_drop("output frame", f"stale cycle {frame.cycle}")
+                    return
+                # A new master counting from the start: follow it.
+                self._next_cycle = None
+                self._frames.clear()
+                self._replies.clear()
+            self._frames[frame.cycle] = frame.outputs[self.slave - 1]
+            if self._next_cycle is None:
+                self._next_cycle = frame.cycle
+            self._run_ready_cycles()
+
+    def _on_state(self, sample: zenoh.Sample) -> None:
+        try:
+            state = PlantState.decode(sample.payload.to_bytes())
+            if len(state.positions_rad) < self.slave:
+                raise WireError(f"plant state has {len(state.positions_rad)} joints")
+        except (WireError, ValueError) as error:
+            self._count_drop("plant state", error)
+            return
+        with self._lock:
+            self._latest_state = state
+            self._states[state.cycle] = state
+            if len(self._states) > 2 * REPLY_CACHE_CYCLES:
+                for cycle in sorted(self._states)[:REPLY_CACHE_CYCLES]:
+                    del self._states[cycle]
+            self._run_ready_cycles()
+
+    def _run_ready_cycles(self) -> None:
+        """Run every cycle whose inputs are here (lock held)."""
+        while self._next_cycle is not None and self._frames:
+            if self.pacing is Pacing.LOCKSTEP and not self._plant_lost:
+                cycle = self._next_cycle
+                state = self._states.get(cycle)
+                if cycle not in self._frames or state is None:
+                    return
+            else:
+                state = self._latest_state
+                if state is None:
+                    return
+                cycle = min(self._frames)
+                # Frames that never came: Sync0 fires anyway, without a set-point.
+                for missing in range(self._next_cycle, min(cycle, self._next_cycle + 100)):
+                    self._run_cycle(missing, None, state)
+            self._run_cycle(cycle, self._frames.pop(cycle), state)
+            self._next_cycle = cycle + 1
+
+    def _run_cycle(self, cycle: int, output, state: PlantState) -> None:
+        cycle_s = self.drive.config.cycle_s
+        index = self.slave - 1
+        sync = SyncInput(
+            position_rad=state.positions_rad[index],
+            velocity_rad_s=state.velocities_rad_s[index],
+            age_s=(cycle - state.cycle) * cycle_s,
+        )
+        inputs, command = self.drive.cycle(cycle, output, sync)
+        replies = (inputs.encode(), command.encode())
+        self._replies[cycle] = replies
+        self._replies.pop(cycle - REPLY_CACHE_CYCLES, None)
+        self._input_publisher.put(replies[0])
+        self._plant_publisher.put(replies[1])
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        try:
+            payload = query.payload
+            if payload is None:
+                raise WireError("mailbox request without payload")
+            request = MailboxRequest.decode(payload.to_bytes())
+        except (WireError, ValueError) as error:
+            self._count_drop("mailbox request", error)
+            query.reply_err(f"slave {self.slave}: {error}")
+            query.drop()
+            return
+        with self._lock:
+            response = self.drive.mailbox(request)
+        query.reply(self.keys.mailbox(self.slave), response.encode())
+        query.drop()
+
+    def _on_master(self, _key: str, alive: bool) -> None:
+        with self._lock:
+            self._master_present = alive
+            if not alive:
+                self.drive.communication_lost()
+
+    def _on_plant(self, _key: str, alive: bool) -> None:
+        with self._lock:
+            # Without a plant no fresh state will come: latch the last one, and fault.
+            self._plant_lost = not alive
+            if not alive:
+                if self.drive.power.torque_enabled:
+                    self.drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+                self._run_ready_cycles()
+
+    def _count_drop(self, what: str, error) -> None:
+        self.dropped[what] += 1
+        if self.dropped[what] in (1, 10, 100, 1000):
+            print(
+                f"drive {self.slave}: dropped {self.dropped[what]} bad {what}(s), latest: {error}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    # ---------------------------------------------------------------- watchdog
+
+    def check_wall_watchdog(self) -> None:
+        """Realtime: no frame for the watchdog time means the master is gone."""
+        if self.pacing is not Pacing.REALTIME:
+            return
+        with self._lock:
+            silent = time.monotonic() - self._last_frame_wall
+            if silent > self.drive.config.watchdog_s and self.drive.application_layer.outputs_valid:
+                self.drive.communication_lost()
+
+    def close(self) -> None:
+        self._token.undeclare()
+        self._queryable.undeclare()
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
+        self._master_watch.close()
+        self._plant_watch.close()
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of the drive process."""
+    add_common_arguments(parser)
+    parser.add_argument(
+        "--slave", type=int, action="append", required=True,
+        help=f"slave number 1..{JOINT_COUNT} (repeat to host several drives in one process)",
+    )
+    parser.add_argument(
+        "--jitter", default="none",
+        help="Sync0 jitter model, e.g. none, gaussian:std=20us, uniform:half_width=50us, "
+        "heavy:scale=10us,dof=3, spike:period=100,spike=300us",
+    )
+    parser.add_argument(
+        "--watchdog-ms", type=float, default=100.0, help="process-data watchdog [ms]"
+    )
+    parser.add_argument(
+        "--latency-us", type=float, default=5.0, help="frame transit master → slave [µs]"
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the drive(s) until SIGINT or SIGTERM."""
+    stop = StopSignal()
+    stop.install()
+    try:
+        jitter = parse_jitter(args.jitter)
+        configs = [
+            DriveConfig(
+                slave=slave,
+                cycle_s=args.cycle_ms * 1e-3,
+                jitter=jitter,
+                watchdog_s=args.watchdog_ms * 1e-3,
+                bus_latency_s=args.latency_us * 1e-6,
+                seed=args.seed,
+            )
+            for slave in args.slave
+        ]
+        if len(set(args.slave)) != len(args.slave):
+            raise ConfigError(f"each slave once, got {args.slave}")
+        session, keys = open_rig_session(args)
+    except HilError as error:
+        print(f"drive: {error}", file=sys.stderr)
+        return 2
+    pacing = Pacing(args.mode)
+    nodes = [DriveNode(Drive(config), session, keys, pacing, stop) for config in configs]
+    try:
+        while not stop.wait(0.01):
+            for node in nodes:
+                node.check_wall_watchdog()
+    finally:
+        for node in nodes:
+            node.close()
+        session.close()
+    return 0
+
+
+def _cli() -> int:
+    parser = argparse.ArgumentParser(prog="python -m drive_emulator", description=__doc__)
+    add_arguments(parser)
+    return main(parser.parse_args())
+

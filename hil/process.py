@@ -1,0 +1,137 @@
+"""What every rig process does the same way: options, signals, peers' liveliness.
+
+Each process (master, drive, plant) parses the common options below, opens one zenoh
+session, declares its liveliness token only once its subscribers are in place, stops
+cleanly on SIGINT or SIGTERM, and watches its peers' tokens to react when one dies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import threading
+import time
+from collections.abc import Callable
+
+import zenoh
+
+from hil.keys import Keys
+from hil.pacing import Pacing
+from hil.session import SessionConfig, open_session
+
+DEFAULT_CYCLE_S = 1e-3
+"""Default bus cycle T [s]."""
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options every rig process takes."""
+    group = parser.add_argument_group("rig")
+    group.add_argument("--prefix", default="hil", help="key-expression prefix (default: hil)")
+    group.add_argument(
+        "--listen", action="append", default=[], metavar="ENDPOINT",
+        help="zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    group.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT",
+        help="zenoh endpoint of a peer to connect to (repeatable)",
+    )
+    group.add_argument(
+        "--mode", choices=[p.value for p in Pacing], default=Pacing.LOCKSTEP.value,
+        help="pacing: lockstep (virtual time, default) or realtime (wall clock)",
+    )
+    group.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    group.add_argument(
+        "--cycle-ms", type=float, default=DEFAULT_CYCLE_S * 1e3, help="bus cycle T [ms]"
+    )
+    group.add_argument(
+        "--no-low-latency", action="store_true",
+        help="use zenoh's default transport instead of the low-latency one (all peers alike)",
+    )
+
+
+def session_config(args: argparse.Namespace) -> SessionConfig:
+    """The zenoh settings the common options describe."""
+    return SessionConfig(
+        listen=tuple(args.listen), connect=tuple(args.connect), low_latency=not args.no_low_latency
+    )
+
+
+class StopSignal:
+    """Set by SIGINT or SIGTERM (or by code); every blocking loop polls it."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.reason = ""
+
+    def install(self) -> None:
+        """Route SIGINT and SIGTERM here (main thread only)."""
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, self._on_signal)
+
+    def _on_signal(self, number, _frame) -> None:
+        self.set(signal.Signals(number).name)
+
+    def set(self, reason: str) -> None:
+        """Ask the process to stop, saying why (the first reason wins)."""
+        if not self.event.is_set():
+            self.reason = reason
+            self.event.set()
+
+    def is_set(self) -> bool:
+        return self.event.is_set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        return self.event.wait(timeout)
+
+
+class PeerWatch:
+    """The set of live liveliness tokens under a key expression, with change callbacks."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        key_expr: str,
+        on_change: Callable[[str, bool], None] | None = None,
+    ) -> None:
+        self._alive: set[str] = set()
+        self._lock = threading.Condition()
+        self._on_change = on_change
+        self._subscriber = session.liveliness().declare_subscriber(
+            key_expr, self._on_sample, history=True
+        )
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        alive = sample.kind == zenoh.SampleKind.PUT
+        with self._lock:
+            if alive:
+                self._alive.add(key)
+            else:
+                self._alive.discard(key)
+            self._lock.notify_all()
+        if self._on_change is not None:
+            self._on_change(key, alive)
+
+    def alive(self) -> set[str]:
+        """Keys of the tokens alive now."""
+        with self._lock:
+            return set(self._alive)
+
+    def wait_for(self, keys: set[str], timeout: float, stop: StopSignal | None = None) -> set[str]:
+        """Wait until every key in ``keys`` is alive; return those still missing."""
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while not keys <= self._alive and not (stop is not None and stop.is_set()):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    break
+                self._lock.wait(min(remaining, 0.05))
+            return keys - self._alive
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+
+def open_rig_session(args: argparse.Namespace) -> tuple[zenoh.Session, Keys]:
+    """Open the session and the keys the common options describe."""
+    return open_session(session_config(args)), Keys(args.prefix)

@@ -1,0 +1,222 @@
+"""The plant process: the true robot in PyBullet, stepped by the drives' commands.
+
+Reactive: the plant integrates cycle k once it has every live drive's command for k
+(lockstep), or as soon as a later cycle's command shows that one is late (realtime:
+the late joint keeps its previous command). It then publishes the true state at
+(k+1)·T. A drive whose liveliness token disappears no longer holds the plant up: its
+joint is held by its brake from then on.
+
+The master synchronises the plant before its first frame (``sync`` on the control
+queryable): the plant labels its current state as the master's first cycle and
+publishes it, so the drives have a state to latch at that cycle's Sync0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import threading
+from collections import Counter
+
+import numpy as np
+import zenoh
+
+from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
+from hil.errors import ConfigError, HilError, WireError
+from hil.keys import Keys, trailing_number
+from hil.pacing import Pacing
+from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.wire import PlantCommand, PlantState
+from plant.arm import HOLD, ArmPlant, JointCommand
+from plant.truth import build_true_robot
+
+class PlantNode:
+    """The PyBullet arm behind zenoh."""
+
+    def __init__(
+        self, arm: ArmPlant, session: zenoh.Session, keys: Keys, pacing: Pacing
+    ) -> None:
+        self.arm = arm
+        self.keys = keys
+        self.pacing = pacing
+        self.dropped: Counter[str] = Counter()
+        self.cycles = 0
+        self._lock = threading.Lock()
+        self._cycle = 0
+        self._pending: dict[int, dict[int, JointCommand]] = {}
+        self._last = [HOLD] * JOINT_COUNT
+        self._applied = np.zeros(JOINT_COUNT)
+        self._drive_keys = {keys.slave_alive(j + 1): j for j in range(JOINT_COUNT)}
+        self._live_joints: set[int] = set()
+        self._publisher = session.declare_publisher(keys.plant_state, express=True)
+        self._subscriber = session.declare_subscriber(keys.plant_commands, self._on_command)
+        self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
+        self._drive_watch = PeerWatch(session, keys.slaves_alive, self._on_drive)
+        self._token = session.liveliness().declare_token(keys.plant_alive)
+
+    def _on_command(self, sample: zenoh.Sample) -> None:
+        try:
+            command = PlantCommand.decode(sample.payload.to_bytes())
+            if not 1 <= command.joint <= JOINT_COUNT:
+                raise WireError(f"joint must be 1..{JOINT_COUNT}, got {command.joint}")
+            if trailing_number(str(sample.key_expr)) != command.joint:
+                raise WireError(f"command for joint {command.joint} on {sample.key_expr}")
+        except (WireError, ValueError) as error:
+            self._count_drop("plant command", error)
+            return
+        with self._lock:
+            if command.cycle < self._cycle:
+                self._count_drop("plant command", f"late, cycle {command.cycle}")
+                return
+            self._pending.setdefault(command.cycle, {})[command.joint - 1] = JointCommand(
+                command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged
+            )
+            self._step_ready_cycles()
+
+    def _step_ready_cycles(self) -> None:
+        """Integrate every cycle whose commands are complete (lock held)."""
+        while True:
+            commands = self._pending.get(self._cycle, {})
+            complete = self._live_joints <= commands.keys() and bool(self._live_joints)
+            overtaken = self.pacing is Pacing.REALTIME and any(c > self._cycle for c in self._pending)
+            if not (complete or overtaken):
+                return
+            self._pending.pop(self._cycle, None)
+            joint_commands = []
+            for joint in range(JOINT_COUNT):
+                if joint not in self._live_joints:
+                    joint_commands.append(HOLD)
+                elif joint in commands:
+                    joint_commands.append(commands[joint])
+                else:  # late in realtime: the previous torque goes on from the start
+                    last = self._last[joint]
+                    joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
+            self._last = joint_commands
+            result = self.arm.step(joint_commands)
+            self._applied = result.applied_torques_nm
+            self._cycle += 1
+            self.cycles += 1
+            self._publish(result.positions_rad, result.velocities_rad_s)
+
+    def _publish(self, positions, velocities) -> None:
+        cycle_ns = round(self.arm.cycle_s * 1e9)
+        state = PlantState(
+            cycle=self._cycle,
+            sim_time_ns=self._cycle * cycle_ns,
+            positions_rad=tuple(positions.tolist()),
+            velocities_rad_s=tuple(velocities.tolist()),
+            applied_torques_nm=tuple(self._applied.tolist()),
+        )
+        self._publisher.put(state.encode())
+
+    def _on_control(self, query: zenoh.Query) -> None:
+        try:
+            request = json.loads(query.payload.to_bytes()) if query.payload else {}
+            if not isinstance(request, dict):
+                raise ValueError("request must be a JSON object")
+            operation = request.get("op")
+            if operation == "sync":
+                cycle = request.get("cycle")
+                if not isinstance(cycle, int) or cycle < 0:
+                    raise ValueError(f"sync needs a cycle ≥ 0, got {cycle!r}")
+                with self._lock:
+                    self._cycle = cycle
+                    self._pending.clear()
+                    positions, velocities = self.arm.joint_state()
+                    self._publish(positions, velocities)
+                reply = {"ok": True, "cycle": cycle}
+            elif operation == "status":
+                with self._lock:
+                    positions, velocities = self.arm.joint_state()
+                    reply = {
+                        "ok": True,
+                        "cycle": self._cycle,
+                        "cycles": self.cycles,
+                        "positions_rad": positions.tolist(),
+                        "velocities_rad_s": velocities.tolist(),
+                        "live_joints": sorted(j + 1 for j in self._live_joints),
+                        "dropped": dict(self.dropped),
+                    }
+            else:
+                raise ValueError(f"op must be 'sync' or 'status', got {operation!r}")
+        except (ValueError, TypeError) as error:
+            self._count_drop("control request", error)
+            reply = {"ok": False, "error": str(error)}
+        query.reply(self.keys.plant_control, json.dumps(reply))
+        query.drop()
+
+    def _on_drive(self, key: str, alive: bool) -> None:
+        joint = self._drive_keys.get(key)
+        if joint is None:
+            return
+        with self._lock:
+            if alive:
+                self._live_joints.add(joint)
+            else:
+                self._live_joints.discard(joint)
+                self._step_ready_cycles()
+
+    def _count_drop(self, what: str, error) -> None:
+        self.dropped[what] += 1
+        if self.dropped[what] in (1, 10, 100, 1000):
+            print(
+                f"plant: dropped {self.dropped[what]} bad {what}(s), latest: {error}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    def close(self) -> None:
+        self._token.undeclare()
+        self._queryable.undeclare()
+        self._subscriber.undeclare()
+        self._drive_watch.close()
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of the plant process."""
+    add_common_arguments(parser)
+    parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
+    parser.add_argument(
+        "--payload-offset-m", type=float, nargs=3, default=(0.0, 0.0, 0.03),
+        metavar=("X", "Y", "Z"), help="payload centre of mass in the flange frame [m]",
+    )
+    parser.add_argument("--substeps", type=int, default=4, help="physics sub-steps per cycle")
+    parser.add_argument(
+        "--home-deg", type=float, nargs=JOINT_COUNT, default=HOME_POSE_DEG,
+        help="start pose [deg]",
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run the plant until SIGINT or SIGTERM."""
+    stop = StopSignal()
+    stop.install()
+    try:
+        robot = build_true_robot(
+            seed=args.seed, payload_kg=args.payload_kg, payload_offset_m=tuple(args.payload_offset_m)
+        )
+        arm = ArmPlant(robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps)
+        home = np.radians(args.home_deg)
+        for spec, q in zip(JOINTS, home, strict=True):
+            if not spec.position_min_rad <= q <= spec.position_max_rad:
+                raise ConfigError(f"{spec.name}: home {np.degrees(q):.1f}° is outside its limits")
+        arm.reset(home)
+        session, keys = open_rig_session(args)
+    except HilError as error:
+        print(f"plant: {error}", file=sys.stderr)
+        return 2
+    node = PlantNode(arm, session, keys, Pacing(args.mode))
+    try:
+        stop.wait()
+    finally:
+        node.close()
+        session.close()
+        arm.close()
+    return 0
+
+
+def _cli() -> int:
+    parser = argparse.ArgumentParser(prog="python -m plant", description=__doc__)
+    add_arguments(parser)
+    return main(parser.parse_args())
