@@ -65,6 +65,11 @@ class SessionConfig:
                 "period_max_ms": 500,
                 "period_increase_factor": 2,
             },
+            # open() returns at once: the rig waits for its peers' liveliness tokens
+            # instead, with a timeout (waiting inside open() for a peer that dies
+            # mid-handshake was seen to hang it for good).
+            "open/return_conditions/connect_scouted": False,
+            "open/return_conditions/declares": False,
             "scouting/multicast/enabled": False,
             "scouting/gossip/enabled": True,
             "transport/unicast/lowlatency": self.low_latency,
@@ -92,3 +97,4 @@ def loopback_endpoint(port: int) -> str:
     if not 1 <= port <= 65535:
         raise ConfigError(f"port must be in [1, 65535], got {port}")
     return f"tcp/127.0.0.1:{port}"
+
