@@ -33,7 +33,9 @@ def request_state(bus: Bus, slave: int, state: AlState, timeout_s: float) -> Non
         )
 
 
-def read_object(bus: Bus, slave: int, index: int, subindex: int, timeout_s: float, signed=False) -> int:
+def read_object(
+    bus: Bus, slave: int, index: int, subindex: int, timeout_s: float, signed=False
+) -> int:
     """SDO upload of an integer object."""
     response = bus.mailbox(
         slave, MailboxRequest(MailboxService.SDO_UPLOAD, index, subindex), timeout_s
@@ -46,7 +48,9 @@ def read_object(bus: Bus, slave: int, index: int, subindex: int, timeout_s: floa
     return int.from_bytes(response.data, "little", signed=signed)
 
 
-def write_object(bus: Bus, slave: int, index: int, subindex: int, data: bytes, timeout_s: float) -> None:
+def write_object(
+    bus: Bus, slave: int, index: int, subindex: int, data: bytes, timeout_s: float
+) -> None:
     """SDO download."""
     response = bus.mailbox(
         slave, MailboxRequest(MailboxService.SDO_DOWNLOAD, index, subindex, data), timeout_s
@@ -64,9 +68,7 @@ def configure_slave(bus: Bus, slave: int, timeout_s: float) -> SlaveScaling:
     request_state(bus, slave, AlState.PRE_OP, timeout_s)
     device_type = read_object(bus, slave, 0x1000, 0, timeout_s)
     if device_type & 0xFFFF != CIA402_PROFILE:
-        raise BringUpError(
-            f"slave {slave}: device type 0x{device_type:08X} is not a CiA 402 drive"
-        )
+        raise BringUpError(f"slave {slave}: device type 0x{device_type:08X} is not a CiA 402 drive")
     if not read_object(bus, slave, 0x6502, 0, timeout_s) & CST_SUPPORTED_BIT:
         raise BringUpError(f"slave {slave}: does not support cyclic synchronous torque")
     scaling = SlaveScaling.from_objects(

@@ -86,8 +86,13 @@ class MasterConfig:
             )
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
-        for name in ("safe_op_cycles", "enable_timeout_cycles", "stop_timeout_cycles",
-                     "telemetry_every", "max_consecutive_failures"):
+        for name in (
+            "safe_op_cycles",
+            "enable_timeout_cycles",
+            "stop_timeout_cycles",
+            "telemetry_every",
+            "max_consecutive_failures",
+        ):
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name} must be ≥ 1, got {getattr(self, name)}")
 
@@ -144,7 +149,9 @@ class Master:
         self.error: str | None = None
         self.error_cycle: int | None = None
         self.bring_up_cycles = 0
-        self.pacer = LockstepPacer() if config.pacing is Pacing.LOCKSTEP else RealtimePacer(config.cycle_s)
+        self.pacer = (
+            LockstepPacer() if config.pacing is Pacing.LOCKSTEP else RealtimePacer(config.cycle_s)
+        )
         n = config.slave_count
         self._controlwords = [0] * n
         self._torques_nm = np.zeros(n)
@@ -160,6 +167,7 @@ class Master:
         self._run_time_s = 0.0
         self._last_reference = np.zeros(n)
         self._last_measured = np.zeros(n)
+        self._loop_start: float | None = None
 
     # ------------------------------------------------------------------ helpers
 
@@ -243,9 +251,13 @@ class Master:
         if cycles > self.config.enable_timeout_cycles:
             described = ", ".join(
                 f"{slave}: AL {al} {state.name if state else '?'}"
-                for slave, al, state in zip(self._slaves(), self.al_states(), self.power_states(), strict=True)
+                for slave, al, state in zip(
+                    self._slaves(), self.al_states(), self.power_states(), strict=True
+                )
             )
-            self._fail(f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})")
+            self._fail(
+                f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})"
+            )
             return
         self._hold(measured)
 
@@ -287,7 +299,9 @@ class Master:
         self._last_reference = reference.position_rad
         for state in self.power_states():
             if state is not PowerState.OPERATION_ENABLED:
-                self._fail(f"a drive left Operation enabled ({[s and s.name for s in self.power_states()]})")
+                self._fail(
+                    f"a drive left Operation enabled ({[s and s.name for s in self.power_states()]})"
+                )
                 return
 
     def _step_stop(self, measured: np.ndarray) -> None:
@@ -296,13 +310,20 @@ class Master:
         word = CONTROLWORD_QUICK_STOP if quick else CONTROLWORD_SHUTDOWN
         self._controlwords = [word] * self.config.slave_count
         self._torques_nm = np.zeros(self.config.slave_count)
-        settled = {PowerState.READY_TO_SWITCH_ON, PowerState.SWITCH_ON_DISABLED, PowerState.FAULT, None}
+        settled = {
+            PowerState.READY_TO_SWITCH_ON,
+            PowerState.SWITCH_ON_DISABLED,
+            PowerState.FAULT,
+            None,
+        }
         done = all(state in settled for state in self.power_states())
         if done or self._cycles_in_phase() > self.config.stop_timeout_cycles:
             for slave in self._slaves():
                 if slave in self.inputs and (slave not in self._lost_slaves()):
                     try:
-                        request_state(self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s)
+                        request_state(
+                            self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s
+                        )
                     except HilError:
                         pass  # a slave that cannot answer is already safe by its watchdog
             self._enter(MasterPhase.STOPPED)
@@ -376,7 +397,8 @@ class Master:
         wall_start = time.perf_counter()
         try:
             self.scalings = [
-                configure_slave(self.bus, slave, config.mailbox_timeout_s) for slave in self._slaves()
+                configure_slave(self.bus, slave, config.mailbox_timeout_s)
+                for slave in self._slaves()
             ]
             self.bus.sync_plant(0, config.mailbox_timeout_s)
         except HilError as error:
@@ -384,6 +406,7 @@ class Master:
             return self.result(time.perf_counter() - wall_start)
         self._enter(MasterPhase.BRINGING_UP)
         self.pacer.start()
+        self._loop_start = time.perf_counter()
         try:
             while self.phase is not MasterPhase.STOPPED:
                 lateness = self.pacer.wait(self._cycle)
@@ -429,6 +452,7 @@ class Master:
             rms = np.degrees(np.sqrt(self._squared_error / self._run_cycles))
         else:
             rms = np.full(self.config.slave_count, float("nan"))
+        loop_s = time.perf_counter() - self._loop_start if self._loop_start else 0.0
         return {
             "version": __version__,
             "law": self.law.name,
@@ -450,7 +474,8 @@ class Master:
             "error_cycle": self.error_cycle,
             "timing": {
                 "wall_s": wall_s,
-                "cycles_per_s": self.stats.cycles / wall_s if wall_s > 0 else 0.0,
+                "loop_s": loop_s,
+                "cycles_per_s": self.stats.cycles / loop_s if loop_s > 0 else 0.0,
                 "execution_us": _percentiles_us(self.stats.execution_ns),
                 "lateness_us": _percentiles_us(self.stats.lateness_ns),
                 "scheduling": getattr(self.pacer, "scheduling", "lockstep"),

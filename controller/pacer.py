@@ -41,8 +41,10 @@ class RealtimePacer:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
             self.scheduling = f"SCHED_FIFO {priority}"
         except (PermissionError, AttributeError, OSError) as error:
-            print(f"master: SCHED_FIFO not available ({error}); pacing with the default scheduler",
-                  file=sys.stderr)
+            print(
+                f"master: SCHED_FIFO not available ({error}); pacing with the default scheduler",
+                file=sys.stderr,
+            )
 
     def start(self) -> None:
         self._t0 = time.perf_counter()

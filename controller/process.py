@@ -38,7 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--trajectory", choices=sorted(TRAJECTORIES), default="joint_test", help="reference"
     )
     parser.add_argument(
-        "--duration", type=float, default=None,
+        "--duration",
+        type=float,
+        default=None,
         help="run length along the trajectory [s] (default: until Ctrl-C or a stop command)",
     )
     parser.add_argument("--out", type=Path, default=None, help="directory for result.json")

@@ -66,7 +66,12 @@ class JointTestTrajectory:
                 f"got {self.duration_s} s"
             )
         for spec, home, amplitude in zip(JOINTS, self.home_rad, self.amplitude_rad, strict=True):
-            if not spec.position_min_rad <= home - abs(amplitude) <= home + abs(amplitude) <= spec.position_max_rad:
+            if (
+                not spec.position_min_rad
+                <= home - abs(amplitude)
+                <= home + abs(amplitude)
+                <= spec.position_max_rad
+            ):
                 raise ConfigError(f"{spec.name}: home ± amplitude leaves the joint limits")
 
     def sample(self, t: float) -> Reference:
@@ -104,7 +109,9 @@ class PointToPoint:
         return Reference(np.asarray(self.start_rad) + s * delta, ds * delta, dds * delta)
 
 
-def move_duration(start_rad: Sequence[float], goal_rad: Sequence[float], speed_fraction=0.2) -> float:
+def move_duration(
+    start_rad: Sequence[float], goal_rad: Sequence[float], speed_fraction=0.2
+) -> float:
     """A comfortable time for a quintic move: peak speed ``speed_fraction`` of the limits [s]."""
     delta = np.abs(np.asarray(goal_rad) - np.asarray(start_rad))
     limits = np.array([j.velocity_max_rad_s for j in JOINTS]) * speed_fraction

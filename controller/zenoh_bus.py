@@ -137,7 +137,9 @@ class ZenohBus:
         )
         for reply in replies:
             if reply.ok is None:
-                raise WireError(f"slave {slave} refused the mailbox request: {reply.err.payload.to_string()}")
+                raise WireError(
+                    f"slave {slave} refused the mailbox request: {reply.err.payload.to_string()}"
+                )
             return MailboxResponse.decode(reply.ok.payload.to_bytes())
         raise RigTimeoutError(
             f"slave {slave} did not answer a {request.service.name} request within {timeout_s} s"

@@ -34,7 +34,14 @@ from hil.arm import ENCODER_COUNTS_PER_MOTOR_REV, JOINT_COUNT, JOINTS
 from hil.cia402 import PowerState
 from hil.errors import ConfigError
 from hil.ethercat import AlState
-from hil.wire import InputFrame, MailboxRequest, MailboxResponse, MailboxService, PlantCommand, RxPdo
+from hil.wire import (
+    InputFrame,
+    MailboxRequest,
+    MailboxResponse,
+    MailboxService,
+    PlantCommand,
+    RxPdo,
+)
 
 MODE_CYCLIC_SYNCHRONOUS_TORQUE = 10
 """Modes of operation value of CST (0x6060)."""
@@ -169,7 +176,9 @@ class Drive:
         if self._counts is not None:
             self._velocity_counts_s = velocity_counts_per_s(self._counts, counts, config.cycle_s)
         self._counts = counts
-        standstill = abs(self._velocity_counts_s) < config.standstill_rad_s * self.joint.counts_per_rad
+        standstill = (
+            abs(self._velocity_counts_s) < config.standstill_rad_s * self.joint.counts_per_rad
+        )
         self.power.step(controlword, standstill=standstill)
 
         if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
@@ -270,7 +279,9 @@ class Drive:
         od.add_live(0x6060, 0, "Modes of operation", i8, lambda: self._requested_mode)
         od.add_live(0x6061, 0, "Modes of operation display", i8, lambda: self._mode_display)
         od.add_live(0x6064, 0, "Position actual value [counts]", i32, lambda: self._counts or 0)
-        od.add_live(0x606C, 0, "Velocity actual value [counts/s]", i32, lambda: self._velocity_counts_s)
+        od.add_live(
+            0x606C, 0, "Velocity actual value [counts/s]", i32, lambda: self._velocity_counts_s
+        )
         od.add_live(0x6071, 0, "Target torque [per mille]", i16, lambda: self._target_torque)
         od.add_writable(
             0x6072,
@@ -281,7 +292,9 @@ class Drive:
             set=self._set_max_torque,
             maximum=joint.max_torque_per_mille,
         )
-        od.constant(0x6076, 0, "Motor rated torque [mN·m]", u32, round(joint.motor_rated_torque_nm * 1000))
+        od.constant(
+            0x6076, 0, "Motor rated torque [mN·m]", u32, round(joint.motor_rated_torque_nm * 1000)
+        )
         od.add_live(0x6077, 0, "Torque actual value [per mille]", i16, lambda: self._torque_actual)
         od.constant(0x608F, 1, "Encoder increments", u32, ENCODER_COUNTS_PER_MOTOR_REV)
         od.constant(0x608F, 2, "Motor revolutions", u32, 1)

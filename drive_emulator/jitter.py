@@ -150,9 +150,7 @@ def parse_jitter(text: str) -> JitterModel:
     for item in filter(None, (part.strip() for part in rest.split(","))):
         key, sep, value = item.partition("=")
         if not sep or key not in keys:
-            raise ConfigError(
-                f"jitter {kind!r} takes keys {sorted(keys) or 'none'}, got {item!r}"
-            )
+            raise ConfigError(f"jitter {kind!r} takes keys {sorted(keys) or 'none'}, got {item!r}")
         if key == "period":
             try:
                 arguments[keys[key]] = int(value)

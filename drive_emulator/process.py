@@ -217,11 +217,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the drive process."""
     add_common_arguments(parser)
     parser.add_argument(
-        "--slave", type=int, action="append", required=True,
+        "--slave",
+        type=int,
+        action="append",
+        required=True,
         help=f"slave number 1..{JOINT_COUNT} (repeat to host several drives in one process)",
     )
     parser.add_argument(
-        "--jitter", default="none",
+        "--jitter",
+        default="none",
         help="Sync0 jitter model, e.g. none, gaussian:std=20us, uniform:half_width=50us, "
         "heavy:scale=10us,dof=3, spike:period=100,spike=300us",
     )
@@ -273,4 +277,3 @@ def _cli() -> int:
     parser = argparse.ArgumentParser(prog="python -m drive_emulator", description=__doc__)
     add_arguments(parser)
     return main(parser.parse_args())
-

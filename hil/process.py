@@ -28,15 +28,23 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("rig")
     group.add_argument("--prefix", default="hil", help="key-expression prefix (default: hil)")
     group.add_argument(
-        "--listen", action="append", default=[], metavar="ENDPOINT",
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
         help="zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)",
     )
     group.add_argument(
-        "--connect", action="append", default=[], metavar="ENDPOINT",
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
         help="zenoh endpoint of a peer to connect to (repeatable)",
     )
     group.add_argument(
-        "--mode", choices=[p.value for p in Pacing], default=Pacing.LOCKSTEP.value,
+        "--mode",
+        choices=[p.value for p in Pacing],
+        default=Pacing.LOCKSTEP.value,
         help="pacing: lockstep (virtual time, default) or realtime (wall clock)",
     )
     group.add_argument("--seed", type=int, default=0, help="seed of every random draw")
@@ -44,7 +52,8 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         "--cycle-ms", type=float, default=DEFAULT_CYCLE_S * 1e3, help="bus cycle T [ms]"
     )
     group.add_argument(
-        "--no-low-latency", action="store_true",
+        "--no-low-latency",
+        action="store_true",
         help="use zenoh's default transport instead of the low-latency one (all peers alike)",
     )
 

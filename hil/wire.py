@@ -465,9 +465,7 @@ class MailboxResponse:
     @classmethod
     def decode(cls, payload: bytes) -> MailboxResponse:
         cycle = _check_header(payload, MessageType.MAILBOX_RESPONSE, cls.SIZE)
-        service, index, subindex, abort, size, data = cls.LAYOUT.unpack_from(
-            payload, HEADER.size
-        )
+        service, index, subindex, abort, size, data = cls.LAYOUT.unpack_from(payload, HEADER.size)
         if service not in MailboxService._value2member_map_:
             raise FieldOutOfRangeError(f"service must be one of 1..4, got {service}")
         if size > 8:
@@ -581,8 +579,8 @@ class Telemetry:
     def decode(cls, payload: bytes) -> Telemetry:
         count = payload[HEADER.size + 9] if len(payload) > HEADER.size + 9 else 0
         cycle = _check_header(payload, MessageType.TELEMETRY, cls.size_for(max(count, 1)))
-        time_ns, phase, _, wkc, expected, errors, missed, late, execution = (
-            cls.BODY.unpack_from(payload, HEADER.size)
+        time_ns, phase, _, wkc, expected, errors, missed, late, execution = cls.BODY.unpack_from(
+            payload, HEADER.size
         )
         if phase not in MasterPhase._value2member_map_:
             raise FieldOutOfRangeError(f"phase must be one of 0..5, got {phase}")

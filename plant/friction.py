@@ -21,4 +21,6 @@ def friction_torque(
     smoothing_rad_s: float = DEFAULT_SMOOTHING_RAD_S,
 ) -> np.ndarray:
     """Friction torque opposing motion [N·m]: fc·tanh(q̇/v_s) + fv·q̇."""
-    return coulomb_nm * np.tanh(velocity_rad_s / smoothing_rad_s) + viscous_nm_s_rad * velocity_rad_s
+    return (
+        coulomb_nm * np.tanh(velocity_rad_s / smoothing_rad_s) + viscous_nm_s_rad * velocity_rad_s
+    )

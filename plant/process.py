@@ -31,12 +31,11 @@ from hil.wire import PlantCommand, PlantState
 from plant.arm import HOLD, ArmPlant, JointCommand
 from plant.truth import build_true_robot
 
+
 class PlantNode:
     """The PyBullet arm behind zenoh."""
 
-    def __init__(
-        self, arm: ArmPlant, session: zenoh.Session, keys: Keys, pacing: Pacing
-    ) -> None:
+    def __init__(self, arm: ArmPlant, session: zenoh.Session, keys: Keys, pacing: Pacing) -> None:
         self.arm = arm
         self.keys = keys
         self.pacing = pacing
@@ -79,7 +78,9 @@ class PlantNode:
         while True:
             commands = self._pending.get(self._cycle, {})
             complete = self._live_joints <= commands.keys() and bool(self._live_joints)
-            overtaken = self.pacing is Pacing.REALTIME and any(c > self._cycle for c in self._pending)
+            overtaken = self.pacing is Pacing.REALTIME and any(
+                c > self._cycle for c in self._pending
+            )
             if not (complete or overtaken):
                 return
             self._pending.pop(self._cycle, None)
@@ -178,12 +179,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common_arguments(parser)
     parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
     parser.add_argument(
-        "--payload-offset-m", type=float, nargs=3, default=(0.0, 0.0, 0.03),
-        metavar=("X", "Y", "Z"), help="payload centre of mass in the flange frame [m]",
+        "--payload-offset-m",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.03),
+        metavar=("X", "Y", "Z"),
+        help="payload centre of mass in the flange frame [m]",
     )
     parser.add_argument("--substeps", type=int, default=4, help="physics sub-steps per cycle")
     parser.add_argument(
-        "--home-deg", type=float, nargs=JOINT_COUNT, default=HOME_POSE_DEG,
+        "--home-deg",
+        type=float,
+        nargs=JOINT_COUNT,
+        default=HOME_POSE_DEG,
         help="start pose [deg]",
     )
 
@@ -194,7 +202,9 @@ def main(args: argparse.Namespace) -> int:
     stop.install()
     try:
         robot = build_true_robot(
-            seed=args.seed, payload_kg=args.payload_kg, payload_offset_m=tuple(args.payload_offset_m)
+            seed=args.seed,
+            payload_kg=args.payload_kg,
+            payload_offset_m=tuple(args.payload_offset_m),
         )
         arm = ArmPlant(robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps)
         home = np.radians(args.home_deg)

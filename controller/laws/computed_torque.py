@@ -30,7 +30,12 @@ class ComputedTorque:
     def __init__(self, kp: Sequence[float] = PAPER_KP, kd: Sequence[float] = PAPER_KD) -> None:
         self.kp = np.asarray(kp, dtype=float)
         self.kd = np.asarray(kd, dtype=float)
-        if self.kp.shape != (6,) or self.kd.shape != (6,) or (self.kp < 0).any() or (self.kd < 0).any():
+        if (
+            self.kp.shape != (6,)
+            or self.kd.shape != (6,)
+            or (self.kp < 0).any()
+            or (self.kd < 0).any()
+        ):
             raise ValueError(f"gains must be 6 values ≥ 0, got kp={kp}, kd={kd}")
         self._model: DynamicsModel | None = None
         self._cycle_s = 1e-3

@@ -1,0 +1,202 @@
+"""Starting and stopping the rig's processes on one machine.
+
+Every process listens on its own loopback port and connects to all the others'
+(zenoh peer to peer, explicit endpoints, no router, no multicast). Children get
+SIGTERM if the launcher itself dies, and are stopped with SIGINT, then SIGKILL after
+a grace period, so nothing is left running and no port stays bound.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hil.arm import JOINT_COUNT
+from hil.errors import ConfigError
+from hil.session import loopback_endpoint
+
+ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
+"""The rig's processes, in port order: base port + index."""
+
+DEFAULT_BASE_PORT = 7447
+"""Port of the master; the plant and the drives take the next seven."""
+
+STOP_GRACE_S = 10.0
+"""How long a process may take to stop after SIGINT before it is killed."""
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    """Linux: deliver SIGTERM to this child when the launcher dies."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:
+        pass
+
+
+def free_base_port(count: int = len(ROLES) + 2, attempts: int = 50) -> int:
+    """A base port with ``count`` consecutive free ports after it, on loopback."""
+    for _ in range(attempts):
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            base = probe.getsockname()[1]
+        if base + count > 65535:
+            continue
+        sockets = []
+        try:
+            for port in range(base, base + count):
+                sock = socket.socket()
+                sock.bind(("127.0.0.1", port))
+                sockets.append(sock)
+            return base
+        except OSError:
+            continue
+        finally:
+            for sock in sockets:
+                sock.close()
+    raise ConfigError(f"no {count} consecutive free loopback ports found")
+
+
+@dataclass(frozen=True)
+class RigLayout:
+    """Where each process of a one-machine rig listens."""
+
+    base_port: int = DEFAULT_BASE_PORT
+    """Port of the master; role i listens on base + i."""
+    prefix: str = "hil"
+    """Key-expression prefix."""
+
+    def __post_init__(self) -> None:
+        if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
+            raise ConfigError(
+                f"base port must be in [1024, {65535 - len(ROLES) - 2}], got {self.base_port}"
+            )
+
+    def endpoint(self, role: str) -> str:
+        """The endpoint ``role`` listens on."""
+        return loopback_endpoint(self.base_port + ROLES.index(role))
+
+    @property
+    def dashboard_endpoint(self) -> str:
+        """Endpoint for a dashboard or a recorder joining the rig."""
+        return loopback_endpoint(self.base_port + len(ROLES))
+
+    @property
+    def client_endpoint(self) -> str:
+        """Endpoint for short-lived clients (``hil status``)."""
+        return loopback_endpoint(self.base_port + len(ROLES) + 1)
+
+    def all_endpoints(self) -> list[str]:
+        """Every process's endpoint."""
+        return [self.endpoint(role) for role in ROLES]
+
+    def zenoh_arguments(self, role: str) -> list[str]:
+        """``--listen``/``--connect`` options of ``role``."""
+        arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
+        for other in ROLES:
+            if other != role:
+                arguments += ["--connect", self.endpoint(other)]
+        return arguments
+
+
+@dataclass
+class Child:
+    """One launched process."""
+
+    role: str
+    """Which process of the rig."""
+    process: subprocess.Popen
+    """The OS process."""
+    log_path: Path | None
+    """Where its standard error goes (None: inherited)."""
+    expected_exit: bool = False
+    """Set when the launcher asked it to stop."""
+
+
+@dataclass
+class Launcher:
+    """Spawns rig processes and stops them all, whatever happens."""
+
+    layout: RigLayout
+    """Ports and prefix."""
+    log_dir: Path | None = None
+    """Directory for each process's log (None: inherit the terminal)."""
+    children: list[Child] = field(default_factory=list)
+    """Everything started so far."""
+
+    def start(self, role: str, module: str, arguments: Sequence[str]) -> Child:
+        """Start ``python -m module`` as ``role`` with the rig's zenoh options."""
+        command = [sys.executable, "-m", module, *self.layout.zenoh_arguments(role), *arguments]
+        log_path = None
+        stderr = None
+        if self.log_dir is not None:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            log_path = self.log_dir / f"{role}.log"
+            stderr = log_path.open("w")
+        environment = dict(os.environ, PYTHONUNBUFFERED="1")
+        process = subprocess.Popen(
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=stderr if stderr is not None else None,
+            stderr=subprocess.STDOUT if stderr is not None else None,
+            env=environment,
+            preexec_fn=_die_with_parent,
+            start_new_session=True,  # a terminal's Ctrl-C reaches the launcher only
+        )
+        if stderr is not None:
+            stderr.close()
+        child = Child(role, process, log_path)
+        self.children.append(child)
+        return child
+
+    def start_peers(self, mode: str, seed: int, cycle_ms: float, plant_args=(), drive_args=()):
+        """Start the plant and the six drives."""
+        common = ["--mode", mode, "--seed", str(seed), "--cycle-ms", repr(cycle_ms)]
+        self.start("plant", "plant", [*common, *plant_args])
+        for slave in range(1, JOINT_COUNT + 1):
+            self.start(
+                f"drive{slave}", "drive_emulator", [*common, "--slave", str(slave), *drive_args]
+            )
+
+    def unexpected_exits(self) -> list[tuple[str, int]]:
+        """Children that exited without being asked to, with their exit codes."""
+        return [
+            (child.role, child.process.returncode)
+            for child in self.children
+            if child.process.poll() is not None and not child.expected_exit
+        ]
+
+    def stop(self, role: str | None = None, grace_s: float = STOP_GRACE_S) -> None:
+        """SIGINT every child (or one role), then SIGKILL whatever is left after ``grace_s``."""
+        targets = [c for c in self.children if role is None or c.role == role]
+        for child in targets:
+            child.expected_exit = True
+            if child.process.poll() is None:
+                child.process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + grace_s
+        for child in targets:
+            remaining = max(0.0, deadline - time.monotonic())
+            try:
+                child.process.wait(timeout=remaining)
+            except subprocess.TimeoutExpired:
+                print(
+                    f"hil: {child.role} did not stop within {grace_s} s, killing it",
+                    file=sys.stderr,
+                )
+                child.process.kill()
+                child.process.wait()
+
+    def __enter__(self) -> Launcher:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.stop()

@@ -1,0 +1,96 @@
+"""The whole rig in one process: the same master, drive and plant code, no zenoh.
+
+:class:`LocalBus` is a :class:`~controller.bus.Bus` that hands each output frame to
+the six :class:`~drive_emulator.drive.Drive` objects and their commands to the
+:class:`~plant.arm.ArmPlant`, through the same wire encoding the processes use. It is
+the benchmark's reference (what the distributed rig costs on top of the work itself)
+and a fast, exact stand-in for unit tests of the master.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.law import ControlLaw
+from controller.laws.computed_torque import ComputedTorque
+from controller.master import Master, MasterConfig
+from controller.model import DynamicsModel
+from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.jitter import JitterModel, NoJitter
+from hil.arm import HOME_POSE_DEG, JOINT_COUNT
+from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
+from plant.arm import ArmPlant, JointCommand
+from plant.truth import build_true_robot
+
+
+class LocalBus:
+    """Drives and plant called in-process, in the lockstep order of the real rig."""
+
+    def __init__(self, drives: list[Drive], arm: ArmPlant) -> None:
+        self.drives = drives
+        self.arm = arm
+        self.slave_count = len(drives)
+        self._positions, self._velocities = arm.joint_state()
+        self._replies: dict[int, dict[int, InputFrame]] = {}
+
+    def send(self, frame: OutputFrame) -> None:
+        frame = OutputFrame.decode(frame.encode())
+        replies = {}
+        commands = []
+        for index, drive in enumerate(self.drives):
+            sync = SyncInput(float(self._positions[index]), float(self._velocities[index]), 0.0)
+            inputs, command = drive.cycle(frame.cycle, frame.outputs[index], sync)
+            inputs = InputFrame.decode(inputs.encode())
+            command = PlantCommand.decode(command.encode())
+            replies[inputs.slave] = inputs
+            commands.append(
+                JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
+            )
+        result = self.arm.step(commands)
+        self._positions, self._velocities = result.positions_rad, result.velocities_rad_s
+        self._replies = {frame.cycle: replies}
+
+    def receive(self, cycle: int, deadline: float | None) -> dict[int, InputFrame]:
+        return self._replies.pop(cycle, {})
+
+    def mailbox(self, slave: int, request: MailboxRequest, timeout_s: float) -> MailboxResponse:
+        request = MailboxRequest.decode(request.encode())
+        return MailboxResponse.decode(self.drives[slave - 1].mailbox(request).encode())
+
+    def lost_peers(self) -> list[str]:
+        return []
+
+    def sync_plant(self, cycle: int, timeout_s: float) -> None:
+        """Nothing to do: the plant's state is read directly."""
+
+    def publish_telemetry(self, payload: bytes) -> None:
+        """Nobody listens in-process."""
+
+
+def local_master(
+    config: MasterConfig,
+    law: ControlLaw | None = None,
+    jitter: JitterModel | None = None,
+    payload_kg: float = 0.0,
+    substeps: int = 4,
+) -> tuple[Master, LocalBus]:
+    """A master over a local bus with the rig's defaults (the plant at home)."""
+    drives = [
+        Drive(
+            DriveConfig(
+                slave=slave,
+                cycle_s=config.cycle_s,
+                jitter=jitter or NoJitter(),
+                seed=config.seed,
+            )
+        )
+        for slave in range(1, JOINT_COUNT + 1)
+    ]
+    arm = ArmPlant(
+        build_true_robot(seed=config.seed, payload_kg=payload_kg),
+        cycle_s=config.cycle_s,
+        substeps=substeps,
+    )
+    arm.reset(np.radians(HOME_POSE_DEG))
+    bus = LocalBus(drives, arm)
+    return Master(bus, law or ComputedTorque(), DynamicsModel(), config), bus

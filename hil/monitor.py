@@ -1,0 +1,50 @@
+"""A one-line view of a running rig, from the master's telemetry."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import zenoh
+
+from hil.errors import WireError
+from hil.keys import Keys
+from hil.wire import Telemetry
+
+
+class TelemetryMonitor:
+    """Keeps the latest telemetry message; formats a status line."""
+
+    def __init__(self, session: zenoh.Session, keys: Keys) -> None:
+        self.latest: Telemetry | None = None
+        self.dropped = 0
+        self._lock = threading.Lock()
+        self._subscriber = session.declare_subscriber(keys.telemetry, self._on_sample)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            message = Telemetry.decode(sample.payload.to_bytes())
+        except (WireError, ValueError):
+            self.dropped += 1
+            return
+        with self._lock:
+            self.latest = message
+
+    def line(self) -> str:
+        """``cycle … | t … s | PHASE | wkc errors … | missed … | max |e| …°``."""
+        with self._lock:
+            message = self.latest
+        if message is None:
+            return "waiting for the master's telemetry…"
+        error = max(
+            (abs(m - r) for m, r in zip(message.measured_rad, message.reference_rad, strict=True)),
+            default=0.0,
+        )
+        return (
+            f"cycle {message.cycle:>8d} | t {message.time_ns / 1e9:7.2f} s | "
+            f"{message.phase.name:<12s} | wkc errors {message.wkc_errors} | "
+            f"missed {message.missed_cycles} | max |e| {math.degrees(error):6.3f}°"
+        )
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
