@@ -22,6 +22,7 @@ from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.jitter import parse_jitter
 from hil.arm import JOINT_COUNT
 from hil.errors import ConfigError, HilError, WireError
+from hil.ethercat import AlState
 from hil.keys import Keys
 from hil.pacing import Pacing
 from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
@@ -45,6 +46,7 @@ class DriveNode:
         self.pacing = pacing
         self.stop = stop
         self.slave = drive.config.slave
+        self._session = session
         self.dropped: Counter[str] = Counter()
         self._lock = threading.Lock()
         self._frames: dict[int, object] = {}
@@ -68,7 +70,19 @@ class DriveNode:
         self._queryable = session.declare_queryable(keys.mailbox(self.slave), self._on_query)
         self._master_watch = PeerWatch(session, keys.master_alive, self._on_master)
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
-        self._token = session.liveliness().declare_token(keys.slave_alive(self.slave))
+        self._token = None
+
+    def announce(self, timeout_s: float) -> bool:
+        """Declare the slave's token once the plant is reachable (False if it never was).
+
+        The master starts the bus when it sees every slave's token; a slave that shows
+        it before its link to the plant is up could miss the plant's first state.
+        """
+        missing = self._plant_watch.wait_for({self.keys.plant_alive}, timeout_s, self.stop)
+        if missing:
+            return False
+        self._token = self._session.liveliness().declare_token(self.keys.slave_alive(self.slave))
+        return True
 
     # ------------------------------------------------------------------ inputs
 
@@ -172,8 +186,21 @@ class DriveNode:
     def _on_master(self, _key: str, alive: bool) -> None:
         with self._lock:
             self._master_present = alive
-            if not alive:
+            if not alive and self.drive.application_layer.outputs_valid:
+                was_operational = self.drive.application_layer.state == AlState.OP
                 self.drive.communication_lost()
+                if was_operational:
+                    self._report_safe("master lost")
+
+    def _report_safe(self, why: str) -> None:
+        drive = self.drive
+        print(
+            f"drive {self.slave}: {why}: AL {drive.application_layer.state.name}, "
+            f"{drive.power.state.name}, error code 0x{drive.power.error_code:04X}, "
+            f"brake {'on' if drive.power.brake_engaged else 'off'}",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def _on_plant(self, _key: str, alive: bool) -> None:
         with self._lock:
@@ -203,9 +230,11 @@ class DriveNode:
             silent = time.monotonic() - self._last_frame_wall
             if silent > self.drive.config.watchdog_s and self.drive.application_layer.outputs_valid:
                 self.drive.communication_lost()
+                self._report_safe(f"no frame for {silent * 1e3:.0f} ms")
 
     def close(self) -> None:
-        self._token.undeclare()
+        if self._token is not None:
+            self._token.undeclare()
         self._queryable.undeclare()
         for subscriber in self._subscribers:
             subscriber.undeclare()
@@ -235,6 +264,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--latency-us", type=float, default=5.0, help="frame transit master → slave [µs]"
     )
+    parser.add_argument(
+        "--wait-s", type=float, default=60.0, help="how long to wait for the plant at start [s]"
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -263,6 +295,10 @@ def main(args: argparse.Namespace) -> int:
     pacing = Pacing(args.mode)
     nodes = [DriveNode(Drive(config), session, keys, pacing, stop) for config in configs]
     try:
+        for node in nodes:
+            if not node.announce(args.wait_s) and not stop.is_set():
+                print(f"drive {node.slave}: no plant within {args.wait_s} s", file=sys.stderr)
+                return 1
         while not stop.wait(0.01):
             for node in nodes:
                 node.check_wall_watchdog()

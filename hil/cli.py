@@ -13,6 +13,7 @@ import argparse
 import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from controller.trajectory import TRAJECTORIES
@@ -23,7 +24,10 @@ from hil.pacing import Pacing
 from hil.process import StopSignal
 
 STATUS_PERIOD_S = 0.5
-"""How often ``hil up`` and ``hil run`` refresh their status line."""
+"""How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
+
+LOG_PERIOD_S = 5.0
+"""How often ``hil run`` writes a status line when its output is not a terminal."""
 
 
 def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | None) -> None:
@@ -99,6 +103,7 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
     session = _client_session(layout, layout.dashboard_endpoint)
     monitor = TelemetryMonitor(session, Keys(layout.prefix))
     status = 0
+    last_line = time.monotonic()
     try:
         while master.process.poll() is None:
             dead = launcher.unexpected_exits()
@@ -110,9 +115,12 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
                 break
             if stop.wait(STATUS_PERIOD_S):
                 break
-            end = "\r" if sys.stderr.isatty() else "\n"
-            if live or sys.stderr.isatty():
-                print(monitor.line(), end=end, file=sys.stderr, flush=True)
+            # A terminal gets a live line; a log gets one line every few seconds.
+            if sys.stderr.isatty():
+                print(monitor.line(), end="\r", file=sys.stderr, flush=True)
+            elif time.monotonic() - last_line > (STATUS_PERIOD_S if live else LOG_PERIOD_S):
+                print(monitor.line(), file=sys.stderr, flush=True)
+                last_line = time.monotonic()
         print(file=sys.stderr)
     finally:
         monitor.close()

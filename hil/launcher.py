@@ -1,7 +1,7 @@
 """Starting and stopping the rig's processes on one machine.
 
-Every process listens on its own loopback port and connects to all the others'
-(zenoh peer to peer, explicit endpoints, no router, no multicast). Children get
+Every process listens on its own loopback port; together they form a full mesh of
+zenoh peers with explicit endpoints (no router, no multicast, no gossip). Children get
 SIGTERM if the launcher itself dies, and are stopped with SIGINT, then SIGKILL after
 a grace period, so nothing is left running and no port stays bound.
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import random
 import signal
 import socket
 import subprocess
@@ -43,14 +44,26 @@ def _die_with_parent() -> None:  # pragma: no cover - runs in the child
         pass
 
 
-def free_base_port(count: int = len(ROLES) + 2, attempts: int = 50) -> int:
-    """A base port with ``count`` consecutive free ports after it, on loopback."""
+def _ephemeral_range() -> tuple[int, int]:
+    try:
+        low, high = Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()
+        return int(low), int(high)
+    except (OSError, ValueError):
+        return 32768, 60999
+
+
+def free_base_port(count: int = len(ROLES) + 2, attempts: int = 200) -> int:
+    """A base port with ``count`` consecutive free loopback ports, below the ephemeral range.
+
+    Outside the ephemeral range on purpose: a peer that keeps dialling a port in that
+    range before its listener is up can be given that very port as its own source
+    port and connect to itself, after which the listener cannot bind (seen in tests).
+    """
+    low, _ = _ephemeral_range()
+    top = min(low, 65535) - count
+    rng = random.Random()
     for _ in range(attempts):
-        with socket.socket() as probe:
-            probe.bind(("127.0.0.1", 0))
-            base = probe.getsockname()[1]
-        if base + count > 65535:
-            continue
+        base = rng.randrange(20000, max(20001, top))
         sockets = []
         try:
             for port in range(base, base + count):
@@ -63,7 +76,7 @@ def free_base_port(count: int = len(ROLES) + 2, attempts: int = 50) -> int:
         finally:
             for sock in sockets:
                 sock.close()
-    raise ConfigError(f"no {count} consecutive free loopback ports found")
+    raise ConfigError(f"no {count} consecutive free loopback ports found below {low}")
 
 
 @dataclass(frozen=True)
@@ -100,11 +113,15 @@ class RigLayout:
         return [self.endpoint(role) for role in ROLES]
 
     def zenoh_arguments(self, role: str) -> list[str]:
-        """``--listen``/``--connect`` options of ``role``."""
+        """``--listen``/``--connect`` options of ``role``.
+
+        Each pair of processes has one dialer: a process connects to the roles before
+        it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
+        other at once was seen to leave some pairs unconnected for good.
+        """
         arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
-        for other in ROLES:
-            if other != role:
-                arguments += ["--connect", self.endpoint(other)]
+        for other in ROLES[: ROLES.index(role)]:
+            arguments += ["--connect", self.endpoint(other)]
         return arguments
 
 

@@ -1,9 +1,9 @@
 """Opening a zenoh session from one place.
 
 The rig runs zenoh peer to peer with explicit endpoints: every process listens on
-its own endpoint and connects to the others', so no router and no multicast are
-needed, and the same options span hosts. Gossip stays on so that a late joiner
-(``hil status``, the dashboard) that knows one peer learns the rest.
+its own endpoint and connects to the others', so no router, no multicast and no
+gossip are needed, and the same options span hosts. A late joiner (``hil status``,
+the dashboard) connects to every process's endpoint.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ class SessionConfig:
             "open/return_conditions/connect_scouted": False,
             "open/return_conditions/declares": False,
             "scouting/multicast/enabled": False,
-            "scouting/gossip/enabled": True,
+            "scouting/gossip/enabled": False,
             "transport/unicast/lowlatency": self.low_latency,
             "transport/unicast/qos/enabled": not self.low_latency,
             **self.extra,

@@ -28,27 +28,12 @@ import pybullet
 
 from hil.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from hil.errors import ConfigError
+from plant.command import HOLD, JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
 from plant.truth import PAYLOAD_LINK, TrueRobot
 
 GRAVITY_M_S2 = 9.81
 """Standard gravity, along −z of the base frame [m/s²]."""
-
-
-@dataclass(frozen=True)
-class JointCommand:
-    """What a drive asks of one joint for one cycle."""
-
-    torque_nm: float
-    """Motor torque from the switch instant on [N·m]."""
-    offset_s: float
-    """Switch instant after the cycle's start [s]; clipped to [0, T]."""
-    brake_engaged: bool
-    """Holding brake closed from the switch instant on."""
-
-
-HOLD = JointCommand(0.0, 0.0, True)
-"""The command of a joint whose drive is silent: no torque, brake closed."""
 
 
 @dataclass(frozen=True)

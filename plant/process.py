@@ -17,6 +17,7 @@ import argparse
 import json
 import sys
 import threading
+import time
 from collections import Counter
 
 import numpy as np
@@ -28,8 +29,11 @@ from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
 from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
 from hil.wire import PlantCommand, PlantState
-from plant.arm import HOLD, ArmPlant, JointCommand
-from plant.truth import build_true_robot
+from plant.command import HOLD, JointCommand
+
+
+REPUBLISH_AFTER_S = 0.2
+"""Lockstep: an idle plant publishes its latest state again after this long [s]."""
 
 
 class PlantNode:
@@ -48,6 +52,8 @@ class PlantNode:
         self._applied = np.zeros(JOINT_COUNT)
         self._drive_keys = {keys.slave_alive(j + 1): j for j in range(JOINT_COUNT)}
         self._live_joints: set[int] = set()
+        self._latest: bytes | None = None
+        self._last_publish = time.monotonic()
         self._publisher = session.declare_publisher(keys.plant_state, express=True)
         self._subscriber = session.declare_subscriber(keys.plant_commands, self._on_command)
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
@@ -109,7 +115,23 @@ class PlantNode:
             velocities_rad_s=tuple(velocities.tolist()),
             applied_torques_nm=tuple(self._applied.tolist()),
         )
-        self._publisher.put(state.encode())
+        self._latest = state.encode()
+        self._last_publish = time.monotonic()
+        self._publisher.put(self._latest)
+
+    def republish_if_idle(self) -> None:
+        """Lockstep: publish the latest state again if no cycle ran for a while.
+
+        A drive whose link to the plant came up after a state was published would
+        otherwise wait for it forever; drives take a state per cycle number, so a
+        repeat changes nothing else.
+        """
+        if self.pacing is not Pacing.LOCKSTEP or self._latest is None:
+            return
+        with self._lock:
+            if time.monotonic() - self._last_publish > REPUBLISH_AFTER_S:
+                self._publisher.put(self._latest)
+                self._last_publish = time.monotonic()
 
     def _on_control(self, query: zenoh.Query) -> None:
         try:
@@ -198,6 +220,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the plant until SIGINT or SIGTERM."""
+    # PyBullet prints a banner on import: keep it out of commands that only parse options.
+    from plant.arm import ArmPlant
+    from plant.truth import build_true_robot
+
     stop = StopSignal()
     stop.install()
     try:
@@ -218,7 +244,8 @@ def main(args: argparse.Namespace) -> int:
         return 2
     node = PlantNode(arm, session, keys, Pacing(args.mode))
     try:
-        stop.wait()
+        while not stop.wait(REPUBLISH_AFTER_S / 2):
+            node.republish_if_idle()
     finally:
         node.close()
         session.close()

@@ -1,0 +1,21 @@
+"""What a drive asks of one joint for one cycle (kept free of PyBullet to import)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """What a drive asks of one joint for one cycle."""
+
+    torque_nm: float
+    """Motor torque from the switch instant on [N·m]."""
+    offset_s: float
+    """Switch instant after the cycle's start [s]; clipped to [0, T]."""
+    brake_engaged: bool
+    """Holding brake closed from the switch instant on."""
+
+
+HOLD = JointCommand(0.0, 0.0, True)
+"""The command of a joint whose drive is silent: no torque, brake closed."""

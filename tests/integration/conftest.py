@@ -1,0 +1,164 @@
+"""Helpers for tests that start the real rig: processes, zenoh on loopback, cleanup."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+
+from hil.launcher import ROLES, free_base_port
+
+RUN_TIMEOUT_S = 240.0
+"""Upper bound for one rig run in a test (a stuck rig fails the test, never hangs CI)."""
+
+
+def rig_processes(prefix: str) -> list[tuple[int, str]]:
+    """(pid, command line) of every live process started with ``--prefix prefix``."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            words = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"--prefix" in words and prefix.encode() in words:
+            found.append((int(entry.name), b" ".join(words).decode(errors="replace")))
+    return found
+
+
+def bound_ports(base_port: int) -> list[int]:
+    """Ports of the rig's range that something still listens on."""
+    bound = []
+    for port in range(base_port, base_port + len(ROLES) + 2):
+        with socket.socket() as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                probe.bind(("127.0.0.1", port))
+            except OSError:
+                bound.append(port)
+    return bound
+
+
+class RigRun:
+    """One ``hil run`` or ``hil up`` in a subprocess, on its own ports and prefix."""
+
+    def __init__(self, tmp_path: Path) -> None:
+        self.prefix = f"t{uuid.uuid4().hex[:10]}"
+        self.base_port = free_base_port()
+        self.out = tmp_path / self.prefix
+        self.process: subprocess.Popen | None = None
+
+    def command(self, verb: str, *arguments: str) -> list[str]:
+        words = [sys.executable, "-m", "hil.cli", verb, "--prefix", self.prefix]
+        words += ["--base-port", str(self.base_port), *arguments]
+        if verb == "run":
+            words += ["--out", str(self.out)]
+        if verb == "up":
+            words += ["--log-dir", str(self.out / "logs")]
+        return words
+
+    def start(self, verb: str, *arguments: str) -> subprocess.Popen:
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.log = (self.out / f"{verb}.log").open("w")
+        self.process = subprocess.Popen(
+            self.command(verb, *arguments), stdout=self.log, stderr=subprocess.STDOUT
+        )
+        return self.process
+
+    def wait(self, timeout: float = RUN_TIMEOUT_S) -> int:
+        assert self.process is not None
+        code = self.process.wait(timeout=timeout)
+        self.log.close()
+        return code
+
+    def run(self, *arguments: str, timeout: float = RUN_TIMEOUT_S) -> int:
+        self.start("run", *arguments)
+        return self.wait(timeout)
+
+    def result(self) -> dict:
+        return json.loads((self.out / "result.json").read_text())
+
+    def output(self) -> str:
+        return "\n".join(p.read_text() for p in sorted(self.out.rglob("*.log")))
+
+    def status(self) -> dict:
+        completed = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "hil.cli",
+                "status",
+                "--json",
+                "--prefix",
+                self.prefix,
+                "--base-port",
+                str(self.base_port),
+                "--timeout",
+                "1",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        return json.loads(completed.stdout) if completed.stdout.strip() else {}
+
+    def pid_of(self, needle: str) -> int:
+        for pid, command in rig_processes(self.prefix):
+            if needle in command:
+                return pid
+        raise AssertionError(f"no live process matching {needle!r}")
+
+    def wait_for(self, predicate, timeout: float, what: str):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            value = predicate()
+            if value:
+                return value
+            time.sleep(0.3)
+        raise AssertionError(f"timed out after {timeout} s waiting for {what}\n{self.output()}")
+
+    def cleanup(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+        for pid, _ in rig_processes(self.prefix):
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+@pytest.fixture
+def rig(tmp_path):
+    """A fresh rig slot; anything it left running is killed afterwards."""
+    slot = RigRun(tmp_path)
+    yield slot
+    slot.cleanup()
+
+
+def assert_nothing_left(slot: RigRun) -> None:
+    """No process of the rig runs and no port of its range is bound."""
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and (
+        rig_processes(slot.prefix) or bound_ports(slot.base_port)
+    ):
+        time.sleep(0.2)
+    assert rig_processes(slot.prefix) == []
+    assert bound_ports(slot.base_port) == []
+
+
+def without_timing(result: dict) -> dict:
+    """The parts of a result that a lockstep seed determines."""
+    return {key: value for key, value in result.items() if key != "timing"}

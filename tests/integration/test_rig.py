@@ -1,0 +1,122 @@
+"""The rig end to end: real processes, real zenoh sessions on loopback, real PyBullet
+and pinocchio. Each test uses its own ports and key prefix."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from controller.master import MasterConfig
+from hil.local_rig import local_master
+from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
+
+pytestmark = pytest.mark.integration
+
+TRACKING_BOUND_DEG = 2.5
+"""MRMSE_J bound of the computed-torque controller on the nominal model, 2 s of the
+joint test trajectory: the nominal model knows neither the friction (J1's 9.35 N·m
+Coulomb alone gives 1.5° at Kp = 1000) nor the ±10 % inertia errors."""
+
+
+def test_lockstep_run_tracks_is_deterministic_and_matches_the_in_process_rig(rig, tmp_path):
+    assert rig.run("--duration", "2", "--seed", "7") == 0, rig.output()
+    first = rig.result()
+    assert first["error"] is None
+    assert first["mode"] == "lockstep" and first["seed"] == 7
+    assert first["cycles"] == 2001
+    assert first["wkc_errors"] == 0 and first["missed_cycles"] == 0
+    assert 0 < first["mrmse_joint_deg"] < TRACKING_BOUND_DEG
+    assert_nothing_left(rig)
+
+    assert rig.run("--duration", "2", "--seed", "7") == 0, rig.output()
+    assert without_timing(rig.result()) == without_timing(first)
+    assert_nothing_left(rig)
+
+    # The same code with no zenoh in between gives the same numbers, bit for bit.
+    master, bus = local_master(MasterConfig(duration_s=2.0, seed=7))
+    try:
+        local = master.run()
+    finally:
+        bus.arm.close()
+    assert without_timing(local) == without_timing(first)
+
+
+def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig):
+    rig.start("up")
+
+    def enabled():
+        report = rig.status()
+        slaves = report.get("slaves", [])
+        ok = len(slaves) == 6 and all(
+            s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED"
+            for s in slaves
+        )
+        return report if ok and report.get("master", {}).get("phase") == "RUNNING" else None
+
+    report = rig.wait_for(enabled, 60, "six slaves in OP and Operation enabled")
+    assert len(report["processes"]) == 8
+    assert report["plant"]["live_joints"] == [1, 2, 3, 4, 5, 6]
+    rig.process.send_signal(signal.SIGINT)
+    assert rig.wait(60) == 0, rig.output()
+    assert_nothing_left(rig)
+    # The master disabled the drives (brakes on) before they were stopped.
+    assert "run ended in error" not in rig.output()
+
+
+def test_a_drive_killed_mid_run_stops_the_run_and_every_process(rig):
+    rig.start("run", "--duration", "30")
+    rig.wait_for(
+        lambda: (rig.status().get("master") or {}).get("phase") == "RUNNING", 60, "running"
+    )
+    os.kill(rig.pid_of("--slave 3"), signal.SIGKILL)
+    code = rig.wait(120)
+    assert code != 0
+    result = rig.result()
+    assert result["error"] is not None and "ecat/alive/3" in result["error"]
+    assert result["cycles"] < 30000
+    assert_nothing_left(rig)
+
+
+def test_a_master_killed_mid_run_leaves_the_drives_safe_and_stops_everything(rig):
+    rig.start("run", "--duration", "30")
+    rig.wait_for(
+        lambda: (rig.status().get("master") or {}).get("phase") == "RUNNING", 60, "running"
+    )
+    os.kill(rig.pid_of("-m controller"), signal.SIGKILL)
+    assert rig.wait(120) != 0
+    assert_nothing_left(rig)
+    output = rig.output()
+    for slave in range(1, 7):
+        assert f"drive {slave}: master lost" in output, output
+    assert "brake on" in output
+
+
+def test_malformed_messages_on_every_key_are_dropped_and_change_nothing(rig, tmp_path):
+    """Garbage published on each key the rig subscribes to, through real zenoh."""
+    fuzz = subprocess.Popen(
+        [sys.executable, "-m", "tests.integration.fuzzer", rig.prefix, str(rig.base_port), "8"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    time.sleep(0.5)
+    try:
+        assert rig.run("--duration", "2", "--seed", "3") == 0, rig.output()
+    finally:
+        fuzz.wait(timeout=60)
+    fuzzed = rig.result()
+    assert fuzzed["error"] is None
+    output = rig.output()
+    assert "dropped" in output  # the processes counted what they refused
+    master, bus = local_master(MasterConfig(duration_s=2.0, seed=3))
+    try:
+        clean = master.run()
+    finally:
+        bus.arm.close()
+    assert without_timing(fuzzed) == without_timing(clean)
+    assert rig_processes(rig.prefix) == []
