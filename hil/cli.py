@@ -180,9 +180,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_status(args: argparse.Namespace) -> int:
     from hil.status import rig_status
 
+    from hil.session import wait_for_links
+
     layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
     session = _client_session(layout)
     try:
+        wait_for_links(session, len(layout.all_endpoints()), args.timeout)
         report = rig_status(session, Keys(layout.prefix), timeout_s=args.timeout)
     finally:
         session.close()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -101,3 +102,17 @@ def loopback_endpoint(port: int) -> str:
     if not 1 <= port <= 65535:
         raise ConfigError(f"port must be in [1, 65535], got {port}")
     return f"tcp/127.0.0.1:{port}"
+
+
+def wait_for_links(session: zenoh.Session, count: int, timeout_s: float) -> int:
+    """Wait until ``session`` has links to ``count`` peers or ``timeout_s`` passes.
+
+    ``open_session`` returns before its connections are up; a short-lived client
+    (``hil status``) calls this before asking anything. Returns the peers linked.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        linked = len(list(session.info.peers_zid()))
+        if linked >= count or time.monotonic() >= deadline:
+            return linked
+        time.sleep(0.02)

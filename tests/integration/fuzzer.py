@@ -12,7 +12,7 @@ import time
 
 from hil.keys import Keys
 from hil.launcher import RigLayout
-from hil.session import SessionConfig, open_session
+from hil.session import SessionConfig, open_session, wait_for_links
 from hil.wire import HEADER, MAGIC, WIRE_VERSION, MessageType
 
 
@@ -33,6 +33,7 @@ def main() -> int:
     layout = RigLayout(base_port=base_port, prefix=prefix)
     keys = Keys(prefix)
     session = open_session(SessionConfig(connect=tuple(layout.all_endpoints())))
+    wait_for_links(session, len(layout.all_endpoints()), 30.0)
     targets = [
         (keys.output_frame, MessageType.OUTPUT_FRAME),
         (keys.plant_state, MessageType.PLANT_STATE),
