@@ -316,10 +316,15 @@ class Master:
             PowerState.FAULT,
             None,
         }
-        done = all(state in settled for state in self.power_states())
+        lost = self._lost_slaves()
+        done = all(
+            state in settled
+            for slave, state in zip(self._slaves(), self.power_states(), strict=True)
+            if slave not in lost  # a vanished drive is made safe by its own watchdog
+        )
         if done or self._cycles_in_phase() > self.config.stop_timeout_cycles:
             for slave in self._slaves():
-                if slave in self.inputs and (slave not in self._lost_slaves()):
+                if slave in self.inputs and slave not in lost:
                     try:
                         request_state(
                             self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s

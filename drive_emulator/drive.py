@@ -150,7 +150,9 @@ class Drive:
         al = self.application_layer
         if received:
             self._cycles_without_frame = 0
-            al.outputs_valid = True
+            # Only a frame the sync managers exchange (SAFE-OP, OP) validates the outputs.
+            if al.sends_inputs:
+                al.outputs_valid = True
         else:
             self._cycles_without_frame += 1
             if self._cycles_without_frame >= self._watchdog_cycles:
@@ -184,7 +186,8 @@ class Drive:
         if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
             self._mode_display = self._requested_mode
         limited = False
-        if self.power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
+        driving = self.power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
+        if driving:
             torque = self._target_torque
             limited = abs(torque) > self._max_torque
             self._torque_actual = max(-self._max_torque, min(self._max_torque, torque))
@@ -211,7 +214,8 @@ class Drive:
         command = PlantCommand(
             cycle=cycle,
             joint=config.slave,
-            brake_engaged=self.power.brake_engaged,
+            # No torque without CST: the brake holds the joint then, too.
+            brake_engaged=self.power.brake_engaged or not driving,
             offset_ns=_ns(offset_s),
             torque_nm=self._torque_actual * self.joint.rated_torque_nm / 1000.0,
         )

@@ -14,7 +14,7 @@ def position_counts(position_rad: float, counts_per_rad: float) -> int:
 
     Rounds to the nearest count, so the quantisation error is at most half a count,
     and saturates at the int32 range (a real multi-turn encoder would wrap; the arm's
-    joint limits keep it far from either end: J6 at 360° is 1.3·10⁷ counts).
+    joint limits keep it far from either end: J6 at 360° is 6.6·10⁶ counts).
     """
     counts = round(position_rad * counts_per_rad)
     return max(INT32_MIN, min(INT32_MAX, counts))
@@ -34,8 +34,8 @@ def latch_position(position_rad: float, velocity_rad_s: float, offset_s: float) 
     """True position at ``offset_s`` after the state's instant [rad].
 
     The plant reports its state at the cycle boundary k·T; a Sync0 that fires at
-    k·T + offset latches the encoder then. One cycle is short against the arm's
-    dynamics, so the first-order extrapolation is within the encoder's resolution
-    for the jitters of interest (|offset| ≲ 0.5 ms at 1 ms cycles).
+    k·T + offset latches the encoder then. The first-order extrapolation errs by
+    ½·q̈·offset²: a few counts at the arm's acceleration limits and 0.5 ms, far
+    below the tracking errors of interest, and exact at constant velocity.
     """
     return position_rad + velocity_rad_s * offset_s

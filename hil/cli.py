@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import tempfile
 import time
@@ -25,6 +26,9 @@ from hil.process import StopSignal
 
 STATUS_PERIOD_S = 0.5
 """How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
+
+MASTER_REACTION_S = 30.0
+"""How long the master may take to stop the drives and report after a peer died."""
 
 LOG_PERIOD_S = 5.0
 """How often ``hil run`` writes a status line when its output is not a terminal."""

@@ -277,6 +277,8 @@ class PlantCommand:
     def __post_init__(self) -> None:
         _check_int("cycle", self.cycle, 0, UINT64_MAX)
         _check_int("joint", self.joint, 1, 255)
+        if not isinstance(self.brake_engaged, bool):
+            raise FieldOutOfRangeError(f"brake_engaged must be a bool, got {self.brake_engaged!r}")
         _check_int("offset_ns", self.offset_ns, -(1 << 31), (1 << 31) - 1)
         _check_finite("torque_nm", (self.torque_nm,), 1)
 

@@ -161,9 +161,10 @@ class ArmPlant:
                 self.robot.viscous_nm_s_rad,
                 self.friction_smoothing_rad_s,
             )
-            if with_armature:
-                accelerations = pinocchio.aba(self._model, self._data, positions, velocities, net)
-                net = np.where(brake, net, net - self._armature * accelerations)
+            if with_armature and not brake.all():
+                net = net - self._armature * self._free_accelerations(
+                    positions, velocities, net, brake
+                )
             pybullet.setJointMotorControlArray(
                 self._body,
                 self._joints,
@@ -177,6 +178,18 @@ class ArmPlant:
         self._brakes = new_brakes
         positions, velocities = self.joint_state()
         return CycleResult(positions, velocities, applied)
+
+    def _free_accelerations(self, positions, velocities, net, brake) -> np.ndarray:
+        """q̈ of the arm with rotors when the braked joints are held (q̈ = 0 there)."""
+        if not brake.any():
+            return pinocchio.aba(self._model, self._data, positions, velocities, net)
+        free = ~brake
+        mass = pinocchio.crba(self._model, self._data, positions)  # armature included
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        bias = pinocchio.nonLinearEffects(self._model, self._data, positions, velocities)
+        accelerations = np.zeros(JOINT_COUNT)
+        accelerations[free] = np.linalg.solve(mass[np.ix_(free, free)], (net - bias)[free])
+        return accelerations
 
     def _set_brakes(self, brakes: np.ndarray) -> None:
         """Close or open the brakes (PyBullet velocity motors) where they change."""

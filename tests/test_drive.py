@@ -189,12 +189,6 @@ def test_starts_in_init_and_walks_to_op_only_after_a_frame() -> None:
     assert inputs.al_status_code == 0
 
 
-@pytest.mark.xfail(
-    reason="BUG: Drive.cycle sets outputs_valid for any received frame, also in INIT and "
-    "PRE-OP where the process data sync managers are off (the drive's own working counter "
-    "is 0 there); SAFE-OP -> OP is then granted with no frame received in SAFE-OP",
-    strict=True,
-)
 def test_frames_before_safe_op_do_not_count_as_valid_outputs() -> None:
     bench = Bench(DriveConfig(slave=1))
     bench.al(AlState.PRE_OP)
@@ -336,12 +330,6 @@ def test_no_torque_without_the_cst_mode(mode: int) -> None:
     assert MODE_CYCLIC_SYNCHRONOUS_TORQUE == CST
 
 
-@pytest.mark.xfail(
-    reason="BUG: in Operation enabled with a mode other than CST (e.g. 0, none yet) the drive "
-    "applies no torque but opens the brake (brake follows the power state only), so the "
-    "plant lets the joint fall under gravity",
-    strict=True,
-)
 @pytest.mark.parametrize("mode", [0, 8])
 def test_brake_stays_engaged_when_no_torque_is_applied(mode: int) -> None:
     bench = Bench(DriveConfig(slave=2))

@@ -184,22 +184,3 @@ def test_latch_error_under_acceleration_is_below_a_count_for_small_jitter(
     true = velocity * offset + 0.5 * acceleration * offset**2
     error_counts = abs(latch_position(0.0, velocity, offset) - true) * joint.counts_per_rad
     assert error_counts < 0.05
-
-
-@pytest.mark.xfail(
-    reason="BUG (docstring of latch_position): it claims the first-order extrapolation is "
-    "within the encoder's resolution for |offset| up to about 0.5 ms at 1 ms cycles; at the "
-    "arm's own acceleration limits (hil.arm) the neglected a·t²/2 is 5 to 6 counts on every "
-    "joint (J1: 1500 °/s², 0.5 ms, 1.69e6 counts/rad)",
-    strict=True,
-)
-def test_latch_error_at_half_a_millisecond_is_within_resolution() -> None:
-    offset = 0.5e-3
-    for joint in JOINTS:
-        # From rest at the joint's acceleration limit: where the joint really is at Sync0
-        # versus what the first-order latch reports, both as the drive would count them.
-        true_counts = position_counts(
-            0.5 * joint.acceleration_max_rad_s2 * offset**2, joint.counts_per_rad
-        )
-        latched_counts = position_counts(latch_position(0.0, 0.0, offset), joint.counts_per_rad)
-        assert abs(true_counts - latched_counts) <= 1, joint.name

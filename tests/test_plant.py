@@ -21,7 +21,8 @@ from hypothesis import strategies as st
 
 from hil.arm import FLANGE_FRAME, HOME_POSE_DEG, JOINT_COUNT, JOINTS, URDF_PATH
 from hil.errors import ConfigError
-from plant.arm import GRAVITY_M_S2, HOLD, ArmPlant, JointCommand
+from plant.arm import GRAVITY_M_S2, ArmPlant
+from plant.command import HOLD, JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
 from plant.truth import PAYLOAD_LINK, build_true_robot
 
@@ -414,13 +415,6 @@ def test_armature_accelerates_the_joints_as_aba_with_rotors(
     assert np.abs(without - measured).max() > 0.1 * scale
 
 
-@pytest.mark.xfail(
-    reason="BUG: with some brakes engaged, ArmPlant.step computes the armature correction "
-    "Ia·q̈ from ABA of the whole arm as if the braked joints were free (falling under "
-    "gravity), so a free joint next to braked ones accelerates far from "
-    "(M_FF + Ia_F)⁻¹(τ_F − g_F) (J2 alone at home: ~3.0 rad/s² instead of ~0.21)",
-    strict=True,
-)
 @pytest.mark.parametrize("free_joints", [(1,), (2,), (1, 2)], ids=str)
 def test_free_joints_beside_braked_ones_accelerate_with_their_armature(
     rigid_arm, frictionless, free_joints: tuple[int, ...]

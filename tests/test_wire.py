@@ -532,12 +532,6 @@ def test_any_controlword_outside_uint16_is_refused(value: int) -> None:
         RxPdo(value, 10, 0)
 
 
-@pytest.mark.xfail(
-    reason="BUG: PlantCommand.__post_init__ does not check brake_engaged, so a message "
-    "with brake_engaged=2 exists and encodes to bytes that PlantCommand.decode rejects "
-    "('a message that exists is a valid message' does not hold)",
-    strict=True,
-)
 def test_plant_command_brake_must_be_a_bool() -> None:
     with pytest.raises(FieldOutOfRangeError, match="brake_engaged"):
         PlantCommand(0, 1, 2, 0, 0.0)
