@@ -12,6 +12,7 @@ in-process (:class:`~hil.local_rig.LocalBus`).
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 
@@ -299,9 +300,8 @@ class Master:
         self._last_reference = reference.position_rad
         for state in self.power_states():
             if state is not PowerState.OPERATION_ENABLED:
-                self._fail(
-                    f"a drive left Operation enabled ({[s and s.name for s in self.power_states()]})"
-                )
+                names = [s.name if s else "unknown" for s in self.power_states()]
+                self._fail(f"a drive left Operation enabled ({names})")
                 return
 
     def _step_stop(self, measured: np.ndarray) -> None:
@@ -325,12 +325,11 @@ class Master:
         if done or self._cycles_in_phase() > self.config.stop_timeout_cycles:
             for slave in self._slaves():
                 if slave in self.inputs and slave not in lost:
-                    try:
+                    # A slave that cannot answer is already safe by its own watchdog.
+                    with contextlib.suppress(HilError):
                         request_state(
                             self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s
                         )
-                    except HilError:
-                        pass  # a slave that cannot answer is already safe by its watchdog
             self._enter(MasterPhase.STOPPED)
 
     def _lost_slaves(self) -> set[int]:

@@ -3,8 +3,8 @@
 This is the *nominal* model (or, later, an identified one): what the controller
 believes, never the plant's truth. The nominal model is the CAD URDF plus the
 catalogue rotor inertias reflected through the gears (armature, :mod:`hil.arm`), as a
-control engineer would assemble it before identification. M(q), the bias h(q, q̇) = C(q, q̇) q̇ + g(q) and
-the flange pose are what the control laws need each cycle.
+control engineer would assemble it before identification. M(q), the bias
+h(q, q̇) = C(q, q̇) q̇ + g(q) and the flange pose are what the control laws need each cycle.
 """
 
 from __future__ import annotations

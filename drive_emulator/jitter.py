@@ -137,7 +137,7 @@ _KINDS = {
 
 
 def parse_jitter(text: str) -> JitterModel:
-    """Read ``kind[:key=value,...]``, e.g. ``gaussian:std=20us`` or ``spike:period=100,spike=300us``.
+    """Read ``kind[:key=value,...]``: ``gaussian:std=20us``, ``spike:period=100,spike=300us``.
 
     Kinds and keys: none; uniform (half_width); gaussian (std); heavy (scale, dof);
     spike (period [cycles], spike, std).

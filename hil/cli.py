@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import tempfile
 import time
@@ -182,9 +181,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from hil.status import rig_status
-
     from hil.session import wait_for_links
+    from hil.status import rig_status
 
     layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
     session = _client_session(layout)

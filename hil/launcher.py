@@ -8,6 +8,7 @@ a grace period, so nothing is left running and no port stays bound.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import random
@@ -38,10 +39,8 @@ _PR_SET_PDEATHSIG = 1
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
     """Linux: deliver SIGTERM to this child when the launcher dies."""
-    try:
+    with contextlib.suppress(OSError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except OSError:
-        pass
 
 
 def _ephemeral_range() -> tuple[int, int]:

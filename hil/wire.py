@@ -160,10 +160,7 @@ class OutputFrame:
 
     @classmethod
     def decode(cls, payload: bytes) -> OutputFrame:
-        if len(payload) >= HEADER.size + cls.BODY.size:
-            count = payload[HEADER.size + 8]
-        else:
-            count = 0
+        count = payload[HEADER.size + 8] if len(payload) >= HEADER.size + cls.BODY.size else 0
         cycle = _check_header(payload, MessageType.OUTPUT_FRAME, cls.size_for(max(count, 1)))
         dc_time_ns, _ = cls.BODY.unpack_from(payload, HEADER.size)
         offset = HEADER.size + cls.BODY.size

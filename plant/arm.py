@@ -28,7 +28,7 @@ import pybullet
 
 from hil.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from hil.errors import ConfigError
-from plant.command import HOLD, JointCommand
+from plant.command import JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
 from plant.truth import PAYLOAD_LINK, TrueRobot
 

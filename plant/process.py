@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 from collections import Counter
+from typing import TYPE_CHECKING
 
 import numpy as np
 import zenoh
@@ -29,8 +30,10 @@ from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
 from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
 from hil.wire import PlantCommand, PlantState
-from plant.command import HOLD, JointCommand
 
+if TYPE_CHECKING:
+    from plant.arm import ArmPlant
+from plant.command import HOLD, JointCommand
 
 REPUBLISH_AFTER_S = 0.2
 """Lockstep: an idle plant publishes its latest state again after this long [s]."""

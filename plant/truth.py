@@ -7,10 +7,10 @@ Built from the nominal CAD model by seeded, documented changes:
   (redrawn until the triangle inequality of a physical body holds);
   p = ``inertia_perturbation`` (default 10 %), c = ``com_perturbation_m`` (5 mm);
 * each joint's rotor inertia reflected through its gear (armature: the catalogue
-  value ``JointSpec.rotor_inertia_kg_m2`` scaled by U(1 − p, 1 + p)), added to the diagonal of the mass matrix by the
-  plant (PyBullet has no armature, and a link-mounted rotor cannot stand in for it: a
-  body with 3.6 kg·m² about one axis and almost none about the others breaks the
-  triangle inequality PyBullet checks);
+  value ``JointSpec.rotor_inertia_kg_m2`` scaled by U(1 − p, 1 + p)), added to the
+  diagonal of the mass matrix by the plant (PyBullet has no armature, and a
+  link-mounted rotor cannot stand in for it: a body with 3.6 kg·m² about one axis
+  and almost none about the others breaks the triangle inequality PyBullet checks);
 * a payload on the flange: a point-like mass (a 3 cm sphere) at an offset from the
   flange frame; mass 0 is allowed (a 1 µg stand-in keeps PyBullet's link valid);
 * friction per joint from :mod:`hil.arm` (applied by the plant, not in the URDF).
