@@ -5,8 +5,9 @@ joint's new torque takes effect at its own offset inside the cycle (the drive's 
 instant); a sub-step that straddles the switch gets the time-weighted mean of the old
 and new torque, so the impulse delivered over the cycle is exact whatever the offset.
 Friction (:mod:`plant.friction`) is applied explicitly each sub-step. A joint whose
-brake is engaged is held by PyBullet's velocity motor with the brake's holding torque,
-which is implicit and so stable: it stops a moving joint as a real brake would.
+brake is engaged is held by a PyBullet motor capped at the brake's holding torque,
+which is implicit and so stable: it stops a moving joint as a real brake would, then holds
+it where it stopped (see :meth:`ArmPlant._set_brakes`).
 
 PyBullet has no rotor inertia (armature). The plant adds it exactly: each sub-step it
 solves (M(q) + diag(Ia)) q̈ = τ − τ_f − h(q, q̇) with pinocchio's ABA on the true robot's
@@ -34,6 +35,9 @@ from plant.truth import PAYLOAD_LINK, TrueRobot
 
 GRAVITY_M_S2 = 9.81
 """Standard gravity, along −z of the base frame [m/s²]."""
+
+BRAKE_SLIP_RAD_S = 0.01
+"""Above this joint speed a closed brake slips (decelerates); below it, it sticks."""
 
 
 @dataclass(frozen=True)
@@ -109,7 +113,8 @@ class ArmPlant:
         self._payload_link = names[PAYLOAD_LINK]
         self._torques = np.zeros(JOINT_COUNT)
         self._brakes = np.ones(JOINT_COUNT, dtype=bool)
-        self._motor_brakes: bytes | None = None
+        self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
+        self._hold = np.zeros(JOINT_COUNT)
         self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
         self._model = pinocchio.buildModelFromXML(robot.urdf)
         self._model.armature = self._armature.copy()  # ABA then solves (M + diag(Ia)) q̈ = τ − h
@@ -135,7 +140,8 @@ class ArmPlant:
             pybullet.resetJointState(self._body, joint, q, v, physicsClientId=self._client)
         self._torques[:] = 0.0
         self._brakes[:] = True
-        self._set_brakes(self._brakes)
+        self._brakes_closed[:] = False  # close them all afresh at the new pose
+        self._set_brakes(self._brakes, positions, velocities)
 
     def step(self, commands: Sequence[JointCommand]) -> CycleResult:
         """Integrate one bus cycle under ``commands`` (one per joint)."""
@@ -153,8 +159,8 @@ class ArmPlant:
         torques = np.where(brakes, 0.0, self._torques + share * (new_torques - self._torques))
         with_armature = self._armature.any()
         for torque, brake in zip(torques, brakes, strict=True):
-            self._set_brakes(brake)
             positions, velocities = self.joint_state()
+            self._set_brakes(brake, positions, velocities)
             net = torque - friction_torque(
                 velocities,
                 self.robot.coulomb_nm,
@@ -191,20 +197,45 @@ class ArmPlant:
         accelerations[free] = np.linalg.solve(mass[np.ix_(free, free)], (net - bias)[free])
         return accelerations
 
-    def _set_brakes(self, brakes: np.ndarray) -> None:
-        """Close or open the brakes (PyBullet velocity motors) where they change."""
-        key = brakes.tobytes()
-        if key == self._motor_brakes:
+    def _set_brakes(self, brakes: np.ndarray, positions, velocities) -> None:
+        """Close or open the brakes where they change; a slipping brake follows the joint.
+
+        A closed brake sticks: PyBullet's position motor holds the joint where it
+        stopped, with at most the brake's torque. While the joint still moves faster
+        than :data:`BRAKE_SLIP_RAD_S` the brake slips: its hold point follows the joint,
+        so it only decelerates it, as friction does. (A velocity motor alone let a
+        braked arm creep under gravity by about 0.7 mrad/s.)
+        """
+        engaging = brakes & ~self._brakes_closed
+        slipping = brakes & (np.abs(velocities) > BRAKE_SLIP_RAD_S)
+        if not (engaging.any() or slipping.any() or (self._brakes_closed & ~brakes).any()):
             return
-        pybullet.setJointMotorControlArray(
-            self._body,
-            self._joints,
-            pybullet.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * JOINT_COUNT,
-            forces=np.where(brakes, self.brake_torque_nm, 0.0).tolist(),
-            physicsClientId=self._client,
-        )
-        self._motor_brakes = key
+        update = engaging | slipping
+        self._hold[update] = positions[update]
+        self._brakes_closed = brakes.copy()
+        client = self._client
+        joints = np.asarray(self._joints)
+        if brakes.any():
+            pybullet.setJointMotorControlArray(
+                self._body,
+                joints[brakes].tolist(),
+                pybullet.POSITION_CONTROL,
+                targetPositions=self._hold[brakes].tolist(),
+                targetVelocities=[0.0] * int(brakes.sum()),
+                forces=self.brake_torque_nm[brakes].tolist(),
+                positionGains=[1.0] * int(brakes.sum()),
+                velocityGains=[1.0] * int(brakes.sum()),
+                physicsClientId=client,
+            )
+        if (~brakes).any():
+            pybullet.setJointMotorControlArray(
+                self._body,
+                joints[~brakes].tolist(),
+                pybullet.VELOCITY_CONTROL,
+                targetVelocities=[0.0] * int((~brakes).sum()),
+                forces=[0.0] * int((~brakes).sum()),
+                physicsClientId=client,
+            )
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """True joint positions [rad] and velocities [rad/s]."""

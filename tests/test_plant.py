@@ -299,14 +299,6 @@ def test_open_brakes_without_torque_let_the_arm_fall(arm) -> None:
     np.testing.assert_array_equal(result.applied_torques_nm, np.zeros(JOINT_COUNT))
 
 
-@pytest.mark.xfail(
-    reason="BUG: the brake (a PyBullet velocity motor with the peak torque) creeps under "
-    "gravity at a constant speed, about 0.7 mrad/s on J5 at home with 1 kg payload "
-    "(over 1000 encoder counts per second); a motor-side holding brake holds the motor "
-    "encoder still. The solver stops early (solverResidualThreshold); with "
-    "numSolverIterations=1000, solverResidualThreshold=1e-12 the creep drops ~200x",
-    strict=True,
-)
 def test_engaged_brakes_hold_within_one_encoder_count(braked_second) -> None:
     positions, _ = braked_second
     assert np.all(np.abs(positions[-1] - HOME) < COUNT_RAD)
@@ -422,8 +414,8 @@ def test_free_joints_beside_braked_ones_accelerate_with_their_armature(
     """The braked joints are held (q̈ = 0), so the free ones follow the mass matrix
     restricted to them, plus their rotors: (M_FF + diag(Ia_F)) q̈_F = τ_F − g_F at rest.
 
-    The brakes are not perfectly rigid (see the creep above): the held wrist joints move
-    a little and change the free joints' acceleration by up to a few percent, hence 5 %.
+    The brakes are constraint motors, not infinitely stiff: in the first sub-steps the
+    held joints give a little and change the free joints' acceleration, hence 5 %.
     The error of the armature correction is a multiple of the expected value."""
     index = list(free_joints)
     g = gravity_torque(frictionless, HOME)
@@ -445,8 +437,7 @@ def test_free_joints_beside_braked_ones_accelerate_with_their_armature(
 def test_a_spinning_free_joint_comes_to_rest(arm, robot) -> None:
     """J1 (vertical axis, no gravity torque) spun at 2 rad/s, brake open, no torque, the
     others braked: friction slows it without ever reversing it, to below the drive's
-    velocity resolution (one count per cycle) within 1 s. (Below that resolution the
-    braked joints' creep, see the xfail above, may nudge it by 1e-17 rad/s per cycle.)"""
+    velocity resolution (one count per cycle) within 1 s."""
     start = np.zeros(JOINT_COUNT)
     start[0] = 2.0
     arm.reset(HOME, start)
