@@ -360,7 +360,11 @@ class Master:
         lost = self.bus.lost_peers()
         if lost:
             self._fail(f"lost {', '.join(sorted(lost))}")
-        elif self.stats.consecutive_failures >= self.config.max_consecutive_failures:
+        elif (
+            self.phase is MasterPhase.RUNNING
+            and self.stats.consecutive_failures >= self.config.max_consecutive_failures
+        ):
+            # Bring-up has its own timeout: a bus still settling is not a fault.
             self._fail(
                 f"{self.stats.consecutive_failures} cycles in a row with a short working counter"
             )

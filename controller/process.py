@@ -50,6 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--telemetry-every", type=int, default=10, help="publish telemetry every N cycles"
     )
+    parser.add_argument(
+        "--max-consecutive-failures",
+        type=int,
+        default=10,
+        help="short working counters in a row before a safety stop (0: never stop)",
+    )
 
 
 def _command_handler(master: Master, stop: StopSignal, keys):
@@ -96,6 +102,7 @@ def main(args: argparse.Namespace) -> int:
             trajectory=args.trajectory,
             duration_s=args.duration,
             telemetry_every=args.telemetry_every,
+            max_consecutive_failures=args.max_consecutive_failures or 2**31,
         )
         session, keys = open_rig_session(args)
     except HilError as error:

@@ -10,6 +10,9 @@ Figures (JSON keys):
 * ``realtime_full_wkc_fraction``: in a realtime run at 1 kHz, the fraction of cycles
   whose working counter was complete;
 * ``realtime_lateness_us_p50/p99/max``: the master's wake-up lateness in that run.
+
+The realtime run never safety-stops on short working counters (so every cycle is
+measured); if it still ended in an error (a drive faulted), ``realtime_error`` says so.
 """
 
 from __future__ import annotations
@@ -26,18 +29,28 @@ from hil.pacing import Pacing
 
 
 def _rig_run(mode: Pacing, duration_s: float, directory: Path) -> dict:
+    """One run of the full rig; realtime runs never safety-stop, to measure every cycle."""
     layout = RigLayout(base_port=free_base_port(), prefix="bench")
     with Launcher(layout, directory / "logs") as launcher:
         launcher.start_peers(mode.value, 0, 1.0)
         master = launcher.start(
             "master",
             "controller",
-            ["--mode", mode.value, "--duration", repr(duration_s), "--out", str(directory)],
+            [
+                "--mode",
+                mode.value,
+                "--duration",
+                repr(duration_s),
+                "--out",
+                str(directory),
+                "--max-consecutive-failures",
+                "0" if mode is Pacing.REALTIME else "10",
+            ],
         )
         master.process.wait(timeout=duration_s * 20 + 120)
         launcher.stop("master")
     result = json.loads((directory / "result.json").read_text())
-    if result["error"]:
+    if result["error"] and mode is Pacing.LOCKSTEP:
         raise RuntimeError(f"{mode.value} benchmark run failed: {result['error']}")
     return result
 
@@ -70,6 +83,8 @@ def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0) -> dict:
         "realtime_lateness_us_p99": round(lateness["p99"], 1),
         "realtime_lateness_us_max": round(lateness["max"], 1),
         "realtime_missed_cycles": realtime["missed_cycles"],
+        "realtime_bus_cycles": realtime["bus_cycles"],
+        "realtime_error": realtime["error"],
         "realtime_mrmse_joint_deg": realtime["mrmse_joint_deg"],
         "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
     }
