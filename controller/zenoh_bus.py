@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import json
-import sys
 import threading
 import time
-from collections import Counter
 
 import zenoh
 
 from hil.errors import RigTimeoutError, WireError
 from hil.keys import Keys, trailing_number
-from hil.process import PeerWatch
+from hil.process import DropCounter, PeerWatch
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame
 
 RETRANSMIT_AFTER_S = 0.25
@@ -30,7 +28,7 @@ class ZenohBus:
         self.session = session
         self.keys = keys
         self.slave_count = slave_count
-        self.dropped: Counter[str] = Counter()
+        self.dropped = DropCounter("master")
         self.late_replies = 0
         self._inputs: dict[int, dict[int, InputFrame]] = {}
         self._awaited = 0
@@ -77,7 +75,7 @@ class ZenohBus:
             if not 1 <= inputs.slave <= self.slave_count:
                 raise WireError(f"slave must be 1..{self.slave_count}, got {inputs.slave}")
         except (WireError, ValueError) as error:
-            self._count_drop("input frame", error)
+            self.dropped.drop("input frame", error)
             return
         with self._condition:
             if inputs.cycle < self._awaited:
@@ -155,15 +153,6 @@ class ZenohBus:
             if reply.ok is not None and json.loads(reply.ok.payload.to_bytes()).get("ok"):
                 return
         raise RigTimeoutError(f"the plant did not confirm the start at cycle {cycle}")
-
-    def _count_drop(self, what: str, error) -> None:
-        self.dropped[what] += 1
-        if self.dropped[what] in (1, 10, 100, 1000):
-            print(
-                f"master: dropped {self.dropped[what]} bad {what}(s), latest: {error}",
-                file=sys.stderr,
-                flush=True,
-            )
 
     def close(self) -> None:
         self._watch.close()

@@ -14,7 +14,6 @@ import argparse
 import sys
 import threading
 import time
-from collections import Counter
 
 import zenoh
 
@@ -25,7 +24,7 @@ from hil.errors import ConfigError, HilError, WireError
 from hil.ethercat import AlState
 from hil.keys import Keys
 from hil.pacing import Pacing
-from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.process import DropCounter, PeerWatch, StopSignal, add_common_arguments, open_rig_session
 from hil.wire import MailboxRequest, OutputFrame, PlantState
 
 REPLY_CACHE_CYCLES = 8
@@ -47,7 +46,7 @@ class DriveNode:
         self.stop = stop
         self.slave = drive.config.slave
         self._session = session
-        self.dropped: Counter[str] = Counter()
+        self.dropped = DropCounter(f"drive {self.slave}")
         self._lock = threading.Lock()
         self._frames: dict[int, object] = {}
         self._states: dict[int, PlantState] = {}
@@ -94,7 +93,7 @@ class DriveNode:
                     f"frame has {len(frame.outputs)} slaves, this is slave {self.slave}"
                 )
         except (WireError, ValueError) as error:
-            self._count_drop("output frame", error)
+            self.dropped.drop("output frame", error)
             return
         with self._lock:
             self._last_frame_wall = time.monotonic()
@@ -106,7 +105,7 @@ class DriveNode:
                 return
             if self._next_cycle is not None and frame.cycle < self._next_cycle:
                 if self._next_cycle - frame.cycle <= REPLY_CACHE_CYCLES:
-                    self._count_drop("output frame", f"stale cycle {frame.cycle}")
+                    self.dropped.drop("output frame", f"stale cycle {frame.cycle}")
                     return
                 # A new master counting from the start: follow it.
                 self._next_cycle = None
@@ -123,7 +122,7 @@ class DriveNode:
             if len(state.positions_rad) < self.slave:
                 raise WireError(f"plant state has {len(state.positions_rad)} joints")
         except (WireError, ValueError) as error:
-            self._count_drop("plant state", error)
+            self.dropped.drop("plant state", error)
             return
         with self._lock:
             self._latest_state = state
@@ -174,7 +173,7 @@ class DriveNode:
                 raise WireError("mailbox request without payload")
             request = MailboxRequest.decode(payload.to_bytes())
         except (WireError, ValueError) as error:
-            self._count_drop("mailbox request", error)
+            self.dropped.drop("mailbox request", error)
             query.reply_err(f"slave {self.slave}: {error}")
             query.drop()
             return
@@ -210,15 +209,6 @@ class DriveNode:
                 if self.drive.power.torque_enabled:
                     self.drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
                 self._run_ready_cycles()
-
-    def _count_drop(self, what: str, error) -> None:
-        self.dropped[what] += 1
-        if self.dropped[what] in (1, 10, 100, 1000):
-            print(
-                f"drive {self.slave}: dropped {self.dropped[what]} bad {what}(s), latest: {error}",
-                file=sys.stderr,
-                flush=True,
-            )
 
     # ---------------------------------------------------------------- watchdog
 

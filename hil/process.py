@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import threading
 import time
+from collections import Counter
 from collections.abc import Callable
 
 import zenoh
@@ -63,6 +65,26 @@ def session_config(args: argparse.Namespace) -> SessionConfig:
     return SessionConfig(
         listen=tuple(args.listen), connect=tuple(args.connect), low_latency=not args.no_low_latency
     )
+
+
+class DropCounter(Counter):
+    """Messages refused, by kind; logs the 1st, 10th, 100th… of each with the reason."""
+
+    def __init__(self, who: str) -> None:
+        super().__init__()
+        self.who = who
+        """Which process counts (for the log line)."""
+
+    def drop(self, what: str, reason: object) -> None:
+        """Count one refused ``what`` and say why when its count is a power of ten."""
+        self[what] += 1
+        count = self[what]
+        if count == 10 ** (len(str(count)) - 1):
+            print(
+                f"{self.who}: dropped {count} bad {what}(s), latest: {reason}",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 class StopSignal:

@@ -18,7 +18,6 @@ import json
 import sys
 import threading
 import time
-from collections import Counter
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -28,7 +27,7 @@ from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
 from hil.errors import ConfigError, HilError, WireError
 from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
-from hil.process import PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.process import DropCounter, PeerWatch, StopSignal, add_common_arguments, open_rig_session
 from hil.wire import PlantCommand, PlantState
 
 if TYPE_CHECKING:
@@ -46,7 +45,7 @@ class PlantNode:
         self.arm = arm
         self.keys = keys
         self.pacing = pacing
-        self.dropped: Counter[str] = Counter()
+        self.dropped = DropCounter("plant")
         self.cycles = 0
         self._lock = threading.Lock()
         self._cycle = 0
@@ -71,11 +70,11 @@ class PlantNode:
             if trailing_number(str(sample.key_expr)) != command.joint:
                 raise WireError(f"command for joint {command.joint} on {sample.key_expr}")
         except (WireError, ValueError) as error:
-            self._count_drop("plant command", error)
+            self.dropped.drop("plant command", error)
             return
         with self._lock:
             if command.cycle < self._cycle:
-                self._count_drop("plant command", f"late, cycle {command.cycle}")
+                self.dropped.drop("plant command", f"late, cycle {command.cycle}")
                 return
             self._pending.setdefault(command.cycle, {})[command.joint - 1] = JointCommand(
                 command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged
@@ -167,7 +166,7 @@ class PlantNode:
             else:
                 raise ValueError(f"op must be 'sync' or 'status', got {operation!r}")
         except (ValueError, TypeError) as error:
-            self._count_drop("control request", error)
+            self.dropped.drop("control request", error)
             reply = {"ok": False, "error": str(error)}
         query.reply(self.keys.plant_control, json.dumps(reply))
         query.drop()
@@ -182,15 +181,6 @@ class PlantNode:
             else:
                 self._live_joints.discard(joint)
                 self._step_ready_cycles()
-
-    def _count_drop(self, what: str, error) -> None:
-        self.dropped[what] += 1
-        if self.dropped[what] in (1, 10, 100, 1000):
-            print(
-                f"plant: dropped {self.dropped[what]} bad {what}(s), latest: {error}",
-                file=sys.stderr,
-                flush=True,
-            )
 
     def close(self) -> None:
         self._token.undeclare()

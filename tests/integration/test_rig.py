@@ -56,7 +56,7 @@ def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig
             s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED"
             for s in slaves
         )
-        return report if ok and report.get("master", {}).get("phase") == "RUNNING" else None
+        return report if ok and (report.get("master") or {}).get("phase") == "RUNNING" else None
 
     report = rig.wait_for(enabled, 60, "six slaves in OP and Operation enabled")
     assert len(report["processes"]) == 8
