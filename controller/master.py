@@ -137,6 +137,7 @@ class Master:
         model: DynamicsModel,
         config: MasterConfig,
         stop: StopSignal | None = None,
+        scheduling: str = "default",
     ) -> None:
         self.bus = bus
         self.law = law
@@ -151,7 +152,9 @@ class Master:
         self.error_cycle: int | None = None
         self.bring_up_cycles = 0
         self.pacer = (
-            LockstepPacer() if config.pacing is Pacing.LOCKSTEP else RealtimePacer(config.cycle_s)
+            LockstepPacer()
+            if config.pacing is Pacing.LOCKSTEP
+            else RealtimePacer(config.cycle_s, scheduling=scheduling)
         )
         n = config.slave_count
         self._controlwords = [0] * n
@@ -487,5 +490,6 @@ class Master:
                 "execution_us": _percentiles_us(self.stats.execution_ns),
                 "lateness_us": _percentiles_us(self.stats.lateness_ns),
                 "scheduling": getattr(self.pacer, "scheduling", "lockstep"),
+                "skipped_deadlines": getattr(self.pacer, "skipped_deadlines", 0),
             },
         }

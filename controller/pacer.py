@@ -1,14 +1,13 @@
 """When the master runs each cycle: at once (lockstep) or on the wall clock (realtime).
 
 The realtime pacer sleeps to an absolute deadline minus a margin and spins the rest,
-which measured far tighter than sleeping alone on a loaded 2-core machine; it asks
-for SCHED_FIFO and says so if it cannot have it.
+which measured far tighter than sleeping alone on a loaded 2-core machine. The
+process asks for SCHED_FIFO before it opens its session
+(:func:`hil.process.request_realtime_priority`).
 """
 
 from __future__ import annotations
 
-import os
-import sys
 import time
 
 
@@ -32,25 +31,28 @@ class LockstepPacer:
 class RealtimePacer:
     """Wall clock: cycle k starts at t0 + k·T."""
 
-    def __init__(self, cycle_s: float, spin_s: float = 200e-6, priority: int = 50) -> None:
+    def __init__(self, cycle_s: float, spin_s: float = 200e-6, scheduling: str = "default"):
         self.cycle_s = cycle_s
         self.spin_s = spin_s
+        self.scheduling = scheduling
+        """The scheduling policy the process runs under (for results)."""
         self._t0 = 0.0
-        self.scheduling = "default"
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-            self.scheduling = f"SCHED_FIFO {priority}"
-        except (PermissionError, AttributeError, OSError) as error:
-            print(
-                f"master: SCHED_FIFO not available ({error}); pacing with the default scheduler",
-                file=sys.stderr,
-            )
+        self.skipped_deadlines = 0
+        """Deadlines given up after stalls longer than a cycle."""
 
     def start(self) -> None:
         self._t0 = time.perf_counter()
 
     def wait(self, cycle: int) -> int:
         deadline = self._t0 + cycle * self.cycle_s
+        behind = time.perf_counter() - deadline
+        if behind > self.cycle_s:
+            # Overrun by more than a cycle (a stall): re-phase to the next deadline rather
+            # than run the missed cycles back to back, as a real master does.
+            skipped = int(behind // self.cycle_s)
+            self._t0 += skipped * self.cycle_s
+            self.skipped_deadlines += skipped
+            deadline += skipped * self.cycle_s
         remaining = deadline - time.perf_counter()
         if remaining > self.spin_s:
             time.sleep(remaining - self.spin_s)

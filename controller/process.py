@@ -24,7 +24,13 @@ from controller.zenoh_bus import ZenohBus
 from hil.arm import JOINT_COUNT
 from hil.errors import HilError
 from hil.pacing import Pacing
-from hil.process import StopSignal, add_common_arguments, open_rig_session
+from hil.process import (
+    MASTER_PRIORITY,
+    StopSignal,
+    add_common_arguments,
+    open_rig_session,
+    request_realtime_priority,
+)
 
 LAWS = {"idc": ComputedTorque}
 """Control laws by name for ``--law``."""
@@ -104,12 +110,15 @@ def main(args: argparse.Namespace) -> int:
             telemetry_every=args.telemetry_every,
             max_consecutive_failures=args.max_consecutive_failures or 2**31,
         )
+        scheduling = "default"
+        if config.pacing is Pacing.REALTIME:
+            scheduling = request_realtime_priority("master", MASTER_PRIORITY)
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)
         return 2
     bus = ZenohBus(session, keys, JOINT_COUNT)
-    master = Master(bus, LAWS[args.law](), DynamicsModel(), config, stop)
+    master = Master(bus, LAWS[args.law](), DynamicsModel(), config, stop, scheduling)
     queryable = session.declare_queryable(keys.master_command, _command_handler(master, stop, keys))
     token = session.liveliness().declare_token(keys.master_alive)
     try:

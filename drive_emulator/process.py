@@ -24,7 +24,13 @@ from hil.errors import ConfigError, HilError, WireError
 from hil.ethercat import AlState
 from hil.keys import Keys
 from hil.pacing import Pacing
-from hil.process import DropCounter, PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.process import (
+    DropCounter,
+    PeerWatch,
+    StopSignal,
+    add_common_arguments,
+    open_rig_session,
+)
 from hil.wire import MailboxRequest, OutputFrame, PlantState
 
 REPLY_CACHE_CYCLES = 8

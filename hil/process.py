@@ -8,6 +8,7 @@ cleanly on SIGINT or SIGTERM, and watches its peers' tokens to react when one di
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -58,6 +59,26 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="use zenoh's default transport instead of the low-latency one (all peers alike)",
     )
+
+
+MASTER_PRIORITY = 50
+"""SCHED_FIFO priority of a realtime master."""
+
+
+def request_realtime_priority(who: str, priority: int) -> str:
+    """Ask for SCHED_FIFO at ``priority`` for this thread and the threads it starts.
+
+    Call it before opening the zenoh session: threads inherit the policy of the thread
+    that creates them, and zenoh's threads hold the GIL when they deliver a message;
+    left at normal priority they made a SCHED_FIFO master wait behind busy processes
+    (priority inversion: 42 ms p99 lateness measured at 1 kHz). Returns what was set.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, AttributeError, OSError) as error:
+        print(f"{who}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
+        return "default"
+    return f"SCHED_FIFO {priority}"
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:

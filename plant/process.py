@@ -27,7 +27,13 @@ from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
 from hil.errors import ConfigError, HilError, WireError
 from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
-from hil.process import DropCounter, PeerWatch, StopSignal, add_common_arguments, open_rig_session
+from hil.process import (
+    DropCounter,
+    PeerWatch,
+    StopSignal,
+    add_common_arguments,
+    open_rig_session,
+)
 from hil.wire import PlantCommand, PlantState
 
 if TYPE_CHECKING:
