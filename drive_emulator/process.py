@@ -195,9 +195,10 @@ class DriveNode:
                 was_operational = self.drive.application_layer.state == AlState.OP
                 self.drive.communication_lost()
                 if was_operational:
-                    self._report_safe("master lost")
+                    self.report_safe("master lost")
 
-    def _report_safe(self, why: str) -> None:
+    def report_safe(self, why: str) -> None:
+        """Log the drive's safety-relevant state: AL, CiA 402, error code, brake."""
         drive = self.drive
         print(
             f"drive {self.slave}: {why}: AL {drive.application_layer.state.name}, "
@@ -226,7 +227,7 @@ class DriveNode:
             silent = time.monotonic() - self._last_frame_wall
             if silent > self.drive.config.watchdog_s and self.drive.application_layer.outputs_valid:
                 self.drive.communication_lost()
-                self._report_safe(f"no frame for {silent * 1e3:.0f} ms")
+                self.report_safe(f"no frame for {silent * 1e3:.0f} ms")
 
     def close(self) -> None:
         if self._token is not None:
@@ -300,6 +301,7 @@ def main(args: argparse.Namespace) -> int:
                 node.check_wall_watchdog()
     finally:
         for node in nodes:
+            node.report_safe("stopped")
             node.close()
         session.close()
     return 0

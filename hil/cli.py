@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from controller.trajectory import TRAJECTORIES
-from hil.errors import HilError
+from hil.errors import ConfigError, HilError
 from hil.keys import Keys
 from hil.launcher import DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
 from hil.pacing import Pacing
@@ -57,6 +57,19 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         "--jitter", default="none", help="drives' Sync0 jitter, e.g. gaussian:std=20us"
     )
     parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
+
+
+def _validate(args: argparse.Namespace, duration: float | None) -> None:
+    """Check every option the processes will get, so a bad one fails here, clearly."""
+    from controller.master import MasterConfig
+    from drive_emulator.drive import DriveConfig
+    from drive_emulator.jitter import parse_jitter
+
+    cycle_s = args.cycle_ms * 1e-3
+    DriveConfig(slave=1, cycle_s=cycle_s, jitter=parse_jitter(args.jitter))
+    MasterConfig(cycle_s=cycle_s, duration_s=duration, trajectory=args.trajectory)
+    if not 0.0 <= args.payload_kg <= 10.0:
+        raise ConfigError(f"payload must be in [0, 10] kg, got {args.payload_kg}")
 
 
 def _layout(args: argparse.Namespace) -> RigLayout:
@@ -142,6 +155,7 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
 def cmd_up(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
+    _validate(args, duration=None)
     layout = _layout(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
     print(
@@ -157,9 +171,7 @@ def cmd_up(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
-    if args.duration <= 0:
-        print(f"hil run: --duration must be > 0, got {args.duration}", file=sys.stderr)
-        return 2
+    _validate(args, duration=args.duration)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "result.json").unlink(missing_ok=True)
     layout = _layout(args)

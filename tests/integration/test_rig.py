@@ -64,8 +64,13 @@ def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig
     rig.process.send_signal(signal.SIGINT)
     assert rig.wait(60) == 0, rig.output()
     assert_nothing_left(rig)
-    # The master disabled the drives (brakes on) before they were stopped.
-    assert "run ended in error" not in rig.output()
+    # The master disabled the drives (brakes on) and took them out of OP before they
+    # were stopped.
+    output = rig.output()
+    assert "run ended in error" not in output
+    for slave in range(1, 7):
+        assert f"drive {slave}: stopped: AL PRE_OP, READY_TO_SWITCH_ON, " in output, output
+        assert f"drive {slave}: master lost" not in output
 
 
 def test_a_drive_killed_mid_run_stops_the_run_and_every_process(rig):
