@@ -377,6 +377,27 @@ class MailboxService(IntEnum):
     """Read the AL status register 0x0130 and AL status code 0x0134."""
 
 
+def _check_mailbox(message: MailboxRequest | MailboxResponse) -> None:
+    """The fields both mailbox messages share."""
+    if message.service not in MailboxService._value2member_map_:
+        raise FieldOutOfRangeError(f"service must be a MailboxService, got {message.service!r}")
+    _check_int("index", message.index, 0, 0xFFFF)
+    _check_int("subindex", message.subindex, 0, 0xFF)
+    if not isinstance(message.data, bytes):
+        raise FieldOutOfRangeError(f"data must be bytes, got {type(message.data).__name__}")
+    _check_int("data size", len(message.data), 0, 8)
+    _check_int("cycle", message.cycle, 0, UINT64_MAX)
+
+
+def _decoded_service(service: int, size: int) -> MailboxService:
+    """Service and data size as read off the wire, checked."""
+    if service not in MailboxService._value2member_map_:
+        raise FieldOutOfRangeError(f"service must be one of 1..4, got {service}")
+    if size > 8:
+        raise FieldOutOfRangeError(f"data size must be at most 8, got {size}")
+    return MailboxService(service)
+
+
 @dataclass(frozen=True)
 class MailboxRequest:
     """Master → slave, as a zenoh query on ``{prefix}/ecat/sdo/{slave}``.
@@ -399,12 +420,7 @@ class MailboxRequest:
     SIZE = HEADER.size + LAYOUT.size
 
     def __post_init__(self) -> None:
-        if self.service not in MailboxService._value2member_map_:
-            raise FieldOutOfRangeError(f"service must be a MailboxService, got {self.service!r}")
-        _check_int("index", self.index, 0, 0xFFFF)
-        _check_int("subindex", self.subindex, 0, 0xFF)
-        _check_int("data size", len(self.data), 0, 8)
-        _check_int("cycle", self.cycle, 0, UINT64_MAX)
+        _check_mailbox(self)
 
     def encode(self) -> bytes:
         return _header(MessageType.MAILBOX_REQUEST, self.cycle) + self.LAYOUT.pack(
@@ -415,11 +431,7 @@ class MailboxRequest:
     def decode(cls, payload: bytes) -> MailboxRequest:
         cycle = _check_header(payload, MessageType.MAILBOX_REQUEST, cls.SIZE)
         service, index, subindex, size, data = cls.LAYOUT.unpack_from(payload, HEADER.size)
-        if service not in MailboxService._value2member_map_:
-            raise FieldOutOfRangeError(f"service must be one of 1..4, got {service}")
-        if size > 8:
-            raise FieldOutOfRangeError(f"data size must be at most 8, got {size}")
-        return cls(MailboxService(service), index, subindex, data[:size], cycle)
+        return cls(_decoded_service(service, size), index, subindex, data[:size], cycle)
 
 
 @dataclass(frozen=True)
@@ -448,13 +460,8 @@ class MailboxResponse:
     SIZE = HEADER.size + LAYOUT.size
 
     def __post_init__(self) -> None:
-        if self.service not in MailboxService._value2member_map_:
-            raise FieldOutOfRangeError(f"service must be a MailboxService, got {self.service!r}")
-        _check_int("index", self.index, 0, 0xFFFF)
-        _check_int("subindex", self.subindex, 0, 0xFF)
+        _check_mailbox(self)
         _check_int("abort_code", self.abort_code, 0, 0xFFFFFFFF)
-        _check_int("data size", len(self.data), 0, 8)
-        _check_int("cycle", self.cycle, 0, UINT64_MAX)
 
     def encode(self) -> bytes:
         return _header(MessageType.MAILBOX_RESPONSE, self.cycle) + self.LAYOUT.pack(
@@ -465,11 +472,7 @@ class MailboxResponse:
     def decode(cls, payload: bytes) -> MailboxResponse:
         cycle = _check_header(payload, MessageType.MAILBOX_RESPONSE, cls.SIZE)
         service, index, subindex, abort, size, data = cls.LAYOUT.unpack_from(payload, HEADER.size)
-        if service not in MailboxService._value2member_map_:
-            raise FieldOutOfRangeError(f"service must be one of 1..4, got {service}")
-        if size > 8:
-            raise FieldOutOfRangeError(f"data size must be at most 8, got {size}")
-        return cls(MailboxService(service), index, subindex, abort, data[:size], cycle)
+        return cls(_decoded_service(service, size), index, subindex, abort, data[:size], cycle)
 
 
 # ----------------------------------------------------------------------- telemetry
