@@ -28,8 +28,9 @@ from hil.session import loopback_endpoint
 ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
 """The rig's processes, in port order: base port + index."""
 
-DEFAULT_BASE_PORT = 7447
-"""Port of the master; the plant and the drives take the next seven."""
+DEFAULT_BASE_PORT = 7460
+"""Port of the master; the plant and the drives take the next seven, a dashboard and a
+client the two after. Not 7447, the port of a zenoh router a user may already run."""
 
 STOP_GRACE_S = 10.0
 """How long a process may take to stop after SIGINT before it is killed."""
