@@ -161,7 +161,8 @@ class Master:
         self._torques_nm = np.zeros(n)
         self._cycle = 0
         self._phase_cycle = 0
-        self._op_requested = False
+        self._op_requested = 0
+        """Slaves asked for OP so far (1, 2, … in order)."""
         self._run_start_cycle = 0
         self._trajectory = TRAJECTORIES[config.trajectory](config.duration_s)
         self._approach: PointToPoint | None = None
@@ -237,11 +238,13 @@ class Master:
 
     def _step_bring_up(self, measured: np.ndarray) -> None:
         cycles = self._cycles_in_phase()
-        if not self._op_requested:
+        if self._op_requested < self.config.slave_count:
+            # One slave per cycle: a mailbox exchange stalls the cycle it is made in, and
+            # six in a row could outlast the first slave's watchdog in realtime.
             if self.stats.consecutive_failures == 0 and cycles >= self.config.safe_op_cycles:
-                for slave in self._slaves():
-                    request_state(self.bus, slave, AlState.OP, self.config.mailbox_timeout_s)
-                self._op_requested = True
+                slave = self._op_requested + 1
+                request_state(self.bus, slave, AlState.OP, self.config.mailbox_timeout_s)
+                self._op_requested += 1
         else:
             states = self.power_states()
             for i, slave in enumerate(self._slaves()):
