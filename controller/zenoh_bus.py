@@ -11,7 +11,7 @@ import zenoh
 from hil.errors import RigTimeoutError, WireError
 from hil.keys import Keys, trailing_number
 from hil.process import DropCounter, PeerWatch
-from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame
+from hil.wire import InputBatch, InputFrame, MailboxRequest, MailboxResponse, OutputFrame
 
 RETRANSMIT_AFTER_S = 0.25
 """Lockstep: resend a frame whose replies have not all come after this long. Replies
@@ -36,7 +36,10 @@ class ZenohBus:
         self._last_frame: bytes | None = None
         self._frame_publisher = session.declare_publisher(keys.output_frame, express=True)
         self._telemetry_publisher = session.declare_publisher(keys.telemetry, express=True)
-        self._subscriber = session.declare_subscriber(keys.input_frames, self._on_input)
+        self._subscribers = [
+            session.declare_subscriber(keys.input_frames, self._on_input),
+            session.declare_subscriber(keys.input_batches, self._on_input_batch),
+        ]
         self._expected = {keys.slave_alive(s) for s in range(1, slave_count + 1)}
         self._expected.add(keys.plant_alive)
         self._seen: set[str] = set()
@@ -72,18 +75,38 @@ class ZenohBus:
             inputs = InputFrame.decode(sample.payload.to_bytes())
             if trailing_number(str(sample.key_expr)) != inputs.slave:
                 raise WireError(f"input of slave {inputs.slave} on {sample.key_expr}")
-            if not 1 <= inputs.slave <= self.slave_count:
-                raise WireError(f"slave must be 1..{self.slave_count}, got {inputs.slave}")
+            self._check_slave(inputs.slave)
         except (WireError, ValueError) as error:
             self.dropped.drop("input frame", error)
             return
+        self._store((inputs,))
+
+    def _on_input_batch(self, sample: zenoh.Sample) -> None:
+        try:
+            batch = InputBatch.decode(sample.payload.to_bytes())
+            if trailing_number(str(sample.key_expr)) != batch.frames[0].slave:
+                raise WireError(f"batch from slave {batch.frames[0].slave} on {sample.key_expr}")
+            for inputs in batch.frames:
+                self._check_slave(inputs.slave)
+        except (WireError, ValueError) as error:
+            self.dropped.drop("input batch", error)
+            return
+        self._store(batch.frames)
+
+    def _check_slave(self, slave: int) -> None:
+        if not 1 <= slave <= self.slave_count:
+            raise WireError(f"slave must be 1..{self.slave_count}, got {slave}")
+
+    def _store(self, frames) -> None:
         with self._condition:
-            if inputs.cycle < self._awaited:
+            cycle = frames[0].cycle
+            if cycle < self._awaited:
                 self.late_replies += 1
                 return
-            slot = self._inputs.setdefault(inputs.cycle, {})
-            slot.setdefault(inputs.slave, inputs)
-            if inputs.cycle == self._awaited and len(slot) >= self.slave_count:
+            slot = self._inputs.setdefault(cycle, {})
+            for inputs in frames:
+                slot.setdefault(inputs.slave, inputs)
+            if cycle == self._awaited and len(slot) >= self.slave_count:
                 self._condition.notify_all()
 
     def send(self, frame: OutputFrame) -> None:
@@ -156,4 +179,5 @@ class ZenohBus:
 
     def close(self) -> None:
         self._watch.close()
-        self._subscriber.undeclare()
+        for subscriber in self._subscribers:
+            subscriber.undeclare()

@@ -1,4 +1,4 @@
-"""The drive process: one (or several) :class:`~drive_emulator.drive.Drive` on zenoh.
+"""The drive process: one or several :class:`~drive_emulator.drive.Drive` on zenoh.
 
 Reactive: a drive runs cycle k when it has the master's frame for k and, in lockstep,
 the plant's state at k·T (in realtime, the latest state it has). It answers with its
@@ -31,7 +31,7 @@ from hil.process import (
     add_common_arguments,
     open_rig_session,
 )
-from hil.wire import MailboxRequest, OutputFrame, PlantState
+from hil.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
 
 REPLY_CACHE_CYCLES = 8
 """Cycles of replies kept to answer a retransmitted frame identically."""
@@ -41,44 +41,74 @@ PLANT_LOST_ERROR_CODE = 0x7300
 
 
 class DriveNode:
-    """One drive behind zenoh."""
+    """One or several drives behind one zenoh session (a drive host).
+
+    Every hosted drive runs cycle k together, when the frame for k (and, in lockstep,
+    the plant's state at k·T) is here. With ``batch`` the host answers with one
+    :class:`~hil.wire.InputBatch` and one :class:`~hil.wire.PlantCommandBatch` per cycle
+    instead of one message per slave and joint: each message received costs a Python
+    process far more than its content (docs/benchmark.md).
+    """
 
     def __init__(
-        self, drive: Drive, session: zenoh.Session, keys: Keys, pacing: Pacing, stop: StopSignal
+        self,
+        drives: list[Drive],
+        session: zenoh.Session,
+        keys: Keys,
+        pacing: Pacing,
+        stop: StopSignal,
+        batch: bool = False,
     ) -> None:
-        self.drive = drive
+        self.drives = drives
         self.keys = keys
         self.pacing = pacing
         self.stop = stop
-        self.slave = drive.config.slave
+        self.batch = batch
+        self.slaves = [drive.config.slave for drive in drives]
         self._session = session
-        self.dropped = DropCounter(f"drive {self.slave}")
+        self._needed = max(self.slaves)
+        name = f"drive {self.slaves[0]}" if len(drives) == 1 else f"drives {self.slaves}"
+        self.dropped = DropCounter(name)
         self._lock = threading.Lock()
-        self._frames: dict[int, object] = {}
+        self._frames: dict[int, tuple] = {}
         self._states: dict[int, PlantState] = {}
         self._latest_state: PlantState | None = None
         self._next_cycle: int | None = None
-        self._replies: dict[int, tuple[bytes, bytes]] = {}
+        self._replies: dict[int, list[tuple[object, bytes]]] = {}
         self._last_frame_wall = time.monotonic()
-        self._master_present = False
         self._plant_lost = False
-        self._input_publisher = session.declare_publisher(
-            keys.input_frame(self.slave), express=True
-        )
-        self._plant_publisher = session.declare_publisher(
-            keys.plant_command(self.slave), express=True
-        )
+        if batch:
+            self._input_publishers = [
+                session.declare_publisher(keys.input_batch(self.slaves[0]), express=True)
+            ]
+            self._plant_publishers = [
+                session.declare_publisher(keys.plant_command_batch(self.slaves[0]), express=True)
+            ]
+        else:
+            self._input_publishers = [
+                session.declare_publisher(keys.input_frame(slave), express=True)
+                for slave in self.slaves
+            ]
+            self._plant_publishers = [
+                session.declare_publisher(keys.plant_command(slave), express=True)
+                for slave in self.slaves
+            ]
         self._subscribers = [
             session.declare_subscriber(keys.output_frame, self._on_frame),
             session.declare_subscriber(keys.plant_state, self._on_state),
         ]
-        self._queryable = session.declare_queryable(keys.mailbox(self.slave), self._on_query)
+        self._queryables = [
+            session.declare_queryable(
+                keys.mailbox(drive.config.slave), self._mailbox_handler(drive)
+            )
+            for drive in drives
+        ]
         self._master_watch = PeerWatch(session, keys.master_alive, self._on_master)
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
-        self._token = None
+        self._tokens: list = []
 
     def announce(self, timeout_s: float) -> bool:
-        """Declare the slave's token once the plant is reachable (False if it never was).
+        """Declare the slaves' tokens once the plant is reachable (False if it never was).
 
         The master starts the bus when it sees every slave's token; a slave that shows
         it before its link to the plant is up could miss the plant's first state.
@@ -86,7 +116,10 @@ class DriveNode:
         missing = self._plant_watch.wait_for({self.keys.plant_alive}, timeout_s, self.stop)
         if missing:
             return False
-        self._token = self._session.liveliness().declare_token(self.keys.slave_alive(self.slave))
+        self._tokens = [
+            self._session.liveliness().declare_token(self.keys.slave_alive(slave))
+            for slave in self.slaves
+        ]
         return True
 
     # ------------------------------------------------------------------ inputs
@@ -94,10 +127,8 @@ class DriveNode:
     def _on_frame(self, sample: zenoh.Sample) -> None:
         try:
             frame = OutputFrame.decode(sample.payload.to_bytes())
-            if len(frame.outputs) < self.slave:
-                raise WireError(
-                    f"frame has {len(frame.outputs)} slaves, this is slave {self.slave}"
-                )
+            if len(frame.outputs) < self._needed:
+                raise WireError(f"frame has {len(frame.outputs)} slaves, {self._needed} needed")
         except (WireError, ValueError) as error:
             self.dropped.drop("output frame", error)
             return
@@ -106,8 +137,8 @@ class DriveNode:
             cached = self._replies.get(frame.cycle)
             if cached is not None:
                 # A retransmission: answer exactly as the first time.
-                self._input_publisher.put(cached[0])
-                self._plant_publisher.put(cached[1])
+                for publisher, payload in cached:
+                    publisher.put(payload)
                 return
             if self._next_cycle is not None and frame.cycle < self._next_cycle:
                 if self._next_cycle - frame.cycle <= REPLY_CACHE_CYCLES:
@@ -117,7 +148,7 @@ class DriveNode:
                 self._next_cycle = None
                 self._frames.clear()
                 self._replies.clear()
-            self._frames[frame.cycle] = frame.outputs[self.slave - 1]
+            self._frames[frame.cycle] = frame.outputs
             if self._next_cycle is None:
                 self._next_cycle = frame.cycle
             self._run_ready_cycles()
@@ -125,7 +156,7 @@ class DriveNode:
     def _on_state(self, sample: zenoh.Sample) -> None:
         try:
             state = PlantState.decode(sample.payload.to_bytes())
-            if len(state.positions_rad) < self.slave:
+            if len(state.positions_rad) < self._needed:
                 raise WireError(f"plant state has {len(state.positions_rad)} joints")
         except (WireError, ValueError) as error:
             self.dropped.drop("plant state", error)
@@ -157,64 +188,68 @@ class DriveNode:
             self._run_cycle(cycle, self._frames.pop(cycle), state)
             self._next_cycle = cycle + 1
 
-    def _run_cycle(self, cycle: int, output, state: PlantState) -> None:
-        cycle_s = self.drive.config.cycle_s
-        index = self.slave - 1
-        sync = SyncInput(
-            position_rad=state.positions_rad[index],
-            velocity_rad_s=state.velocities_rad_s[index],
-            age_s=(cycle - state.cycle) * cycle_s,
-        )
-        inputs, command = self.drive.cycle(cycle, output, sync)
-        replies = (inputs.encode(), command.encode())
+    def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
+        age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
+        answers = []
+        for drive in self.drives:
+            index = drive.config.slave - 1
+            sync = SyncInput(state.positions_rad[index], state.velocities_rad_s[index], age_s)
+            answers.append(drive.cycle(cycle, outputs[index] if outputs else None, sync))
+        if self.batch:
+            payloads = [
+                InputBatch(cycle, tuple(a[0] for a in answers)).encode(),
+                PlantCommandBatch(cycle, tuple(a[1] for a in answers)).encode(),
+            ]
+            publishers = [self._input_publishers[0], self._plant_publishers[0]]
+        else:
+            payloads = [a[0].encode() for a in answers] + [a[1].encode() for a in answers]
+            publishers = self._input_publishers + self._plant_publishers
+        replies = list(zip(publishers, payloads, strict=True))
         self._replies[cycle] = replies
         self._replies.pop(cycle - REPLY_CACHE_CYCLES, None)
-        self._input_publisher.put(replies[0])
-        self._plant_publisher.put(replies[1])
+        for publisher, payload in replies:
+            publisher.put(payload)
 
-    def _on_query(self, query: zenoh.Query) -> None:
-        try:
-            payload = query.payload
-            if payload is None:
-                raise WireError("mailbox request without payload")
-            request = MailboxRequest.decode(payload.to_bytes())
-        except (WireError, ValueError) as error:
-            self.dropped.drop("mailbox request", error)
-            query.reply_err(f"slave {self.slave}: {error}")
+    def _mailbox_handler(self, drive: Drive):
+        slave = drive.config.slave
+
+        def on_query(query: zenoh.Query) -> None:
+            try:
+                payload = query.payload
+                if payload is None:
+                    raise WireError("mailbox request without payload")
+                request = MailboxRequest.decode(payload.to_bytes())
+            except (WireError, ValueError) as error:
+                self.dropped.drop("mailbox request", error)
+                query.reply_err(f"slave {slave}: {error}")
+                query.drop()
+                return
+            with self._lock:
+                response = drive.mailbox(request)
+            query.reply(self.keys.mailbox(slave), response.encode())
             query.drop()
-            return
-        with self._lock:
-            response = self.drive.mailbox(request)
-        query.reply(self.keys.mailbox(self.slave), response.encode())
-        query.drop()
+
+        return on_query
 
     def _on_master(self, _key: str, alive: bool) -> None:
+        if alive:
+            return
         with self._lock:
-            self._master_present = alive
-            if not alive and self.drive.application_layer.outputs_valid:
-                was_operational = self.drive.application_layer.state == AlState.OP
-                self.drive.communication_lost()
-                if was_operational:
-                    self.report_safe("master lost")
-
-    def report_safe(self, why: str) -> None:
-        """Log the drive's safety-relevant state: AL, CiA 402, error code, brake."""
-        drive = self.drive
-        print(
-            f"drive {self.slave}: {why}: AL {drive.application_layer.state.name}, "
-            f"{drive.power.state.name}, error code 0x{drive.power.error_code:04X}, "
-            f"brake {'on' if drive.power.brake_engaged else 'off'}",
-            file=sys.stderr,
-            flush=True,
-        )
+            for drive in self.drives:
+                if drive.application_layer.outputs_valid:
+                    was_operational = drive.application_layer.state == AlState.OP
+                    drive.communication_lost()
+                    if was_operational:
+                        report_safe(drive, "master lost")
 
     def _on_plant(self, _key: str, alive: bool) -> None:
         with self._lock:
             # Without a plant no fresh state will come: latch the last one, and fault.
             self._plant_lost = not alive
             if not alive:
-                if self.drive.power.torque_enabled:
-                    self.drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+                for drive in self.drives:
+                    if drive.power.torque_enabled:
+                        drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
                 self._run_ready_cycles()
 
     # ---------------------------------------------------------------- watchdog
@@ -225,18 +260,29 @@ class DriveNode:
             return
         with self._lock:
             silent = time.monotonic() - self._last_frame_wall
-            if silent > self.drive.config.watchdog_s and self.drive.application_layer.outputs_valid:
-                self.drive.communication_lost()
-                self.report_safe(f"no frame for {silent * 1e3:.0f} ms")
+            for drive in self.drives:
+                if silent > drive.config.watchdog_s and drive.application_layer.outputs_valid:
+                    drive.communication_lost()
+                    report_safe(drive, f"no frame for {silent * 1e3:.0f} ms")
 
     def close(self) -> None:
-        if self._token is not None:
-            self._token.undeclare()
-        self._queryable.undeclare()
-        for subscriber in self._subscribers:
-            subscriber.undeclare()
+        for drive in self.drives:
+            report_safe(drive, "stopped")
+        for entity in (*self._tokens, *self._queryables, *self._subscribers):
+            entity.undeclare()
         self._master_watch.close()
         self._plant_watch.close()
+
+
+def report_safe(drive: Drive, why: str) -> None:
+    """Log a drive's safety-relevant state: AL, CiA 402, error code, brake."""
+    print(
+        f"drive {drive.config.slave}: {why}: AL {drive.application_layer.state.name}, "
+        f"{drive.power.state.name}, error code 0x{drive.power.error_code:04X}, "
+        f"brake {'on' if drive.power.brake_engaged else 'off'}",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -264,6 +310,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wait-s", type=float, default=60.0, help="how long to wait for the plant at start [s]"
     )
+    parser.add_argument(
+        "--batch",
+        action="store_true",
+        help="answer with one batched message per cycle for all hosted slaves",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -290,19 +341,15 @@ def main(args: argparse.Namespace) -> int:
         print(f"drive: {error}", file=sys.stderr)
         return 2
     pacing = Pacing(args.mode)
-    nodes = [DriveNode(Drive(config), session, keys, pacing, stop) for config in configs]
+    node = DriveNode([Drive(c) for c in configs], session, keys, pacing, stop, args.batch)
     try:
-        for node in nodes:
-            if not node.announce(args.wait_s) and not stop.is_set():
-                print(f"drive {node.slave}: no plant within {args.wait_s} s", file=sys.stderr)
-                return 1
+        if not node.announce(args.wait_s) and not stop.is_set():
+            print(f"drives {node.slaves}: no plant within {args.wait_s} s", file=sys.stderr)
+            return 1
         while not stop.wait(0.01):
-            for node in nodes:
-                node.check_wall_watchdog()
+            node.check_wall_watchdog()
     finally:
-        for node in nodes:
-            node.report_safe("stopped")
-            node.close()
+        node.close()
         session.close()
     return 0
 

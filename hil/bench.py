@@ -7,6 +7,8 @@ Figures (JSON keys):
 * ``inprocess_cycles_per_s``: the same master, drive and plant code in one process
   with no zenoh between them (:mod:`hil.local_rig`);
 * ``ratio``: the first over the second;
+* ``lockstep_drive_host_cycles_per_s``: the rig with the six drives in one process that
+  batches its messages (3 processes: ``hil run --drive-host``);
 * ``realtime_full_wkc_fraction``: in a realtime run at 1 kHz, the fraction of cycles
   whose working counter was complete;
 * ``realtime_lateness_us_p50/p99/max``: the master's wake-up lateness in that run.
@@ -28,11 +30,11 @@ from hil.local_rig import local_master
 from hil.pacing import Pacing
 
 
-def _rig_run(mode: Pacing, duration_s: float, directory: Path) -> dict:
+def _rig_run(mode: Pacing, duration_s: float, directory: Path, drive_host: bool = False) -> dict:
     """One run of the full rig; realtime runs never safety-stop, to measure every cycle."""
     layout = RigLayout(base_port=free_base_port(), prefix="bench")
     with Launcher(layout, directory / "logs") as launcher:
-        launcher.start_peers(mode.value, 0, 1.0)
+        launcher.start_peers(mode.value, 0, 1.0, drive_host=drive_host)
         master = launcher.start(
             "master",
             "controller",
@@ -61,6 +63,8 @@ def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0) -> dict:
         root = Path(scratch)
         print(f"bench: lockstep, 8 processes, {lockstep_s} s of trajectory…", file=sys.stderr)
         lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
+        print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
+        hosted = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "hosted", drive_host=True)
         print(f"bench: in-process reference, {lockstep_s} s…", file=sys.stderr)
         master, bus = local_master(MasterConfig(duration_s=lockstep_s))
         try:
@@ -82,6 +86,7 @@ def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0) -> dict:
         "realtime_lateness_us_p50": round(lateness["p50"], 1),
         "realtime_lateness_us_p99": round(lateness["p99"], 1),
         "realtime_lateness_us_max": round(lateness["max"], 1),
+        "lockstep_drive_host_cycles_per_s": round(hosted["timing"]["cycles_per_s"], 1),
         "realtime_missed_cycles": realtime["missed_cycles"],
         "realtime_bus_cycles": realtime["bus_cycles"],
         "realtime_error": realtime["error"],

@@ -57,6 +57,12 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         "--jitter", default="none", help="drives' Sync0 jitter, e.g. gaussian:std=20us"
     )
     parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
+    parser.add_argument(
+        "--drive-host",
+        action="store_true",
+        help="host the six drives in one process that batches its messages (faster; the "
+        "default is one process per drive, as on the real bus)",
+    )
 
 
 def _validate(args: argparse.Namespace, duration: float | None) -> None:
@@ -93,6 +99,7 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         args.cycle_ms,
         plant_args=["--payload-kg", repr(args.payload_kg)],
         drive_args=["--jitter", args.jitter],
+        drive_host=args.drive_host,
     )
     master_args = [
         "--mode",

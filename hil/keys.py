@@ -42,6 +42,24 @@ class Keys:
         """All slaves' input frames."""
         return f"{self.prefix}/ecat/in/*"
 
+    @property
+    def input_batches(self) -> str:
+        """Drive hosts' batched input frames, keyed by their first slave."""
+        return f"{self.prefix}/ecat/inputs/*"
+
+    def input_batch(self, first_slave: int) -> str:
+        """A drive host's :class:`~hil.wire.InputBatch` each cycle."""
+        return f"{self.prefix}/ecat/inputs/{first_slave}"
+
+    @property
+    def plant_command_batches(self) -> str:
+        """Drive hosts' batched plant commands, keyed by their first joint."""
+        return f"{self.prefix}/plant/cmds/*"
+
+    def plant_command_batch(self, first_joint: int) -> str:
+        """A drive host's :class:`~hil.wire.PlantCommandBatch` each cycle."""
+        return f"{self.prefix}/plant/cmds/{first_joint}"
+
     def mailbox(self, slave: int) -> str:
         """Queryable of a slave: SDO and application-layer requests."""
         return f"{self.prefix}/ecat/sdo/{slave}"

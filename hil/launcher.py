@@ -175,10 +175,22 @@ class Launcher:
         self.children.append(child)
         return child
 
-    def start_peers(self, mode: str, seed: int, cycle_ms: float, plant_args=(), drive_args=()):
-        """Start the plant and the six drives."""
+    def start_peers(
+        self,
+        mode: str,
+        seed: int,
+        cycle_ms: float,
+        plant_args=(),
+        drive_args=(),
+        drive_host: bool = False,
+    ):
+        """Start the plant and the six drives: six processes, or one batching host."""
         common = ["--mode", mode, "--seed", str(seed), "--cycle-ms", repr(cycle_ms)]
         self.start("plant", "plant", [*common, *plant_args])
+        if drive_host:
+            slaves = [word for s in range(1, JOINT_COUNT + 1) for word in ("--slave", str(s))]
+            self.start("drive1", "drive_emulator", [*common, *slaves, "--batch", *drive_args])
+            return
         for slave in range(1, JOINT_COUNT + 1):
             self.start(
                 f"drive{slave}", "drive_emulator", [*common, "--slave", str(slave), *drive_args]

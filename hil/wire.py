@@ -56,6 +56,10 @@ class MessageType(IntEnum):
     """Slave → master: answer to a mailbox request."""
     TELEMETRY = 7
     """Master → display and recorder: references, measurements, bus statistics."""
+    INPUT_BATCH = 8
+    """Drive host → master: the TxPDOs of every slave it hosts, for one cycle."""
+    PLANT_COMMAND_BATCH = 9
+    """Drive host → plant: the commands of every joint it drives, for one cycle."""
 
 
 def _check_int(name: str, value: int, low: int, high: int) -> None:
@@ -357,6 +361,90 @@ class PlantState:
             values[:count],
             values[count : 2 * count],
             values[2 * count :],
+        )
+
+
+# ------------------------------------------------------------------------ batches
+
+
+def _encode_batch(kind: MessageType, cycle: int, bodies: list[bytes]) -> bytes:
+    return b"".join((_header(kind, cycle), struct.pack("<B3x", len(bodies)), *bodies))
+
+
+def _batch_bodies(payload: bytes, kind: MessageType, body_size: int) -> tuple[int, list[bytes]]:
+    """Cycle and the bodies of a batch (count u8, 3 pad, count × body)."""
+    count = payload[HEADER.size] if len(payload) > HEADER.size else 0
+    cycle = _check_header(payload, kind, HEADER.size + 4 + body_size * max(count, 1))
+    start = HEADER.size + 4
+    return cycle, [
+        payload[start + i * body_size : start + (i + 1) * body_size] for i in range(count)
+    ]
+
+
+@dataclass(frozen=True)
+class InputBatch:
+    """A drive host's TxPDOs for one cycle, on ``{prefix}/ecat/inputs/{first slave}``.
+
+    Body: count u8, 3 pad, then count × the :class:`InputFrame` body (28 bytes each).
+    One message instead of one per slave: every message received costs a Python process
+    far more than its content (see docs/benchmark.md).
+    """
+
+    cycle: int
+    """The cycle every frame answers."""
+    frames: tuple[InputFrame, ...]
+    """One per hosted slave, each with ``cycle`` equal to the batch's."""
+
+    def __post_init__(self) -> None:
+        _check_int("frame count", len(self.frames), 1, 255)
+        if any(frame.cycle != self.cycle for frame in self.frames):
+            raise FieldOutOfRangeError(f"every frame of a batch must be for cycle {self.cycle}")
+
+    def encode(self) -> bytes:
+        return _encode_batch(
+            MessageType.INPUT_BATCH, self.cycle, [f.encode()[HEADER.size :] for f in self.frames]
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> InputBatch:
+        cycle, bodies = _batch_bodies(payload, MessageType.INPUT_BATCH, InputFrame.LAYOUT.size)
+        return cls(cycle, tuple(InputFrame(cycle, *InputFrame.LAYOUT.unpack(b)) for b in bodies))
+
+
+@dataclass(frozen=True)
+class PlantCommandBatch:
+    """A drive host's joint commands for one cycle, on ``{prefix}/plant/cmds/{first joint}``.
+
+    Body: count u8, 3 pad, then count × the :class:`PlantCommand` body (16 bytes each).
+    """
+
+    cycle: int
+    """The cycle every command is for."""
+    commands: tuple[PlantCommand, ...]
+    """One per hosted joint, each with ``cycle`` equal to the batch's."""
+
+    def __post_init__(self) -> None:
+        _check_int("command count", len(self.commands), 1, 255)
+        if any(command.cycle != self.cycle for command in self.commands):
+            raise FieldOutOfRangeError(f"every command of a batch must be for cycle {self.cycle}")
+
+    def encode(self) -> bytes:
+        return _encode_batch(
+            MessageType.PLANT_COMMAND_BATCH,
+            self.cycle,
+            [c.encode()[HEADER.size :] for c in self.commands],
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> PlantCommandBatch:
+        cycle, bodies = _batch_bodies(
+            payload, MessageType.PLANT_COMMAND_BATCH, PlantCommand.LAYOUT.size
+        )
+        return cls(
+            cycle,
+            tuple(
+                PlantCommand.decode(_header(MessageType.PLANT_COMMAND, cycle) + b) for b in bodies
+            ),
         )
 
 

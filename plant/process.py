@@ -34,7 +34,7 @@ from hil.process import (
     add_common_arguments,
     open_rig_session,
 )
-from hil.wire import PlantCommand, PlantState
+from hil.wire import PlantCommand, PlantCommandBatch, PlantState
 
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
@@ -42,6 +42,11 @@ from plant.command import HOLD, JointCommand
 
 REPUBLISH_AFTER_S = 0.2
 """Lockstep: an idle plant publishes its latest state again after this long [s]."""
+
+
+def _check_joint(joint: int) -> None:
+    if not 1 <= joint <= JOINT_COUNT:
+        raise WireError(f"joint must be 1..{JOINT_COUNT}, got {joint}")
 
 
 class PlantNode:
@@ -63,7 +68,10 @@ class PlantNode:
         self._latest: bytes | None = None
         self._last_publish = time.monotonic()
         self._publisher = session.declare_publisher(keys.plant_state, express=True)
-        self._subscriber = session.declare_subscriber(keys.plant_commands, self._on_command)
+        self._subscribers = [
+            session.declare_subscriber(keys.plant_commands, self._on_command),
+            session.declare_subscriber(keys.plant_command_batches, self._on_command_batch),
+        ]
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
         self._drive_watch = PeerWatch(session, keys.slaves_alive, self._on_drive)
         self._token = session.liveliness().declare_token(keys.plant_alive)
@@ -71,20 +79,37 @@ class PlantNode:
     def _on_command(self, sample: zenoh.Sample) -> None:
         try:
             command = PlantCommand.decode(sample.payload.to_bytes())
-            if not 1 <= command.joint <= JOINT_COUNT:
-                raise WireError(f"joint must be 1..{JOINT_COUNT}, got {command.joint}")
+            _check_joint(command.joint)
             if trailing_number(str(sample.key_expr)) != command.joint:
                 raise WireError(f"command for joint {command.joint} on {sample.key_expr}")
         except (WireError, ValueError) as error:
             self.dropped.drop("plant command", error)
             return
+        self._take((command,))
+
+    def _on_command_batch(self, sample: zenoh.Sample) -> None:
+        try:
+            batch = PlantCommandBatch.decode(sample.payload.to_bytes())
+            if trailing_number(str(sample.key_expr)) != batch.commands[0].joint:
+                raise WireError(f"batch from joint {batch.commands[0].joint} on {sample.key_expr}")
+            for command in batch.commands:
+                _check_joint(command.joint)
+        except (WireError, ValueError) as error:
+            self.dropped.drop("plant command batch", error)
+            return
+        self._take(batch.commands)
+
+    def _take(self, commands) -> None:
         with self._lock:
-            if command.cycle < self._cycle:
-                self.dropped.drop("plant command", f"late, cycle {command.cycle}")
+            cycle = commands[0].cycle
+            if cycle < self._cycle:
+                self.dropped.drop("plant command", f"late, cycle {cycle}")
                 return
-            self._pending.setdefault(command.cycle, {})[command.joint - 1] = JointCommand(
-                command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged
-            )
+            pending = self._pending.setdefault(cycle, {})
+            for command in commands:
+                pending[command.joint - 1] = JointCommand(
+                    command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged
+                )
             self._step_ready_cycles()
 
     def _step_ready_cycles(self) -> None:
@@ -191,7 +216,8 @@ class PlantNode:
     def close(self) -> None:
         self._token.undeclare()
         self._queryable.undeclare()
-        self._subscriber.undeclare()
+        for subscriber in self._subscribers:
+            subscriber.undeclare()
         self._drive_watch.close()
 
 

@@ -9,6 +9,7 @@ what came; and no byte string whatsoever may make a decoder raise anything else.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import re
@@ -28,6 +29,7 @@ from hil.errors import (
 from hil.wire import (
     MAGIC,
     WIRE_VERSION,
+    InputBatch,
     InputFrame,
     MailboxRequest,
     MailboxResponse,
@@ -36,6 +38,7 @@ from hil.wire import (
     MessageType,
     OutputFrame,
     PlantCommand,
+    PlantCommandBatch,
     PlantState,
     RxPdo,
     Telemetry,
@@ -125,6 +128,21 @@ telemetries = small_counts.flatmap(
     )
 )
 
+input_batches = st.builds(
+    lambda cycle, frames: InputBatch(
+        cycle, tuple(dataclasses.replace(frame, cycle=cycle) for frame in frames)
+    ),
+    cycles,
+    st.lists(input_frames, min_size=1, max_size=8),
+)
+plant_command_batches = st.builds(
+    lambda cycle, commands: PlantCommandBatch(
+        cycle, tuple(dataclasses.replace(command, cycle=cycle) for command in commands)
+    ),
+    cycles,
+    st.lists(plant_commands, min_size=1, max_size=8),
+)
+
 MESSAGES = {
     OutputFrame: (output_frames, MessageType.OUTPUT_FRAME),
     InputFrame: (input_frames, MessageType.INPUT_FRAME),
@@ -133,6 +151,8 @@ MESSAGES = {
     MailboxRequest: (mailbox_requests, MessageType.MAILBOX_REQUEST),
     MailboxResponse: (mailbox_responses, MessageType.MAILBOX_RESPONSE),
     Telemetry: (telemetries, MessageType.TELEMETRY),
+    InputBatch: (input_batches, MessageType.INPUT_BATCH),
+    PlantCommandBatch: (plant_command_batches, MessageType.PLANT_COMMAND_BATCH),
 }
 CLASSES = list(MESSAGES)
 any_message = st.one_of(*(strategy for strategy, _ in MESSAGES.values()))
@@ -154,6 +174,10 @@ def documented_size(message) -> int:
         return HEADER_SIZE + 17
     if isinstance(message, Telemetry):
         return 44 + 24 * len(message.reference_rad)
+    if isinstance(message, InputBatch):
+        return HEADER_SIZE + 4 + 28 * len(message.frames)
+    if isinstance(message, PlantCommandBatch):
+        return HEADER_SIZE + 4 + 16 * len(message.commands)
     raise AssertionError(message)
 
 
@@ -174,6 +198,25 @@ def _round_trip(message) -> None:
     decoded = type(message).decode(payload)
     assert decoded == message
     assert decoded.encode() == payload
+
+
+@given(input_batches)
+def test_input_batch_round_trip(message: InputBatch) -> None:
+    _round_trip(message)
+
+
+@given(plant_command_batches)
+def test_plant_command_batch_round_trip(message: PlantCommandBatch) -> None:
+    _round_trip(message)
+
+
+def test_a_batch_holds_one_cycle_only() -> None:
+    frame = InputFrame(4, 1, 8, 0, 0x1237, 10, 0, 0, 0, 0, 3, 0, 0)
+    with pytest.raises(FieldOutOfRangeError, match="cycle 5"):
+        InputBatch(5, (frame,))
+    command = PlantCommand(4, 1, False, 0, 1.0)
+    with pytest.raises(FieldOutOfRangeError, match="cycle 5"):
+        PlantCommandBatch(5, (command,))
 
 
 @given(output_frames)
@@ -402,7 +445,7 @@ def test_wrong_message_type_is_rejected(cls, other) -> None:
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
-@pytest.mark.parametrize("kind", [0, 8, 255])
+@pytest.mark.parametrize("kind", [0, 10, 255])
 def test_unknown_message_type_is_rejected(cls, kind: int) -> None:
     payload = bytearray(_sample(cls).encode())
     payload[3] = kind
@@ -618,6 +661,16 @@ def _sample(cls, count: int = 2):
         Telemetry: lambda: Telemetry(
             7, -5, MasterPhase.RUNNING, 18, 18, 0, 0, 10, 200, vector, vector, vector
         ),
+        InputBatch: lambda: InputBatch(
+            7,
+            tuple(
+                InputFrame(**{**_INPUT_FIELDS, "cycle": 7, "slave": slave})
+                for slave in range(1, count + 1)
+            ),
+        ),
+        PlantCommandBatch: lambda: PlantCommandBatch(
+            7, tuple(PlantCommand(7, joint, False, -1500, 1.25) for joint in range(1, count + 1))
+        ),
     }[cls]()
 
 
@@ -636,6 +689,10 @@ def _well_framed(cls) -> st.SearchStrategy[bytes]:
             body_size = 16 + 24 * count
         elif cls is Telemetry:
             body_size = 32 + 24 * count
+        elif cls is InputBatch:
+            body_size = 4 + 28 * count
+        elif cls is PlantCommandBatch:
+            body_size = 4 + 16 * count
         else:
             body_size = {
                 InputFrame: 28,
@@ -645,7 +702,13 @@ def _well_framed(cls) -> st.SearchStrategy[bytes]:
             }[cls]
         body_size = max(0, body_size + draw(st.sampled_from([0, 0, 0, -1, 1])))
         body = bytearray(draw(st.binary(min_size=body_size, max_size=body_size)))
-        count_at = {OutputFrame: 8, PlantState: 8, Telemetry: 9}.get(cls)
+        count_at = {
+            OutputFrame: 8,
+            PlantState: 8,
+            Telemetry: 9,
+            InputBatch: 0,
+            PlantCommandBatch: 0,
+        }.get(cls)
         if count_at is not None and len(body) > count_at:
             body[count_at] = count
         return header + bytes(body)

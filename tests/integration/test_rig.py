@@ -46,6 +46,20 @@ def test_lockstep_run_tracks_is_deterministic_and_matches_the_in_process_rig(rig
     assert without_timing(local) == without_timing(first)
 
 
+def test_a_batching_drive_host_gives_the_same_bits_as_six_drive_processes(rig):
+    """The layouts differ in processes and messages, never in numbers."""
+    assert rig.run("--drive-host", "--duration", "2", "--seed", "7") == 0, rig.output()
+    hosted = rig.result()
+    assert hosted["error"] is None and hosted["cycles"] == 2001
+    master, bus = local_master(MasterConfig(duration_s=2.0, seed=7))
+    try:
+        local = master.run()
+    finally:
+        bus.arm.close()
+    assert without_timing(hosted) == without_timing(local)
+    assert_nothing_left(rig)
+
+
 def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig):
     rig.start("up")
 
