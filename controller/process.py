@@ -28,6 +28,7 @@ from hil.process import (
     MASTER_PRIORITY,
     StopSignal,
     add_common_arguments,
+    freeze_garbage_collector,
     open_rig_session,
     request_realtime_priority,
 )
@@ -128,6 +129,7 @@ def main(args: argparse.Namespace) -> int:
         if missing:
             print(f"master: not found within {args.wait_s} s: {sorted(missing)}", file=sys.stderr)
             return 1
+        freeze_garbage_collector()
         result = master.run()
     finally:
         token.undeclare()

@@ -29,6 +29,7 @@ from hil.process import (
     PeerWatch,
     StopSignal,
     add_common_arguments,
+    freeze_garbage_collector,
     open_rig_session,
 )
 from hil.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
@@ -346,6 +347,7 @@ def main(args: argparse.Namespace) -> int:
         if not node.announce(args.wait_s) and not stop.is_set():
             print(f"drives {node.slaves}: no plant within {args.wait_s} s", file=sys.stderr)
             return 1
+        freeze_garbage_collector()
         while not stop.wait(0.01):
             node.check_wall_watchdog()
     finally:

@@ -8,6 +8,7 @@ cleanly on SIGINT or SIGTERM, and watches its peers' tokens to react when one di
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import signal
 import sys
@@ -79,6 +80,18 @@ def request_realtime_priority(who: str, priority: int) -> str:
         print(f"{who}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
         return "default"
     return f"SCHED_FIFO {priority}"
+
+
+def freeze_garbage_collector() -> None:
+    """Stop the cyclic garbage collector once a process is set up.
+
+    A full collection walks every object pinocchio, numpy and zenoh left behind: tens
+    of milliseconds, long enough to miss a cycle or trip a drive's watchdog. What the
+    bus cycle allocates has no reference cycles, so reference counting frees it.
+    """
+    gc.collect()
+    gc.freeze()
+    gc.disable()
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:

@@ -32,6 +32,7 @@ from hil.process import (
     PeerWatch,
     StopSignal,
     add_common_arguments,
+    freeze_garbage_collector,
     open_rig_session,
 )
 from hil.wire import PlantCommand, PlantCommandBatch, PlantState
@@ -269,6 +270,7 @@ def main(args: argparse.Namespace) -> int:
         return 2
     node = PlantNode(arm, session, keys, Pacing(args.mode))
     try:
+        freeze_garbage_collector()
         while not stop.wait(REPUBLISH_AFTER_S / 2):
             node.republish_if_idle()
     finally:
