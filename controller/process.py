@@ -30,6 +30,7 @@ from hil.process import (
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
+    pin_realtime_cpus,
     request_realtime_priority,
 )
 
@@ -114,6 +115,7 @@ def main(args: argparse.Namespace) -> int:
         scheduling = "default"
         if config.pacing is Pacing.REALTIME:
             scheduling = request_realtime_priority("master", MASTER_PRIORITY)
+            scheduling += ", " + pin_realtime_cpus(master=True)
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)

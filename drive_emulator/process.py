@@ -31,6 +31,7 @@ from hil.process import (
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
+    pin_realtime_cpus,
 )
 from hil.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
 
@@ -337,6 +338,8 @@ def main(args: argparse.Namespace) -> int:
         ]
         if len(set(args.slave)) != len(args.slave):
             raise ConfigError(f"each slave once, got {args.slave}")
+        if Pacing(args.mode) is Pacing.REALTIME:
+            pin_realtime_cpus(master=False)
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"drive: {error}", file=sys.stderr)

@@ -82,6 +82,25 @@ def request_realtime_priority(who: str, priority: int) -> str:
     return f"SCHED_FIFO {priority}"
 
 
+def pin_realtime_cpus(master: bool) -> str:
+    """Realtime: the master gets the first CPU to itself, every other process the rest.
+
+    Call it before opening the zenoh session, so the threads it starts inherit the
+    affinity. With the master's spinning pacer and eight processes on two cores,
+    pinning cut the short working counters at 1 kHz (drive host) from 50 % to 11 %.
+    Returns the CPUs this process now runs on, or why it was not pinned.
+    """
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) < 2:
+            return f"not pinned: only CPU {cpus}"
+        chosen = set(cpus[:1]) if master else set(cpus[1:])
+        os.sched_setaffinity(0, chosen)
+        return f"CPUs {sorted(chosen)}"
+    except (AttributeError, OSError) as error:
+        return f"not pinned: {error}"
+
+
 def freeze_garbage_collector() -> None:
     """Stop the cyclic garbage collector once a process is set up.
 

@@ -34,6 +34,7 @@ from hil.process import (
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
+    pin_realtime_cpus,
 )
 from hil.wire import PlantCommand, PlantCommandBatch, PlantState
 
@@ -264,6 +265,8 @@ def main(args: argparse.Namespace) -> int:
             if not spec.position_min_rad <= q <= spec.position_max_rad:
                 raise ConfigError(f"{spec.name}: home {np.degrees(q):.1f}° is outside its limits")
         arm.reset(home)
+        if Pacing(args.mode) is Pacing.REALTIME:
+            pin_realtime_cpus(master=False)
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"plant: {error}", file=sys.stderr)
