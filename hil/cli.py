@@ -58,6 +58,12 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
     )
     parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
     parser.add_argument(
+        "--max-consecutive-failures",
+        type=int,
+        default=10,
+        help="short working counters in a row before a safety stop (0: never; default 10)",
+    )
+    parser.add_argument(
         "--drive-host",
         action="store_true",
         help="host the six drives in one process that batches its messages (faster; the "
@@ -74,6 +80,10 @@ def _validate(args: argparse.Namespace, duration: float | None) -> None:
     cycle_s = args.cycle_ms * 1e-3
     DriveConfig(slave=1, cycle_s=cycle_s, jitter=parse_jitter(args.jitter))
     MasterConfig(cycle_s=cycle_s, duration_s=duration, trajectory=args.trajectory)
+    if args.max_consecutive_failures < 0:
+        raise ConfigError(
+            f"max consecutive failures must be ≥ 0, got {args.max_consecutive_failures}"
+        )
     if not 0.0 <= args.payload_kg <= 10.0:
         raise ConfigError(f"payload must be in [0, 10] kg, got {args.payload_kg}")
 
@@ -110,6 +120,8 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         repr(args.cycle_ms),
         "--trajectory",
         args.trajectory,
+        "--max-consecutive-failures",
+        str(args.max_consecutive_failures),
     ]
     if duration is not None:
         master_args += ["--duration", repr(duration)]
