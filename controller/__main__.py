@@ -1,7 +1,8 @@
-"""``python -m controller``: run the EtherCAT master and motion controller."""
+"""``python -m controller``."""
 
 import sys
 
-from controller.process import _cli
+from controller import process
+from hil.process import run_process
 
-sys.exit(_cli())
+sys.exit(run_process("python -m controller", process.__doc__, process.add_arguments, process.main))

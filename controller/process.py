@@ -150,9 +150,3 @@ def main(args: argparse.Namespace) -> int:
         print(f"master: run ended in error: {result['error']}", file=sys.stderr)
         return 1
     return 0
-
-
-def _cli() -> int:
-    parser = argparse.ArgumentParser(prog="python -m controller", description=__doc__)
-    add_arguments(parser)
-    return main(parser.parse_args())

@@ -1,7 +1,10 @@
-"""``python -m drive_emulator``: run CiA 402 drive slaves."""
+"""``python -m drive_emulator``."""
 
 import sys
 
-from drive_emulator.process import _cli
+from drive_emulator import process
+from hil.process import run_process
 
-sys.exit(_cli())
+sys.exit(
+    run_process("python -m drive_emulator", process.__doc__, process.add_arguments, process.main)
+)

@@ -357,9 +357,3 @@ def main(args: argparse.Namespace) -> int:
         node.close()
         session.close()
     return 0
-
-
-def _cli() -> int:
-    parser = argparse.ArgumentParser(prog="python -m drive_emulator", description=__doc__)
-    add_arguments(parser)
-    return main(parser.parse_args())

@@ -37,9 +37,5 @@ class BringUpError(HilError):
     """The master could not bring the bus to Operation enabled."""
 
 
-class PeerLostError(HilError):
-    """A process of the rig disappeared (its liveliness token went away)."""
-
-
 class RigTimeoutError(HilError):
     """A blocking wait ran out of time."""

@@ -103,11 +103,6 @@ class RigLayout:
         """Endpoint for a dashboard or a recorder joining the rig."""
         return loopback_endpoint(self.base_port + len(ROLES))
 
-    @property
-    def client_endpoint(self) -> str:
-        """Endpoint for short-lived clients (``hil status``)."""
-        return loopback_endpoint(self.base_port + len(ROLES) + 1)
-
     def all_endpoints(self) -> list[str]:
         """Every process's endpoint."""
         return [self.endpoint(role) for role in ROLES]

@@ -113,6 +113,13 @@ def freeze_garbage_collector() -> None:
     gc.disable()
 
 
+def run_process(prog: str, description: str | None, add_arguments, main) -> int:
+    """``python -m <package>``: parse the process's options and run it."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    add_arguments(parser)
+    return main(parser.parse_args())
+
+
 def session_config(args: argparse.Namespace) -> SessionConfig:
     """The zenoh settings the common options describe."""
     return SessionConfig(

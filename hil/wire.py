@@ -569,8 +569,6 @@ class MailboxResponse:
 class MasterPhase(IntEnum):
     """What the master is doing, in telemetry and status."""
 
-    WAITING_FOR_SLAVES = 0
-    """Looking for the slaves' and the plant's liveliness tokens."""
     BRINGING_UP = 1
     """Walking the application layer to OP and the drives to Operation enabled."""
     RUNNING = 2
@@ -673,7 +671,9 @@ class Telemetry:
             payload, HEADER.size
         )
         if phase not in MasterPhase._value2member_map_:
-            raise FieldOutOfRangeError(f"phase must be one of 0..5, got {phase}")
+            raise FieldOutOfRangeError(
+                f"phase must be one of {[p.value for p in MasterPhase]}, got {phase}"
+            )
         values = struct.unpack_from(f"<{3 * count}d", payload, HEADER.size + cls.BODY.size)
         return cls(
             cycle,

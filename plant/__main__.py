@@ -1,7 +1,8 @@
-"""``python -m plant``: run the PyBullet arm."""
+"""``python -m plant``."""
 
 import sys
 
-from plant.process import _cli
+from hil.process import run_process
+from plant import process
 
-sys.exit(_cli())
+sys.exit(run_process("python -m plant", process.__doc__, process.add_arguments, process.main))

@@ -281,9 +281,3 @@ def main(args: argparse.Namespace) -> int:
         session.close()
         arm.close()
     return 0
-
-
-def _cli() -> int:
-    parser = argparse.ArgumentParser(prog="python -m plant", description=__doc__)
-    add_arguments(parser)
-    return main(parser.parse_args())

@@ -621,13 +621,13 @@ def test_decode_refuses_a_data_size_over_8(cls, offset: int, size: int) -> None:
     assert_says(error, "8", str(size))
 
 
-@pytest.mark.parametrize("phase", [6, 255])
+@pytest.mark.parametrize("phase", [0, 6, 255])
 def test_decode_refuses_an_unknown_phase(phase: int) -> None:
     payload = bytearray(_sample(Telemetry).encode())
     payload[20] = phase
     with pytest.raises(FieldOutOfRangeError) as error:
         Telemetry.decode(bytes(payload))
-    assert_says(error, "0..5", str(phase))
+    assert_says(error, "[1, 2, 3, 4, 5]", str(phase))
 
 
 @pytest.mark.parametrize(
