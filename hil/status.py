@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import zenoh
 
@@ -11,6 +12,9 @@ from hil.errors import HilError
 from hil.ethercat import AL_STATE_MASK, AL_STATUS_ERROR_FLAG, AlState
 from hil.keys import Keys
 from hil.wire import MailboxRequest, MailboxResponse, MailboxService
+
+LIVELINESS_QUERY_S = 0.25
+"""How long one liveliness query waits for answers [s]."""
 
 
 def _query(session: zenoh.Session, key: str, payload: bytes, timeout_s: float) -> bytes | None:
@@ -58,13 +62,28 @@ def _slave_status(session, keys: Keys, slave: int, timeout_s: float) -> dict:
     return status
 
 
-def rig_status(session: zenoh.Session, keys: Keys, timeout_s: float = 2.0) -> dict:
-    """Live tokens, each slave's AL and CiA 402 state, the master's and plant's status."""
-    alive = sorted(
+def _alive_tokens(session: zenoh.Session, keys: Keys) -> list[str]:
+    return sorted(
         str(reply.ok.key_expr)
-        for reply in session.liveliness().get(keys.all_alive, timeout=timeout_s)
+        for reply in session.liveliness().get(keys.all_alive, timeout=LIVELINESS_QUERY_S)
         if reply.ok is not None
     )
+
+
+def rig_status(
+    session: zenoh.Session, keys: Keys, timeout_s: float = 2.0, expected_processes: int = 8
+) -> dict:
+    """Live tokens, each slave's AL and CiA 402 state, the master's and plant's status.
+
+    A fresh session learns the peers' liveliness tokens only as its links come up, one
+    peer at a time, so the token query is repeated until ``expected_processes`` tokens
+    are seen or ``timeout_s`` passes; a rig with fewer processes costs one timeout.
+    """
+    deadline = time.monotonic() + timeout_s
+    alive = _alive_tokens(session, keys)
+    while len(alive) < expected_processes and time.monotonic() < deadline:
+        time.sleep(0.05)
+        alive = _alive_tokens(session, keys)
     report: dict = {"processes": alive, "slaves": [], "master": None, "plant": None}
     for key in alive:
         chunks = key.split("/")

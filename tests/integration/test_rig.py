@@ -70,10 +70,10 @@ def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig
             s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED"
             for s in slaves
         )
-        return report if ok and (report.get("master") or {}).get("phase") == "RUNNING" else None
+        running = (report.get("master") or {}).get("phase") == "RUNNING"
+        return report if ok and running and len(report["processes"]) == 8 else None
 
-    report = rig.wait_for(enabled, 60, "six slaves in OP and Operation enabled")
-    assert len(report["processes"]) == 8
+    report = rig.wait_for(enabled, 60, "eight processes, six slaves in OP and Operation enabled")
     assert report["plant"]["live_joints"] == [1, 2, 3, 4, 5, 6]
     rig.process.send_signal(signal.SIGINT)
     assert rig.wait(60) == 0, rig.output()
