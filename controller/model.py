@@ -47,6 +47,18 @@ class DynamicsModel:
         """h(q, q̇) = C(q, q̇) q̇ + g(q) [N·m]."""
         return pinocchio.nonLinearEffects(self.model, self.data, position_rad, velocity_rad_s)
 
+    def friction(self, velocity_rad_s: np.ndarray) -> np.ndarray:
+        """f_ric(q̇) [N·m]: joint friction as the model knows it.
+
+        The nominal CAD model knows none (zero); an identified model overrides this.
+        """
+        return np.zeros_like(np.asarray(velocity_rad_s, dtype=float))
+
+    def drift(self, position_rad: np.ndarray, velocity_rad_s: np.ndarray) -> np.ndarray:
+        """f(q, q̇) = −M(q)⁻¹ (C(q, q̇) q̇ + g(q) + f_ric(q̇)) [rad/s²] (method.md §1)."""
+        load = self.bias(position_rad, velocity_rad_s) + self.friction(velocity_rad_s)
+        return -np.linalg.solve(self.mass_matrix(position_rad), load)
+
     def gravity(self, position_rad: np.ndarray) -> np.ndarray:
         """g(q) [N·m]."""
         return pinocchio.computeGeneralizedGravity(self.model, self.data, position_rad)
