@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Protocol
 
+import numpy as np
+
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame
 
 
@@ -46,4 +48,11 @@ class Bus(Protocol):
 
     def publish_telemetry(self, payload: bytes) -> None:
         """Publish a telemetry message (decimated by the caller)."""
+        ...
+
+    def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
+        """The plant's true states of cycles ``first``..``last`` (:mod:`plant.history`).
+
+        For reports after a run only; the control loop never calls it.
+        """
         ...

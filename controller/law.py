@@ -9,6 +9,15 @@ state is its own and explicit, so a reset makes a run repeatable.
 A law of yours plugs in by module path (``mypkg.mymodule:MyLaw``): a class whose
 constructor takes no required arguments and that has ``name``, ``reset`` and
 ``compute`` as below.
+
+Two methods are optional; the master uses them when a law has them:
+
+* ``estimates() -> dict[str, np.ndarray]``: what the law's observers estimated for the
+  latest :meth:`ControlLaw.compute`, by name: ``"velocity_rad_s"`` (q̇ [rad/s]) and
+  ``"disturbance_rad_s2"`` (the lumped disturbance d [rad/s²], method.md §1), each
+  only if the law has that estimate; recorded per cycle and scored against the truth.
+* ``describe() -> dict``: the law's configuration (gain preset, gains, checks),
+  JSON-serialisable, recorded in the result.
 """
 
 from __future__ import annotations

@@ -23,8 +23,9 @@ from controller.bus import Bus
 from controller.law import ControlInput, ControlLaw, Reference
 from controller.model import DynamicsModel
 from controller.pacer import LockstepPacer, RealtimePacer
+from controller.run_trace import RunTrace
 from controller.scaling import SlaveScaling, positions_rad, torques_per_mille
-from controller.trajectory import TRAJECTORIES, PointToPoint, move_duration
+from controller.trajectory import TRAJECTORIES, PointToPoint, Trajectory, move_duration
 from hil import __version__
 from hil.cia402 import (
     CONTROLWORD_QUICK_STOP,
@@ -60,9 +61,11 @@ class MasterConfig:
     seed: int = 0
     """Seed of the run (recorded; the master itself draws nothing)."""
     trajectory: str = "joint_test"
-    """Name of the reference trajectory (see :data:`controller.trajectory.TRAJECTORIES`)."""
+    """Name of the reference trajectory: one of :data:`controller.trajectory.TRAJECTORIES`,
+    or the name of the trajectory object handed to :class:`Master`."""
     duration_s: float | None = 10.0
-    """Length of the run along the trajectory [s]; None runs until stopped."""
+    """Length of the run along the trajectory [s]; None runs a trajectory object to its
+    own end, or until stopped."""
     safe_op_cycles: int = 10
     """Cycles of complete SAFE-OP exchange before requesting OP."""
     enable_timeout_cycles: int = 3000
@@ -81,10 +84,6 @@ class MasterConfig:
             raise ConfigError(f"slave count must be 1..255, got {self.slave_count}")
         if not 1e-4 <= self.cycle_s <= 0.1:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
-        if self.trajectory not in TRAJECTORIES:
-            raise ConfigError(
-                f"trajectory must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}"
-            )
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
         for name in (
@@ -127,6 +126,12 @@ def _percentiles_us(values: list[int]) -> dict[str, float]:
     }
 
 
+def _describe(law: ControlLaw) -> dict:
+    """The law's own account of its configuration (gains, preset), if it gives one."""
+    describe = getattr(law, "describe", None)
+    return describe() if describe else {}
+
+
 class Master:
     """Runs one bus from bring-up to disabled drives; :meth:`run` returns the result."""
 
@@ -138,6 +143,7 @@ class Master:
         config: MasterConfig,
         stop: StopSignal | None = None,
         scheduling: str = "default",
+        trajectory: Trajectory | None = None,
     ) -> None:
         self.bus = bus
         self.law = law
@@ -164,7 +170,15 @@ class Master:
         self._op_requested = 0
         """Slaves asked for OP so far (1, 2, … in order)."""
         self._run_start_cycle = 0
-        self._trajectory = TRAJECTORIES[config.trajectory](config.duration_s)
+        if trajectory is None:
+            if config.trajectory not in TRAJECTORIES:
+                raise ConfigError(
+                    f"trajectory must be one of {sorted(TRAJECTORIES)}, got {config.trajectory!r}"
+                )
+            trajectory = TRAJECTORIES[config.trajectory](config.duration_s)
+        self.trajectory: Trajectory = trajectory
+        self.trace = RunTrace()
+        """The tracked cycles, for reports after the run (:mod:`controller.run_trace`)."""
         self._approach: PointToPoint | None = None
         self._hold_reference: Reference | None = None
         self._squared_error = np.zeros(n)
@@ -227,12 +241,19 @@ class Master:
             if t < self._approach.duration_s:
                 return self._approach.sample(t)
             t -= self._approach.duration_s
-        return self._trajectory.sample(t)
+        return self.trajectory.sample(t)
+
+    def tracked_length_s(self) -> float | None:
+        """How long the run follows its trajectory after the approach [s] (None: forever)."""
+        if self.config.duration_s is not None:
+            return self.config.duration_s
+        return self.trajectory.duration_s
 
     def _run_length_s(self) -> float | None:
-        if self.config.duration_s is None:
+        length = self.tracked_length_s()
+        if length is None:
             return None
-        return self.config.duration_s + (self._approach.duration_s if self._approach else 0.0)
+        return length + (self._approach.duration_s if self._approach else 0.0)
 
     # ------------------------------------------------------------------- phases
 
@@ -278,7 +299,7 @@ class Master:
 
     def _start_run(self, measured: np.ndarray) -> None:
         self.bring_up_cycles = self._cycle
-        start = self._trajectory.sample(0.0).position_rad
+        start = self.trajectory.sample(0.0).position_rad
         if np.max(np.abs(start - measured)) > APPROACH_TOLERANCE_RAD:
             self._approach = PointToPoint(
                 tuple(measured), tuple(start), move_duration(measured, start)
@@ -303,6 +324,15 @@ class Master:
             self._squared_error += (measured - reference.position_rad) ** 2
             self._run_cycles += 1
             self._run_time_s = t - approach
+            estimates = getattr(self.law, "estimates", None)
+            self.trace.append(
+                self._cycle - 1,
+                t - approach,
+                reference,
+                measured,
+                self._torques_nm,
+                estimates() if estimates else None,
+            )
         self._last_reference = reference.position_rad
         for state in self.power_states():
             if state is not PowerState.OPERATION_ENABLED:
@@ -470,6 +500,7 @@ class Master:
         return {
             "version": __version__,
             "law": self.law.name,
+            "law_config": _describe(self.law),
             "trajectory": self.config.trajectory,
             "model": self.model.name,
             "mode": self.config.pacing.value,

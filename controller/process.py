@@ -16,7 +16,14 @@ from pathlib import Path
 
 import zenoh
 
-from controller.laws.computed_torque import ComputedTorque
+from controller.experiment import (
+    HISTORY_TIMEOUT_S,
+    ExperimentSpec,
+    complete_result,
+    prepare,
+    write,
+)
+from controller.law_registry import GAIN_PRESETS
 from controller.master import Master, MasterConfig
 from controller.model import DynamicsModel
 from controller.trajectory import TRAJECTORIES
@@ -34,17 +41,11 @@ from hil.process import (
     request_realtime_priority,
 )
 
-LAWS = {"idc": ComputedTorque}
-"""Control laws by name for ``--law``."""
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the master process."""
     add_common_arguments(parser)
-    parser.add_argument("--law", choices=sorted(LAWS), default="idc", help="control law")
-    parser.add_argument(
-        "--trajectory", choices=sorted(TRAJECTORIES), default="joint_test", help="reference"
-    )
+    add_experiment_arguments(parser)
     parser.add_argument(
         "--duration",
         type=float,
@@ -66,7 +67,51 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _command_handler(master: Master, stop: StopSignal, keys):
+def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
+    """What to run: the law, its gains, the reference (shared with ``hil run``)."""
+    parser.add_argument(
+        "--law",
+        default="idc",
+        help="control law: idc, ridc, dstc, nsc, or yours as package.module:Class (default idc)",
+    )
+    parser.add_argument(
+        "--gains",
+        choices=GAIN_PRESETS,
+        default="default",
+        help="gain preset of a built-in law (default: the paper's where its observer check "
+        "passes, the stable variant where not)",
+    )
+    parser.add_argument(
+        "--case", default=None, help="tracking case 1–4 (I–IV) or a scenario file (TOML)"
+    )
+    parser.add_argument(
+        "--repeatability",
+        type=int,
+        default=None,
+        metavar="N",
+        help="run the repeatability test with N stops instead of tracking",
+    )
+    parser.add_argument(
+        "--trajectory",
+        choices=sorted(TRAJECTORIES),
+        default="joint_test",
+        help="joint-space reference when there is no case (default joint_test)",
+    )
+
+
+def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
+    """The experiment the options describe (raises ConfigError)."""
+    return ExperimentSpec(
+        law=args.law,
+        gains=args.gains,
+        case=args.case,
+        trajectory=args.trajectory,
+        repeatability=args.repeatability,
+        duration_s=args.duration,
+    )
+
+
+def _command_handler(master: Master, stop: StopSignal, keys, extras: dict):
     def on_query(query: zenoh.Query) -> None:
         try:
             request = json.loads(query.payload.to_bytes()) if query.payload else {}
@@ -77,6 +122,8 @@ def _command_handler(master: Master, stop: StopSignal, keys):
                     "phase": master.phase.name,
                     "cycle": master.stats.cycles,
                     "law": master.law.name,
+                    "model": master.model.name,
+                    "case": extras.get("case"),
                     "trajectory": master.config.trajectory,
                     "mode": master.config.pacing.value,
                     "cycle_s": master.config.cycle_s,
@@ -102,12 +149,15 @@ def main(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     try:
+        spec = experiment_spec(args)
+        cycle_s = args.cycle_ms * 1e-3
+        prepared = prepare(spec, cycle_s)
         config = MasterConfig(
             slave_count=JOINT_COUNT,
-            cycle_s=args.cycle_ms * 1e-3,
+            cycle_s=cycle_s,
             pacing=Pacing(args.mode),
             seed=args.seed,
-            trajectory=args.trajectory,
+            trajectory=prepared.name,
             duration_s=args.duration,
             telemetry_every=args.telemetry_every,
             max_consecutive_failures=args.max_consecutive_failures or 2**31,
@@ -121,8 +171,13 @@ def main(args: argparse.Namespace) -> int:
         print(f"master: {error}", file=sys.stderr)
         return 2
     bus = ZenohBus(session, keys, JOINT_COUNT)
-    master = Master(bus, LAWS[args.law](), DynamicsModel(), config, stop, scheduling)
-    queryable = session.declare_queryable(keys.master_command, _command_handler(master, stop, keys))
+    model = DynamicsModel()
+    master = Master(
+        bus, prepared.law, model, config, stop, scheduling, trajectory=prepared.trajectory
+    )
+    queryable = session.declare_queryable(
+        keys.master_command, _command_handler(master, stop, keys, prepared.extras)
+    )
     token = session.liveliness().declare_token(keys.master_alive)
     try:
         missing = bus.wait_for_peers(args.wait_s, stop)
@@ -133,17 +188,26 @@ def main(args: argparse.Namespace) -> int:
             return 1
         freeze_garbage_collector()
         result = master.run()
+        trace = master.trace.arrays()
+        result, truth = complete_result(
+            result,
+            trace,
+            prepared,
+            model,
+            cycle_s,
+            lambda first, last: bus.plant_history(first, last, HISTORY_TIMEOUT_S),
+        )
     finally:
         token.undeclare()
         queryable.undeclare()
         bus.close()
         session.close()
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
+        write(args.out, result, trace, truth, prepared, model)
     summary = (
         f"master: {result['cycles']} cycles, MRMSE_J {result['mrmse_joint_deg']} deg, "
-        f"wkc errors {result['wkc_errors']}, missed {result['missed_cycles']}"
+        f"MRMSE_C {result['mrmse_cart_mm']} mm, wkc errors {result['wkc_errors']}, "
+        f"missed {result['missed_cycles']}"
     )
     print(summary, file=sys.stderr)
     if result["error"]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -31,6 +32,19 @@ def smoothstep(t: float, duration: float) -> tuple[float, float, float]:
     ds = 30 * x * x * (1 - x) ** 2 / duration
     dds = 60 * x * (1 - x) * (1 - 2 * x) / duration**2
     return s, ds, dds
+
+
+class Trajectory(Protocol):
+    """What the master follows: a reference at any time of the run."""
+
+    name: str
+    """Name in results."""
+    duration_s: float | None
+    """Length [s] (the reference is at rest at both ends), or None: forever."""
+
+    def sample(self, t: float) -> Reference:
+        """The reference at ``t`` [s] after the start."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -6,16 +6,22 @@ import json
 import threading
 import time
 
+import numpy as np
 import zenoh
 
+from hil.arm import JOINT_COUNT
 from hil.errors import RigTimeoutError, WireError
 from hil.keys import Keys, trailing_number
 from hil.process import DropCounter, PeerWatch
 from hil.wire import InputBatch, InputFrame, MailboxRequest, MailboxResponse, OutputFrame
+from plant.history import HistoryUnavailableError, decode_window
 
 RETRANSMIT_AFTER_S = 0.25
 """Lockstep: resend a frame whose replies have not all come after this long. Replies
 are cached by the drives, so a resent frame is answered identically."""
+
+HISTORY_CHUNK_CYCLES = 256
+"""Cycles of plant history per query: 256 rows of 19 float64 are 39 KB, one batch."""
 
 STALL_TIMEOUT_S = 10.0
 """Lockstep: give up when live slaves have not answered for this long."""
@@ -176,6 +182,31 @@ class ZenohBus:
             if reply.ok is not None and json.loads(reply.ok.payload.to_bytes()).get("ok"):
                 return
         raise RigTimeoutError(f"the plant did not confirm the start at cycle {cycle}")
+
+    def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
+        # zenoh's low-latency transport does not fragment: a reply must fit one batch
+        # (64 KiB), so the window comes in chunks.
+        chunks = []
+        for start in range(first, last + 1, HISTORY_CHUNK_CYCLES):
+            end = min(last, start + HISTORY_CHUNK_CYCLES - 1)
+            chunks.append(self._plant_history_chunk(start, end, timeout_s))
+        return np.concatenate(chunks)
+
+    def _plant_history_chunk(self, first: int, last: int, timeout_s: float) -> np.ndarray:
+        replies = self.session.get(
+            self.keys.plant_control,
+            payload=json.dumps({"op": "history", "first": first, "last": last}),
+            timeout=timeout_s,
+        )
+        for reply in replies:
+            if reply.ok is None:
+                raise HistoryUnavailableError(
+                    f"the plant refused the history: {reply.err.payload.to_string()}"
+                )
+            return decode_window(reply.ok.payload.to_bytes(), JOINT_COUNT)
+        raise RigTimeoutError(
+            f"the plant did not send its history of cycles {first}..{last} within {timeout_s} s"
+        )
 
     def close(self) -> None:
         self._watch.close()

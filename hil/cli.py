@@ -1,7 +1,9 @@
 """The ``hil`` command: start the rig, run experiments, inspect, benchmark.
 
 hil up                      start the whole rig; Ctrl-C stops it
-hil run --out DIR           start the rig, run, write DIR/result.json, stop
+hil run --out DIR           start the rig, run one experiment, write DIR/result.json, stop
+hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table and figures
+hil repeatability --out DIR experiment 2: stops at one target, their spread
 hil status                  list the live processes and their states
 hil bench [--json FILE]     throughput and timing figures
 hil master|drive|plant ...  start one process on its own (the rig can span hosts)
@@ -16,7 +18,6 @@ import tempfile
 import time
 from pathlib import Path
 
-from controller.trajectory import TRAJECTORIES
 from hil.errors import ConfigError, HilError
 from hil.keys import Keys
 from hil.launcher import DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
@@ -29,11 +30,20 @@ STATUS_PERIOD_S = 0.5
 MASTER_REACTION_S = 30.0
 """How long the master may take to stop the drives and report after a peer died."""
 
+PAYLOAD_OFFSET_M = (0.0, 0.0, 0.03)
+"""Payload centre of mass in the flange frame without a case [m] (the plant's default)."""
+
+DEFAULT_RUN_S = 10.0
+"""``hil run`` without a case: how long to follow the joint-space trajectory [s]."""
+
 LOG_PERIOD_S = 5.0
 """How often ``hil run`` writes a status line when its output is not a terminal."""
 
 
 def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | None) -> None:
+    from controller.process import add_experiment_arguments
+
+    add_experiment_arguments(parser)
     parser.add_argument(
         "--base-port",
         type=int,
@@ -48,15 +58,22 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         default=Pacing.LOCKSTEP.value,
         help="pacing (default: lockstep)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of every random draw")
-    parser.add_argument("--cycle-ms", type=float, default=1.0, help="bus cycle [ms] (default 1)")
     parser.add_argument(
-        "--trajectory", choices=sorted(TRAJECTORIES), default="joint_test", help="reference"
+        "--seed",
+        type=int,
+        default=None,
+        help="seed of every random draw (default: the case's, or 0)",
     )
+    parser.add_argument("--cycle-ms", type=float, default=1.0, help="bus cycle [ms] (default 1)")
     parser.add_argument(
         "--jitter", default="none", help="drives' Sync0 jitter, e.g. gaussian:std=20us"
     )
-    parser.add_argument("--payload-kg", type=float, default=0.0, help="payload on the flange [kg]")
+    parser.add_argument(
+        "--payload-kg",
+        type=float,
+        default=None,
+        help="payload on the flange [kg] (default: the case's, or none)",
+    )
     parser.add_argument(
         "--max-consecutive-failures",
         type=int,
@@ -71,21 +88,49 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
     )
 
 
-def _validate(args: argparse.Namespace, duration: float | None) -> None:
-    """Check every option the processes will get, so a bad one fails here, clearly."""
+def _resolve(args: argparse.Namespace, build: bool = True) -> None:
+    """Check every option the processes will get, so a bad one fails here, clearly.
+
+    Fills in what a case decides (seed, payload) and builds the experiment once, which
+    also rejects a reference that would leave the arm's limits.
+    """
+    from controller.experiment import prepare
+    from controller.law_registry import load_law
     from controller.master import MasterConfig
+    from controller.process import experiment_spec
     from drive_emulator.drive import DriveConfig
     from drive_emulator.jitter import parse_jitter
 
     cycle_s = args.cycle_ms * 1e-3
     DriveConfig(slave=1, cycle_s=cycle_s, jitter=parse_jitter(args.jitter))
-    MasterConfig(cycle_s=cycle_s, duration_s=duration, trajectory=args.trajectory)
+    MasterConfig(cycle_s=cycle_s, duration_s=args.duration)
     if args.max_consecutive_failures < 0:
         raise ConfigError(
             f"max consecutive failures must be ≥ 0, got {args.max_consecutive_failures}"
         )
+    case = None
+    if args.case is not None:
+        from hil.scenario import load_case
+
+        case = load_case(args.case)
+        if args.payload_kg is not None and args.payload_kg != case.payload_kg:
+            raise ConfigError(
+                f"case {case.name} sets the payload to {case.payload_kg} kg; "
+                f"--payload-kg {args.payload_kg} contradicts it"
+            )
+        args.payload_kg = case.payload_kg
+        args.payload_offset_m = case.payload_offset_m
+        if args.seed is None:
+            args.seed = case.seed
+    args.seed = 0 if args.seed is None else args.seed
+    args.payload_kg = 0.0 if args.payload_kg is None else args.payload_kg
     if not 0.0 <= args.payload_kg <= 10.0:
         raise ConfigError(f"payload must be in [0, 10] kg, got {args.payload_kg}")
+    spec = experiment_spec(args)
+    if build:
+        prepare(spec, cycle_s)
+    else:
+        load_law(spec.law, spec.gains)
 
 
 def _layout(args: argparse.Namespace) -> RigLayout:
@@ -107,7 +152,12 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         args.mode,
         args.seed,
         args.cycle_ms,
-        plant_args=["--payload-kg", repr(args.payload_kg)],
+        plant_args=[
+            "--payload-kg",
+            repr(args.payload_kg),
+            "--payload-offset-m",
+            *(repr(v) for v in getattr(args, "payload_offset_m", PAYLOAD_OFFSET_M)),
+        ],
         drive_args=["--jitter", args.jitter],
         drive_host=args.drive_host,
     )
@@ -120,9 +170,17 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         repr(args.cycle_ms),
         "--trajectory",
         args.trajectory,
+        "--law",
+        args.law,
+        "--gains",
+        args.gains,
         "--max-consecutive-failures",
         str(args.max_consecutive_failures),
     ]
+    if args.case is not None:
+        master_args += ["--case", str(args.case)]
+    if args.repeatability is not None:
+        master_args += ["--repeatability", str(args.repeatability)]
     if duration is not None:
         master_args += ["--duration", repr(duration)]
     if getattr(args, "out", None) is not None:
@@ -174,7 +232,8 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
 def cmd_up(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
-    _validate(args, duration=None)
+    args.duration = None
+    _resolve(args)
     layout = _layout(args)
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
     print(
@@ -187,26 +246,173 @@ def cmd_up(args: argparse.Namespace) -> int:
     return _supervise(launcher, master, layout, stop, live=True)
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    stop = StopSignal()
-    stop.install()
-    _validate(args, duration=args.duration)
+def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | None]:
+    """Start a rig for one experiment into ``args.out``; return the status and result."""
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "result.json").unlink(missing_ok=True)
+    result_path = args.out / "result.json"
+    result_path.unlink(missing_ok=True)
     layout = _layout(args)
     launcher, master = _launch(args, layout, args.out / "logs", duration=args.duration)
     status = _supervise(launcher, master, layout, stop, live=False)
-    result_path = args.out / "result.json"
-    if result_path.exists():
-        result = json.loads(result_path.read_text())
+    if not result_path.exists():
+        print(f"hil: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
+        return status or 1, None
+    return status, json.loads(result_path.read_text())
+
+
+def _summary(result: dict) -> str:
+    def figure(value) -> str:
+        return "n/a" if value is None else f"{value:.4g}"
+
+    return (
+        f"{result['cycles']} cycles, MRMSE_J {figure(result['mrmse_joint_deg'])} deg, "
+        f"MRMSE_C {figure(result.get('mrmse_cart_mm'))} mm "
+        f"(true {figure(result.get('mrmse_cart_true_mm'))} mm), "
+        f"wkc errors {result['wkc_errors']}, missed {result['missed_cycles']}"
+        + (f", error: {result['error']}" if result["error"] else "")
+    )
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    stop = StopSignal()
+    stop.install()
+    if args.duration is None and args.case is None and args.repeatability is None:
+        args.duration = DEFAULT_RUN_S
+    _resolve(args)
+    status, result = _run_once(args, stop)
+    if result is not None:
+        print(f"hil run: {_summary(result)}", file=sys.stderr)
+    return status
+
+
+def _experiment_args(args: argparse.Namespace, out: Path, **changes) -> argparse.Namespace:
+    """A copy of ``args`` for one experiment of a series."""
+    values = {
+        **vars(args),
+        "out": out,
+        "duration": None,
+        "case": None,
+        "repeatability": None,
+        "trajectory": "joint_test",
+        **changes,
+    }
+    return argparse.Namespace(**values)
+
+
+def _table(results: list[dict], cases: list[str], laws: list[str]) -> str:
+    """Markdown: one table per case, one row per law."""
+
+    def cell(value, digits: int) -> str:
+        return "—" if value is None else f"{value:.{digits}f}"
+
+    lines = ["# Tracking comparison", ""]
+    for case in cases:
+        rows = [r for r in results if r.get("case") == case]
+        lines += [
+            f"## Case {case}",
+            "",
+            "| law | MRMSE_J [deg] | MRMSE_C [mm] | MRMSE_C, ground truth [mm] | error |",
+            "|---|---|---|---|---|",
+        ]
+        for law in laws:
+            found = [r for r in rows if r["law"] == law]
+            if not found:
+                lines.append(f"| {law.upper()} | — | — | — | not run |")
+                continue
+            r = found[0]
+            lines.append(
+                f"| {law.upper()} | {cell(r['mrmse_joint_deg'], 4)} | "
+                f"{cell(r.get('mrmse_cart_mm'), 3)} | {cell(r.get('mrmse_cart_true_mm'), 3)} | "
+                f"{r['error'] or ''} |"
+            )
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _series_progress(index: int, total: int, what: str, started: float) -> None:
+    elapsed = time.monotonic() - started
+    remaining = elapsed / index * (total - index) if index else 0.0
+    print(
+        f"hil: [{index + 1}/{total}] {what}  (elapsed {elapsed:.0f} s"
+        + (f", about {remaining:.0f} s left)" if index else ")"),
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from hil.figures import comparison_figure
+
+    stop = StopSignal()
+    stop.install()
+    from hil.scenario import load_case
+
+    cases = [load_case(c.strip()).name for c in args.cases.split(",") if c.strip()]
+    laws = [law.strip() for law in args.laws.split(",") if law.strip()]
+    if not cases or not laws:
+        raise ConfigError(f"need at least one case and one law, got {args.cases!r}, {args.laws!r}")
+    runs = [(case, law) for case in cases for law in laws]
+    # Check every case and law before the first run starts.
+    for case in cases:
+        _resolve(_experiment_args(args, args.out, case=case, law=laws[0], seed=args.seed))
+    for law in laws:
+        _resolve(_experiment_args(args, args.out, case=cases[0], law=law, seed=args.seed), False)
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: list[dict] = []
+    status = 0
+    started = time.monotonic()
+    for index, (case, law) in enumerate(runs):
+        _series_progress(index, len(runs), f"case {case}, {law.upper()}", started)
+        run_args = _experiment_args(
+            args, args.out / f"case{case}_{law}", case=case, law=law, seed=args.seed
+        )
+        _resolve(run_args, build=False)
+        run_status, result = _run_once(run_args, stop)
+        status = status or run_status
+        if result is not None:
+            print(f"hil:   {_summary(result)}", file=sys.stderr, flush=True)
+            results.append(result)
+        if stop.is_set():
+            print("hil: reproduce interrupted; writing what was run", file=sys.stderr)
+            break
+    (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    (args.out / "table.md").write_text(_table(results, cases, laws))
+    for key, label, name in (
+        ("mrmse_joint_deg", "MRMSE_J [deg]", "mrmse_joint.png"),
+        ("mrmse_cart_mm", "MRMSE_C [mm]", "mrmse_cart.png"),
+    ):
+        table = {
+            f"case {case}": {r["law"]: r.get(key) for r in results if r.get("case") == case}
+            for case in cases
+        }
+        comparison_figure(args.out / name, table, label)
+    print(_table(results, cases, laws))
+    print(
+        f"hil: {len(results)}/{len(runs)} runs in {time.monotonic() - started:.0f} s; "
+        f"{args.out / 'table.md'}",
+        file=sys.stderr,
+    )
+    return status
+
+
+def cmd_repeatability(args: argparse.Namespace) -> int:
+    stop = StopSignal()
+    stop.install()
+    run_args = _experiment_args(args, args.out, repeatability=args.n)
+    _resolve(run_args)
+    status, result = _run_once(run_args, stop)
+    if result is None:
+        return status
+    if "enclosing_circle_radius_mm" in result:
         print(
-            f"hil run: {result['cycles']} cycles, MRMSE_J {result['mrmse_joint_deg']} deg, "
-            f"wkc errors {result['wkc_errors']}, missed {result['missed_cycles']}"
-            + (f", error: {result['error']}" if result["error"] else ""),
+            f"hil repeatability: {args.n} stops, enclosing circle radius "
+            f"{result['enclosing_circle_radius_mm'] * 1e3:.3f} µm "
+            f"(true {result.get('enclosing_circle_radius_true_mm', float('nan')) * 1e3:.3f} µm), "
+            f"ISO 9283 RP {result['iso_rp_mm'] * 1e3:.3f} µm",
             file=sys.stderr,
         )
     else:
-        print(f"hil run: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
+        print(f"hil repeatability: {_summary(result)}", file=sys.stderr)
         status = status or 1
     return status
 
@@ -261,9 +467,39 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="start the rig, run one experiment, stop")
     _add_rig_options(run, None)
-    run.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
+    run.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="run length [s] (default: the case's or the test's own; 10 s of joint_test)",
+    )
     run.add_argument("--out", type=Path, required=True, help="directory for result.json and logs")
     run.set_defaults(handler=cmd_run)
+
+    reproduce = commands.add_parser(
+        "reproduce", help="the paper's comparison: every law on every case, a table, figures"
+    )
+    _add_rig_options(reproduce, None)
+    reproduce.add_argument("--out", type=Path, required=True, help="directory for the results")
+    reproduce.add_argument("--cases", default="1,2,3,4", help="cases to run (default 1,2,3,4)")
+    reproduce.add_argument(
+        "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
+    )
+    reproduce.add_argument(
+        "--one-process-per-drive",
+        dest="drive_host",
+        action="store_false",
+        help="six drive processes instead of the drive host (same numbers, about half as fast)",
+    )
+    reproduce.set_defaults(handler=cmd_reproduce, drive_host=True)
+
+    repeatability = commands.add_parser(
+        "repeatability", help="experiment 2: stop at one target N times, measure the spread"
+    )
+    _add_rig_options(repeatability, None)
+    repeatability.add_argument("--n", type=int, default=6, help="stops (default 6; ISO 9283: 30)")
+    repeatability.add_argument("--out", type=Path, required=True, help="directory for the result")
+    repeatability.set_defaults(handler=cmd_repeatability)
 
     status = commands.add_parser("status", help="list the live processes and their states")
     status.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)

@@ -15,11 +15,13 @@ from controller.law import ControlLaw
 from controller.laws.computed_torque import ComputedTorque
 from controller.master import Master, MasterConfig
 from controller.model import DynamicsModel
+from controller.trajectory import Trajectory
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.jitter import JitterModel, NoJitter
 from hil.arm import HOME_POSE_DEG, JOINT_COUNT
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from plant.arm import ArmPlant, JointCommand
+from plant.history import StateHistory
 from plant.truth import build_true_robot
 
 
@@ -32,6 +34,8 @@ class LocalBus:
         self.slave_count = len(drives)
         self._positions, self._velocities = arm.joint_state()
         self._replies: dict[int, dict[int, InputFrame]] = {}
+        self.history = StateHistory(len(drives))
+        self.history.record(0, self._positions, self._velocities, np.zeros(len(drives)))
 
     def send(self, frame: OutputFrame) -> None:
         frame = OutputFrame.decode(frame.encode())
@@ -48,6 +52,9 @@ class LocalBus:
             )
         result = self.arm.step(commands)
         self._positions, self._velocities = result.positions_rad, result.velocities_rad_s
+        self.history.record(
+            frame.cycle + 1, self._positions, self._velocities, result.applied_torques_nm
+        )
         self._replies = {frame.cycle: replies}
 
     def receive(self, cycle: int, deadline: float | None) -> dict[int, InputFrame]:
@@ -66,6 +73,9 @@ class LocalBus:
     def publish_telemetry(self, payload: bytes) -> None:
         """Nobody listens in-process."""
 
+    def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
+        return self.history.window(first, last)
+
 
 def local_master(
     config: MasterConfig,
@@ -73,6 +83,7 @@ def local_master(
     jitter: JitterModel | None = None,
     payload_kg: float = 0.0,
     substeps: int = 4,
+    trajectory: Trajectory | None = None,
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home)."""
     drives = [
@@ -93,4 +104,5 @@ def local_master(
     )
     arm.reset(np.radians(HOME_POSE_DEG))
     bus = LocalBus(drives, arm)
-    return Master(bus, law or ComputedTorque(), DynamicsModel(), config), bus
+    model = DynamicsModel()
+    return Master(bus, law or ComputedTorque(), model, config, trajectory=trajectory), bus

@@ -41,6 +41,7 @@ from hil.wire import PlantCommand, PlantCommandBatch, PlantState
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
 from plant.command import HOLD, JointCommand
+from plant.history import HistoryUnavailableError, StateHistory, encode_window
 
 REPUBLISH_AFTER_S = 0.2
 """Lockstep: an idle plant publishes its latest state again after this long [s]."""
@@ -65,6 +66,7 @@ class PlantNode:
         self._pending: dict[int, dict[int, JointCommand]] = {}
         self._last = [HOLD] * JOINT_COUNT
         self._applied = np.zeros(JOINT_COUNT)
+        self.history = StateHistory(JOINT_COUNT)
         self._drive_keys = {keys.slave_alive(j + 1): j for j in range(JOINT_COUNT)}
         self._live_joints: set[int] = set()
         self._latest: bytes | None = None
@@ -150,6 +152,7 @@ class PlantNode:
             velocities_rad_s=tuple(velocities.tolist()),
             applied_torques_nm=tuple(self._applied.tolist()),
         )
+        self.history.record(self._cycle, positions, velocities, self._applied)
         self._latest = state.encode()
         self._last_publish = time.monotonic()
         self._publisher.put(self._latest)
@@ -174,6 +177,9 @@ class PlantNode:
             if not isinstance(request, dict):
                 raise ValueError("request must be a JSON object")
             operation = request.get("op")
+            if operation == "history":
+                self._reply_history(query, request)
+                return
             if operation == "sync":
                 cycle = request.get("cycle")
                 if not isinstance(cycle, int) or cycle < 0:
@@ -197,11 +203,31 @@ class PlantNode:
                         "dropped": dict(self.dropped),
                     }
             else:
-                raise ValueError(f"op must be 'sync' or 'status', got {operation!r}")
+                raise ValueError(f"op must be 'sync', 'status' or 'history', got {operation!r}")
         except (ValueError, TypeError) as error:
             self.dropped.drop("control request", error)
             reply = {"ok": False, "error": str(error)}
         query.reply(self.keys.plant_control, json.dumps(reply))
+        query.drop()
+
+    def _reply_history(self, query: zenoh.Query, request: dict) -> None:
+        """Reply with the true states of cycles ``first``..``last`` as ``.npy`` bytes.
+
+        For reports only (see :mod:`plant.history`); errors come back as a zenoh error
+        reply with the reason.
+        """
+        first, last = request.get("first"), request.get("last")
+        try:
+            if not isinstance(first, int) or not isinstance(last, int):
+                raise HistoryUnavailableError(
+                    f"history needs integer first and last cycles, got {first!r}, {last!r}"
+                )
+            with self._lock:
+                rows = self.history.window(first, last)
+            query.reply(self.keys.plant_control, encode_window(rows))
+        except HistoryUnavailableError as error:
+            self.dropped.drop("history request", error)
+            query.reply_err(str(error))
         query.drop()
 
     def _on_drive(self, key: str, alive: bool) -> None:

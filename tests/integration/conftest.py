@@ -67,11 +67,14 @@ class RigRun:
             words += ["--log-dir", str(self.out / "logs")]
         return words
 
-    def start(self, verb: str, *arguments: str) -> subprocess.Popen:
+    def start(self, verb: str, *arguments: str, env: dict | None = None) -> subprocess.Popen:
         self.out.mkdir(parents=True, exist_ok=True)
         self.log = (self.out / f"{verb}.log").open("w")
         self.process = subprocess.Popen(
-            self.command(verb, *arguments), stdout=self.log, stderr=subprocess.STDOUT
+            self.command(verb, *arguments),
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, **(env or {})},
         )
         return self.process
 
@@ -81,8 +84,8 @@ class RigRun:
         self.log.close()
         return code
 
-    def run(self, *arguments: str, timeout: float = RUN_TIMEOUT_S) -> int:
-        self.start("run", *arguments)
+    def run(self, *arguments: str, timeout: float = RUN_TIMEOUT_S, env=None) -> int:
+        self.start("run", *arguments, env=env)
         return self.wait(timeout)
 
     def result(self) -> dict:

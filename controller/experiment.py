@@ -1,0 +1,213 @@
+"""One experiment: which law on which reference, and its full result afterwards.
+
+The master process and the in-process rig both go through here, so a result means
+the same whichever bus ran it. Before a run, :func:`prepare` turns an
+:class:`ExperimentSpec` into a law and a trajectory (a tracking case, the
+repeatability test, or a named joint trajectory). After it, :func:`complete_result`
+adds to the master's result the Cartesian scores, the truth-against-estimate scores
+from the plant's history and, for the repeatability test, the stops; :func:`write`
+puts the result, the trace and a figure in a directory.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from controller.law import ControlLaw
+from controller.law_registry import GAIN_PRESETS, load_law
+from controller.model import DynamicsModel
+from controller.report import flange_positions, tracking_report, truth_window
+from controller.run_trace import TraceArrays
+from controller.trajectory import TRAJECTORIES, Trajectory
+from hil.errors import ConfigError, HilError
+
+HISTORY_TIMEOUT_S = 10.0
+"""How long to wait for the plant's history after a run [s]."""
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """What to run, as the CLI and scenario files say it."""
+
+    law: str = "idc"
+    """A built-in law's name or ``package.module:Class``."""
+    gains: str = "default"
+    """Gain preset of a built-in law: default, paper or stable."""
+    case: str | None = None
+    """Tracking case (1–4, I–IV or a scenario file); overrides ``trajectory``."""
+    trajectory: str = "joint_test"
+    """Named joint-space trajectory when there is no case."""
+    repeatability: int | None = None
+    """Run experiment 2 with this many stops instead of tracking."""
+    duration_s: float | None = None
+    """Cut the run after this long [s]; None runs the reference to its end."""
+
+    def __post_init__(self) -> None:
+        if self.gains not in GAIN_PRESETS:
+            raise ConfigError(f"gains must be one of {list(GAIN_PRESETS)}, got {self.gains!r}")
+        if self.repeatability is not None and not 1 <= self.repeatability <= 1000:
+            raise ConfigError(f"repeatability stops must be 1..1000, got {self.repeatability}")
+        if self.repeatability is not None and self.case is not None:
+            raise ConfigError("choose a tracking case or the repeatability test, not both")
+        if self.case is None and self.repeatability is None and self.trajectory not in TRAJECTORIES:
+            raise ConfigError(
+                f"trajectory must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}"
+            )
+        if self.duration_s is not None and not 0 < self.duration_s <= 86400:
+            raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A spec made concrete."""
+
+    law: ControlLaw
+    """The law, freshly built."""
+    trajectory: Trajectory
+    """The reference the master follows."""
+    name: str
+    """The trajectory's name in results."""
+    extras: dict
+    """Keys the result gains from the spec (case, payload_kg, …)."""
+
+
+def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
+    """Build the law and the trajectory; reject an infeasible reference up front."""
+    law = load_law(spec.law, spec.gains)
+    extras: dict = {"case": None, "payload_kg": None}
+    if spec.repeatability is not None:
+        from controller.cartesian_trajectory import RepeatabilityTrajectory
+
+        trajectory = RepeatabilityTrajectory(repetitions=spec.repeatability, cycle_s=cycle_s)
+        extras["repeatability_stops"] = spec.repeatability
+    elif spec.case is not None:
+        from controller.cartesian_trajectory import case_trajectory
+        from hil.scenario import load_case
+
+        case = load_case(spec.case)
+        trajectory = case_trajectory(case, cycle_s=cycle_s)
+        extras.update(case=case.name, payload_kg=case.payload_kg)
+    else:
+        trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
+    return Prepared(law, trajectory, trajectory.name, extras)
+
+
+def _stops(trace: TraceArrays, stop_times_s, rows_positions: np.ndarray, model) -> np.ndarray:
+    """Flange positions [m] at the trace rows nearest to each stop time."""
+    indices = [int(np.argmin(np.abs(trace.time_s - t))) for t in stop_times_s]
+    return flange_positions(model, rows_positions[indices])
+
+
+def _repeatability(trace, trajectory, model, truth) -> dict:
+    from controller.metrics import iso_pose_repeatability, smallest_enclosing_circle
+
+    if len(trace) == 0 or trace.time_s[-1] < max(trajectory.stop_times_s) - 1e-9:
+        return {"repeatability_error": "the run ended before its last stop"}
+    target = np.asarray(trajectory.target_position_m, dtype=float)
+    result: dict = {"target_mm": (target * 1e3).tolist()}
+    sources = {"encoders": trace.measured_rad}
+    if truth is not None:
+        n = trace.measured_rad.shape[1]
+        sources["truth"] = truth[trace.plant_cycles - int(trace.plant_cycles[0]), 1 : 1 + n]
+    for source, positions in sources.items():
+        stops = _stops(trace, trajectory.stop_times_s, positions, model) * 1e3
+        centre, radius = smallest_enclosing_circle(stops[:, :2])
+        suffix = "" if source == "encoders" else "_true"
+        result.update(
+            {
+                f"stops{suffix}_mm": stops.tolist(),
+                f"enclosing_circle_centre{suffix}_mm": [float(v) for v in centre],
+                f"enclosing_circle_radius{suffix}_mm": float(radius),
+                f"iso_rp{suffix}_mm": float(iso_pose_repeatability(stops)),
+                f"mean_offset_from_target{suffix}_mm": float(
+                    np.linalg.norm(stops.mean(axis=0) - target * 1e3)
+                ),
+            }
+        )
+    return result
+
+
+def complete_result(
+    result: dict,
+    trace: TraceArrays,
+    prepared: Prepared,
+    model: DynamicsModel,
+    cycle_s: float,
+    fetch_history,
+) -> tuple[dict, np.ndarray | None]:
+    """The master's result plus Cartesian, truth and repeatability scores.
+
+    ``fetch_history(first, last)`` returns the plant's rows (:mod:`plant.history`).
+    Returns the result and the truth rows (None when the plant could not give them,
+    with the reason in ``truth_error``).
+    """
+    result = {**result, **prepared.extras}
+    truth = None
+    window = truth_window(trace)
+    result["truth_error"] = None
+    if window is not None:
+        try:
+            truth = fetch_history(*window)
+        except HilError as error:
+            result["truth_error"] = str(error)
+    cartesian = getattr(prepared.trajectory, "cartesian_position", None)
+    result.update(tracking_report(trace, model, cycle_s, cartesian, truth))
+    if prepared.extras.get("repeatability_stops"):
+        result.update(_repeatability(trace, prepared.trajectory, model, truth))
+    return result, truth
+
+
+def error_series(
+    trace: TraceArrays, model: DynamicsModel, prepared: Prepared
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint errors [deg] and flange errors [mm] per row, for figures."""
+    from controller.report import desired_flange_positions
+
+    cartesian = getattr(prepared.trajectory, "cartesian_position", None)
+    joint = np.degrees(trace.measured_rad - trace.reference_rad)
+    desired = desired_flange_positions(trace, model, cartesian)
+    flange = (flange_positions(model, trace.measured_rad) - desired) * 1e3
+    return joint, flange
+
+
+def write(
+    out: Path,
+    result: dict,
+    trace: TraceArrays,
+    truth: np.ndarray | None,
+    prepared: Prepared,
+    model: DynamicsModel,
+) -> None:
+    """``result.json``, ``trace.npz`` (every tracked cycle, and the truth) and a figure."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
+    arrays = {name: value for name, value in vars(trace).items() if value is not None}
+    if truth is not None:
+        arrays["truth"] = truth
+    np.savez_compressed(out / "trace.npz", **arrays)
+    if len(trace) == 0:
+        return
+    from hil.figures import repeatability_figure, tracking_figure
+
+    joint, flange = error_series(trace, model, prepared)
+    case = f", case {result['case']}" if result.get("case") else ""
+    title = (
+        f"{result['law'].upper()} on {result['trajectory']}{case}: "
+        f"MRMSE_J {result['mrmse_joint_deg']:.3f}° MRMSE_C {result['mrmse_cart_mm']:.3f} mm"
+    )
+    tracking_figure(out / "tracking.png", trace.time_s, joint, flange, title)
+    stops = result
+    if "stops_mm" in stops:
+        repeatability_figure(
+            out / "repeatability.png",
+            stops["target_mm"],
+            np.asarray(stops["stops_mm"]),
+            np.asarray(stops["stops_true_mm"]) if "stops_true_mm" in stops else None,
+            stops["enclosing_circle_centre_mm"],
+            stops["enclosing_circle_radius_mm"],
+            f"{result['law'].upper()}: {len(stops['stops_mm'])} stops at the target",
+        )
