@@ -82,7 +82,7 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     if spec.repeatability is not None:
         from controller.cartesian_trajectory import RepeatabilityTrajectory
 
-        trajectory = RepeatabilityTrajectory(repetitions=spec.repeatability, cycle_s=cycle_s)
+        trajectory = RepeatabilityTrajectory(repetitions=spec.repeatability)
         extras["repeatability_stops"] = spec.repeatability
     elif spec.case is not None:
         from controller.cartesian_trajectory import case_trajectory
@@ -194,9 +194,9 @@ def write(
     from hil.figures import repeatability_figure, tracking_figure
 
     joint, flange = error_series(trace, model, prepared)
-    case = f", case {result['case']}" if result.get("case") else ""
+    on = f"case {result['case']}" if result.get("case") else result["trajectory"]
     title = (
-        f"{result['law'].upper()} on {result['trajectory']}{case}: "
+        f"{result['law'].upper()} on {on}: "
         f"MRMSE_J {result['mrmse_joint_deg']:.3f}° MRMSE_C {result['mrmse_cart_mm']:.3f} mm"
     )
     tracking_figure(out / "tracking.png", trace.time_s, joint, flange, title)

@@ -347,16 +347,20 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     stop.install()
     from hil.scenario import load_case
 
-    cases = [load_case(c.strip()).name for c in args.cases.split(",") if c.strip()]
+    # A case is given as 1–4, I–IV or a file; results and tables use its name.
+    specs = {load_case(c.strip()).name: c.strip() for c in args.cases.split(",") if c.strip()}
+    cases = list(specs)
     laws = [law.strip() for law in args.laws.split(",") if law.strip()]
     if not cases or not laws:
         raise ConfigError(f"need at least one case and one law, got {args.cases!r}, {args.laws!r}")
     runs = [(case, law) for case in cases for law in laws]
     # Check every case and law before the first run starts.
     for case in cases:
-        _resolve(_experiment_args(args, args.out, case=case, law=laws[0], seed=args.seed))
+        _resolve(_experiment_args(args, args.out, case=specs[case], law=laws[0], seed=args.seed))
     for law in laws:
-        _resolve(_experiment_args(args, args.out, case=cases[0], law=law, seed=args.seed), False)
+        _resolve(
+            _experiment_args(args, args.out, case=specs[cases[0]], law=law, seed=args.seed), False
+        )
     args.out.mkdir(parents=True, exist_ok=True)
     results: list[dict] = []
     status = 0
@@ -364,7 +368,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     for index, (case, law) in enumerate(runs):
         _series_progress(index, len(runs), f"case {case}, {law.upper()}", started)
         run_args = _experiment_args(
-            args, args.out / f"case{case}_{law}", case=case, law=law, seed=args.seed
+            args, args.out / f"case_{case}_{law}", case=specs[case], law=law, seed=args.seed
         )
         _resolve(run_args, build=False)
         run_status, result = _run_once(run_args, stop)

@@ -8,8 +8,9 @@ One frozen dataclass per law (:class:`IdcGains`, :class:`RidcGains`, :class:`Dst
   since their only observer (the first-order disturbance observer) is stable for any
   Ld > 0 (its error obeys ė = −Ld e; explicit Euler at T keeps that for Ld·T < 2);
 * ``default``: **[choice of method.md §6]** per joint, the paper's gains where
-  :func:`observer_check` passes and the stable variant where it does not; for the laws
-  without an observer condition that is the paper's gains.
+  :func:`observer_check` passes and the stable variant where it does not (for NSC at
+  1 ms that is the stable variant on every joint, below); for the laws without an
+  observer condition it is the paper's gains.
 
 The NSC observer check (method.md §6)
 -------------------------------------
@@ -21,44 +22,62 @@ lies outside the unit circle, so the discretised observer diverges: on a double
 integrator at T = 1 ms its position error (RMS) grows from 0.36 rad over 1–2 s to
 6 rad over 2.4–3.6 s and 86 rad over 4.8–6 s.
 
-**[choice]** :func:`observer_check` also reports, beyond method.md, how far the
-*discretised* linear part is from instability (:attr:`ObserverCheck.euler_headroom`), because the
-non-smooth observer is homogeneous of degree σ < 0: as its error e shrinks it behaves
-like the linear observer with ℓ·|e|^σ in place of ℓ, so its effective gain grows without
-bound and explicit Euler at a fixed T must become unstable below some error. The
-observer then sits in a limit cycle of about headroom^(1/σ) rad (measured on a double
-integrator at T = 1 ms: 1.6·10⁻⁴ rad RMS for the paper's joints 1–2, predicted 1.9·10⁻⁴;
-1.6·10⁻⁷ rad for the stable variant, predicted 1.7·10⁻⁷). With σ = −0.1 the level goes
-as headroom⁻¹⁰, so a modest change in the gains moves it by orders of magnitude. A
-joint passes the check when it is Hurwitz (method.md) *and* its headroom exceeds 1 (the
-discretised linear part is stable); for Table I at 1 ms the verdicts are the same as
-with the Hurwitz condition alone.
+**[choice, beyond method.md]** :func:`observer_check` is the engineering check, not
+only method.md's condition: a joint passes when its linear part is Hurwitz (L1·L2 > L3,
+method.md, kept as :attr:`ObserverCheck.hurwitz`) *and* the predicted discrete limit
+cycle of its observer at T (:attr:`ObserverCheck.limit_cycle_scale_rad`) is below one
+encoder count of that joint (:attr:`ObserverCheck.encoder_count_rad`, 2π/(2¹⁷·gear
+ratio): 5.9·10⁻⁷ rad on joints 1, 2, 3, 5 (1:81), 6.6·10⁻⁷ on joint 4 (1:72.857),
+9.6·10⁻⁷ on joint 6 (1:50)). Why method.md's condition is not enough: the non-smooth
+observer is homogeneous of degree σ < 0, so as its error e shrinks it behaves like the
+linear observer with ℓ·|e|^σ in place of ℓ; its effective gain grows without bound and
+explicit Euler at a fixed T must become unstable below some error. With
+:attr:`ObserverCheck.euler_headroom` the factor by which ℓ may grow before Euler makes
+the linear part unstable, the observer sits in a limit cycle of about headroom^(1/σ)
+rad (inf when the headroom is ≤ 1: the discretised linear part itself diverges). With
+σ = −0.1 the level goes as headroom⁻¹⁰, so a modest change in the gains moves it by
+orders of magnitude. Measured on a double integrator at T = 1 ms (RMS position error
+over 4.8–6 s against the prediction): the paper's joints 1–2 (headroom 2.36) 1.6·10⁻⁴
+rad (270 counts), predicted 1.9·10⁻⁴, with a disturbance estimate error of 4.1 rad/s²
+RMS for a disturbance of 1 rad/s²; L1 = 10 on joints 1–2 (headroom 4.65) 1.8·10⁻⁷ rad,
+predicted 2.1·10⁻⁷ (0.020 rad/s²); L1 = 8 on joints 3–6 (headroom 4.74) 1.6·10⁻⁷ rad,
+predicted 1.7·10⁻⁷ (0.013 rad/s²). Below one count the observer is limited by its
+sensor, not by its integration scheme. Above it the limit cycle is not harmless: in
+closed loop on an arm with 10 % less rotor inertia than the model, the paper's joint 1–2
+observer (L1 = 8) turns it into a 23 Hz oscillation of joint 2's torque, about 70 N·m
+RMS about its 51 ms moving average (0.15 N·m with the stable preset;
+tests/controller/laws/test_closed_loop.py). Both verdicts are reported per joint, so a
+result shows whether a joint fails method.md's condition or only the engineering one.
+
+With this check Table I at 1 ms fails on **every** joint: joints 1–2 are Hurwitz (ratio
+1.33) but their limit cycle is 1.9·10⁻⁴ rad, joints 3–6 are not Hurwitz. ``default``
+therefore resolves to :data:`NSC_STABLE` on every joint.
 
 The stable preset
 -----------------
-:data:`NSC_STABLE` changes one number per joint: **L1 of joints 3–6, from 5 to 8**, the
-value the paper itself uses on joints 1–2; L2, L3, ℓ, σ, K1, K2 stay as printed. Why:
+:data:`NSC_STABLE` changes one number per joint, L1: **from 8 to 10 on joints 1–2 and
+from 5 to 8 on joints 3–6**; L2, L3, ℓ, σ, K1, K2 stay as printed. The criterion is the
+check's: the discrete limit cycle below one encoder count, which at ℓ = 10, T = 1 ms
+needs a headroom of (5.9·10⁻⁷)^(−0.1) = 4.20 on the 1:81 joints (4.15 on joint 4, 4.00
+on joint 6).
 
-* L1·L2 / L3 = 320 / 200 = 1.6 (joints 1–2 of the paper: 400 / 300 = 1.33);
-* the discrete limit cycle must fall below one encoder count, 2π/(2¹⁷·81) = 5.9·10⁻⁷
-  rad, so that the observer is limited by its sensor and not by its integration scheme.
-  That needs a headroom of (5.9·10⁻⁷)^(−0.1) = 4.2: raising L1 alone needs L1 ≥ 7.65
-  (×1.53), lowering L3 alone needs L3 ≤ 123 (×0.62, and it slows the disturbance
-  estimate), and raising L2 alone never gets there (the headroom peaks at 3.1 near
-  L2 = 86). L1 is the smallest single change; 8 is the next round number, and the
-  paper's own. Headroom at ℓ = 10, T = 1 ms: 4.74 (limit cycle ≈ 1.7·10⁻⁷ rad).
-* The smaller changes that merely restore L1·L2 > L3 do not converge at 1 ms: with
-  L1 = 6 (ratio 1.2) the position error on a double integrator still grows (RMS 1.7,
-  4.7, 7.8 mrad over 1–2, 2.4–3.6, 4.8–6 s), and L1 = 6.67 (the ratio of joints 1–2)
-  leaves a limit cycle of 5·10⁻⁵ rad with a disturbance estimate error of 1.3 rad/s² RMS.
+* Joints 3–6 (L2 = 40, L3 = 200): raising L1 alone needs L1 ≥ 7.65 (×1.53), lowering
+  L3 alone needs L3 ≤ 123 (×0.62, and it slows the disturbance estimate), and raising
+  L2 alone never gets there (the headroom peaks at 3.12 near L2 = 86). L1 is the
+  smallest single change; 8 is the next round number, and the paper's own on joints
+  1–2. L1·L2 / L3 = 320 / 200 = 1.6; headroom 4.74, limit cycle ≈ 1.7·10⁻⁷ rad.
+* The smaller changes that merely restore L1·L2 > L3 on joints 3–6 do not converge at
+  1 ms: with L1 = 6 (ratio 1.2, headroom 1.56) the position error on a double
+  integrator still grows (RMS 1.7, 4.7, 7.8 mrad over 1–2, 2.4–3.6, 4.8–6 s), and
+  L1 = 6.67 (the ratio of the paper's joints 1–2, headroom 2.62) leaves a limit cycle of
+  5·10⁻⁵ rad with a disturbance estimate error of 1.3 rad/s² RMS.
+* Joints 1–2 (L2 = 50, L3 = 300): raising L1 alone needs L1 ≥ 9.59 (×1.20), raising L2
+  alone L2 ≥ 64 (×1.28), lowering L3 alone L3 ≤ 250 (×0.84). Again L1 is the smallest
+  change; 10 is the next round number. L1·L2 / L3 = 500 / 300 = 1.67; headroom 4.65,
+  limit cycle ≈ 2.1·10⁻⁷ rad, about a third of a count.
 
-Joints 1–2 keep the paper's gains in every preset: they pass the check (ratio 1.33,
-headroom 2.36), although at T = 1 ms their limit cycle (≈ 1.6·10⁻⁴ rad, disturbance
-estimate error ≈ 4 rad/s² RMS on a double integrator) is far above one count, and in
-closed loop an arm with 10 % less rotor inertia than the model turns it into a torque
-oscillation on joint 2 (tests/controller/laws/test_closed_loop.py). The one-count
-criterion above would ask L1 ≥ 9.6 there (or L3 ≤ 250); that is not a preset, because
-method.md's check passes on those joints.
+The check depends on T: at 2 ms every headroom halves and the stable preset's limit
+cycles grow by 2¹⁰ (it fails); at 0.5 ms the paper's joints 1–2 would pass.
 """
 
 from __future__ import annotations
@@ -69,7 +88,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from hil.arm import JOINT_COUNT
+from hil.arm import JOINT_COUNT, JOINTS
 from hil.errors import ConfigError
 
 PRESETS = ("paper", "stable", "default")
@@ -252,10 +271,12 @@ NSC_PAPER = NscGains(
     k1=(5.0, 5.0, 5.0, 25.0, 25.0, 20.0),
     k2=(1.0, 1.0, 1.0, 15.0, 15.0, 15.0),
 )
-"""NSC gains of Table I as printed (joints 3–6 fail the observer check)."""
+"""NSC gains of Table I as printed (every joint fails the observer check at 1 ms:
+joints 1–2 by their limit cycle, joints 3–6 by Hurwitz)."""
 
-NSC_STABLE = replace(NSC_PAPER, l1=(8.0,) * JOINT_COUNT)
-"""NSC with L1 of joints 3–6 raised from 5 to 8 (the module docstring says why)."""
+NSC_STABLE = replace(NSC_PAPER, l1=(10.0, 10.0, 8.0, 8.0, 8.0, 8.0))
+"""NSC with L1 raised from 8 to 10 on joints 1–2 and from 5 to 8 on joints 3–6 (the
+module docstring says why)."""
 
 _PRESETS: dict[str, dict[str, Gains]] = {
     "idc": {"paper": IDC_PAPER, "stable": IDC_PAPER},
@@ -265,9 +286,24 @@ _PRESETS: dict[str, dict[str, Gains]] = {
 }
 
 
+ENCODER_COUNT_RAD: tuple[float, ...] = tuple(1.0 / joint.counts_per_rad for joint in JOINTS)
+"""One encoder count per joint, 2π/(2¹⁷·gear ratio) [rad]: the level the observer's
+discrete limit cycle must stay below to pass :func:`observer_check`."""
+
+
+def _sci(value: float) -> str:
+    """``value`` in two significant digits, exponent without padding: 1.9e-4."""
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
 @dataclass(frozen=True)
 class ObserverCheck:
-    """The NSC observer's stability check, per joint (module docstring)."""
+    """The NSC observer's stability check, per joint (module docstring).
+
+    A joint passes when it is Hurwitz (method.md §6) and its predicted discrete limit
+    cycle is below one encoder count (the engineering criterion, beyond method.md).
+    """
 
     l1_times_l2: tuple[float, ...]
     """L1·L2 per joint."""
@@ -284,33 +320,58 @@ class ObserverCheck:
     limit_cycle_scale_rad: tuple[float, ...]
     """Per joint, euler_headroom^(1/σ): about the error level at which the discretised
     non-smooth observer stops converging and chatters [rad] (inf when headroom ≤ 1)."""
+    encoder_count_rad: tuple[float, ...]
+    """Per joint, one encoder count, 1 / counts_per_rad [rad]."""
     cycle_s: float
     """Integration step the headroom refers to [s]."""
     ok: bool
-    """Every joint Hurwitz and with headroom > 1."""
+    """Every joint passes (:attr:`passes`)."""
+
+    @property
+    def limit_cycle_below_count(self) -> tuple[bool, ...]:
+        """Per joint: the predicted limit cycle is below one encoder count (False when
+        the discretised observer diverges)."""
+        return tuple(
+            c < n for c, n in zip(self.limit_cycle_scale_rad, self.encoder_count_rad, strict=True)
+        )
 
     @property
     def passes(self) -> tuple[bool, ...]:
-        """Per joint: Hurwitz and with Euler headroom > 1."""
-        return tuple(h and e > 1.0 for h, e in zip(self.hurwitz, self.euler_headroom, strict=True))
+        """Per joint: Hurwitz and with its limit cycle below one encoder count."""
+        return tuple(
+            h and b for h, b in zip(self.hurwitz, self.limit_cycle_below_count, strict=True)
+        )
 
     @property
     def failing_joints(self) -> tuple[int, ...]:
         """Joints (1-based) that fail the check."""
         return tuple(i + 1 for i, passed in enumerate(self.passes) if not passed)
 
+    def joint_summary(self, joint: int) -> str:
+        """Both verdicts of ``joint`` (0-based), e.g. "J1 Hurwitz ok (400/300=1.33),
+        limit cycle 1.9e-4 rad ≥ 1 count 5.9e-7 rad"."""
+        product, l3 = self.l1_times_l2[joint], self.l3[joint]
+        hurwitz = "Hurwitz ok" if self.hurwitz[joint] else "not Hurwitz"
+        ratio = f"{product:g}/{l3:g}={self.margin_ratio[joint]:.2f}"
+        cycle, count = self.limit_cycle_scale_rad[joint], self.encoder_count_rad[joint]
+        if math.isfinite(cycle):
+            relation = "<" if self.limit_cycle_below_count[joint] else "≥"
+            limit = f"limit cycle {_sci(cycle)} rad {relation} 1 count {_sci(count)} rad"
+        else:
+            headroom = self.euler_headroom[joint]
+            limit = f"Euler diverges (headroom {headroom:.2f} ≤ 1)"
+        return f"J{joint + 1} {hurwitz} ({ratio}), {limit}"
+
     def summary(self) -> str:
-        """One line for a start-up log."""
-        joints = ", ".join(
-            f"J{i + 1} {p:g}/{l3:g}={r:.2f}"
-            for i, (p, l3, r) in enumerate(
-                zip(self.l1_times_l2, self.l3, self.margin_ratio, strict=True)
-            )
-        )
+        """One line for a start-up log: the verdict and, per joint, which criterion holds."""
+        joints = "; ".join(self.joint_summary(j) for j in range(len(self.hurwitz)))
         verdict = (
             "ok" if self.ok else f"FAILS on joints {', '.join(str(j) for j in self.failing_joints)}"
         )
-        return f"NSC observer check (L1·L2/L3 > 1): {verdict}; {joints}"
+        return (
+            f"NSC observer check at T = {self.cycle_s * 1e3:g} ms (Hurwitz L1·L2 > L3, and "
+            f"limit cycle < 1 encoder count): {verdict}; {joints}"
+        )
 
     def as_dict(self) -> dict[str, object]:
         """JSON-serialisable form (infinite limit cycles as None)."""
@@ -323,6 +384,9 @@ class ObserverCheck:
             "limit_cycle_scale_rad": [
                 v if math.isfinite(v) else None for v in self.limit_cycle_scale_rad
             ],
+            "encoder_count_rad": list(self.encoder_count_rad),
+            "limit_cycle_below_count": list(self.limit_cycle_below_count),
+            "passes": list(self.passes),
             "cycle_s": self.cycle_s,
             "ok": self.ok,
             "summary": self.summary(),
@@ -351,8 +415,18 @@ def observer_check(gains: NscGains, cycle_s: float = NOMINAL_CYCLE_S) -> Observe
         for a, b, c in zip(gains.l1, gains.l2, gains.l3, strict=True)
     )
     limit_cycle = tuple(h ** (1.0 / gains.sigma) if h > 1.0 else math.inf for h in headroom)
-    ok = all(hurwitz) and all(h > 1.0 for h in headroom)
-    return ObserverCheck(products, gains.l3, ratios, hurwitz, headroom, limit_cycle, cycle_s, ok)
+    ok = all(h and c < n for h, c, n in zip(hurwitz, limit_cycle, ENCODER_COUNT_RAD, strict=True))
+    return ObserverCheck(
+        l1_times_l2=products,
+        l3=gains.l3,
+        margin_ratio=ratios,
+        hurwitz=hurwitz,
+        euler_headroom=headroom,
+        limit_cycle_scale_rad=limit_cycle,
+        encoder_count_rad=ENCODER_COUNT_RAD,
+        cycle_s=cycle_s,
+        ok=ok,
+    )
 
 
 def _per_joint_merge(paper: NscGains, stable: NscGains, use_stable: tuple[bool, ...]) -> NscGains:

@@ -22,8 +22,9 @@ Choices:
   computes τ from the stepped estimate ẑ(t_{k+1}), the state at the instant τ starts to
   act. **[choice]** Using the estimate for t_k instead (ẑ(t_k), propagated at cycle
   k − 1, which has not seen this cycle's measurement) is the other reading of "explicit
-  Euler"; in the closed-loop test on the nominal arm it tracked about 3 times worse
-  (MRMSE_J 0.0013° against 0.0005°), and the chatter of joints 1–2 grew more.
+  Euler". In the closed-loop test on the nominal arm it tracks slightly worse with the
+  default (stable) gains (MRMSE_J 0.000058° against 0.000056°), and about 3 times worse
+  with the paper's L1 = 8 on joints 1–2 (0.0013° against 0.0005°), whose chatter grew.
 * :meth:`Nsc.estimates` reports the observer's estimates for the latch instant t_k,
   x̂2 = ẑ2 + ẋ_r and ẑ3 as they enter this cycle's observer step (x̂2 before the
   clipping of ⟨f̂⟩_N), so that they line up with the truth at t_k.
@@ -31,8 +32,11 @@ Choices:
   measured position error, the arm at rest (ẑ2 = −ẋ_r) and ẑ3 = 0: the reference is not
   known at reset.
 * Gains: the ``default`` preset (:func:`~controller.laws.gains.resolve_preset`), which
-  replaces the paper's L1 of joints 3–6 because those fail the observer check. The
-  check is logged at reset (a warning when it fails) and recorded by :meth:`describe`.
+  at 1 ms is the stable preset on every joint (L1 8 → 10 on joints 1–2, 5 → 8 on joints
+  3–6), because the paper's gains fail the observer check on every joint (joints 1–2
+  by their discrete limit cycle, joints 3–6 by Hurwitz). The check is logged at reset
+  (a warning when it fails, naming the failed criterion per joint) and recorded by
+  :meth:`describe`.
 """
 
 from __future__ import annotations

@@ -107,7 +107,9 @@ def test_presets_are_recorded() -> None:
     assert ComputedTorque(gains=IDC_PAPER).preset == "custom"
     check = Nsc(preset="paper").describe()["observer_check"]
     assert check["ok"] is False and check["hurwitz"] == [True, True, False, False, False, False]
-    assert Nsc().describe()["observer_check"]["ok"] is True
+    assert check["limit_cycle_below_count"] == [False] * 6 and check["passes"] == [False] * 6
+    default = Nsc().describe()["observer_check"]
+    assert default["ok"] is True and default["passes"] == [True] * 6
 
 
 def test_nsc_warns_at_reset_when_its_gains_fail_the_check(
@@ -117,10 +119,14 @@ def test_nsc_warns_at_reset_when_its_gains_fail_the_check(
         Nsc(preset="paper").reset(model, 1e-3, HOME)
         Nsc().reset(model, 1e-3, HOME)
     levels = [
-        (record.levelno, "FAILS on joints 3, 4, 5, 6" in record.message)
+        (record.levelno, "FAILS on joints 1, 2, 3, 4, 5, 6" in record.message)
         for record in caplog.records
     ]
     assert levels == [(logging.WARNING, True), (logging.INFO, False)]
+    paper, default = (record.getMessage() for record in caplog.records)
+    assert "J2 Hurwitz ok (400/300=1.33), limit cycle 1.9e-4 rad ≥ 1 count" in paper
+    assert "J3 not Hurwitz" in paper and paper.endswith("(preset paper)")
+    assert ": ok; " in default and default.endswith("(preset stable)")
 
 
 def test_idc_is_computed_torque_with_the_backward_difference(model: DynamicsModel) -> None:

@@ -31,11 +31,13 @@ EULER_VELOCITY_OFFSET = CYCLE_S * np.sqrt(DISTURBANCE**2 + INPUT_AMPLITUDE**2 / 
 this is the floor of the velocity error against the velocity at t_k (8.7·10⁻⁴)."""
 
 STABLE_VELOCITY_BOUND = 1.2e-3
-"""[rad/s] 1.4 × the Euler offset; measured 8.0·10⁻⁴ over 4.8–6 s."""
+"""[rad/s] 1.4 × the Euler offset; measured 8.0·10⁻⁴ over 4.8–6 s on every joint."""
 STABLE_DISTURBANCE_BOUND = 0.03
-"""[rad/s²] measured 0.0135 over 4.8–6 s (the residual of the discrete limit cycle)."""
+"""[rad/s²] measured over 4.8–6 s 0.0197 on joints 1–2 and 0.0135 on joints 3–6 (the
+residual of the discrete limit cycle)."""
 STABLE_POSITION_BOUND = 1e-6
-"""[rad] measured 1.6·10⁻⁷, the limit-cycle scale the check predicts (1.7·10⁻⁷)."""
+"""[rad] measured 1.76·10⁻⁷ on joints 1–2 and 1.57·10⁻⁷ on joints 3–6, the limit-cycle
+scales the check predicts (2.1·10⁻⁷, 1.7·10⁻⁷), below one encoder count (5.9·10⁻⁷)."""
 
 
 def _rms(rows: np.ndarray, start_s: float, end_s: float) -> np.ndarray:
@@ -74,11 +76,16 @@ def stable_run() -> dict[str, np.ndarray]:
 
 
 def test_stable_preset_converges_on_a_double_integrator(stable_run) -> None:
-    joints = slice(2, 6)  # joints 1–2 keep the paper's gains (next tests)
-    assert np.all(_rms(stable_run["position"], 4.8, 6.0)[joints] < STABLE_POSITION_BOUND)
-    assert np.all(_rms(stable_run["velocity"], 4.8, 6.0)[joints] < STABLE_VELOCITY_BOUND)
-    assert np.all(_rms(stable_run["disturbance"], 4.8, 6.0)[joints] < STABLE_DISTURBANCE_BOUND)
+    position = _rms(stable_run["position"], 4.8, 6.0)
+    assert np.all(position < STABLE_POSITION_BOUND)
+    assert np.all(_rms(stable_run["velocity"], 4.8, 6.0) < STABLE_VELOCITY_BOUND)
+    assert np.all(_rms(stable_run["disturbance"], 4.8, 6.0) < STABLE_DISTURBANCE_BOUND)
     assert EULER_VELOCITY_OFFSET < STABLE_VELOCITY_BOUND
+    # The limit cycle is where the check predicts it, and below one encoder count.
+    check = observer_check(NSC_STABLE)
+    scale = np.array(check.limit_cycle_scale_rad)
+    assert np.all((0.5 * scale < position) & (position < 2 * scale))
+    assert np.all(position < np.array(check.encoder_count_rad))
 
 
 def test_paper_gains_diverge_on_joints_3_to_6(paper_run) -> None:
@@ -91,12 +98,16 @@ def test_paper_gains_diverge_on_joints_3_to_6(paper_run) -> None:
 
 
 def test_paper_gains_of_joints_1_2_chatter_at_one_millisecond(paper_run) -> None:
-    # They pass the check but their Euler headroom is only 2.36: a bounded limit cycle
-    # of about 2.36^(1/σ) = 1.9·10⁻⁴ rad (measured 1.6·10⁻⁴ rad RMS), with a
-    # disturbance estimate error of 4 rad/s² RMS for a disturbance of 1 rad/s².
-    scale = observer_check(NSC_PAPER).limit_cycle_scale_rad[0]
+    # They are Hurwitz but their Euler headroom is only 2.36: a bounded limit cycle of
+    # about 2.36^(1/σ) = 1.9·10⁻⁴ rad (measured 1.58·10⁻⁴ rad RMS, 270 encoder counts),
+    # with a disturbance estimate error of 4.1 rad/s² RMS for a disturbance of 1 rad/s².
+    # This is why they fail the check (limit cycle above one count).
+    check = observer_check(NSC_PAPER)
+    assert check.hurwitz[:2] == (True, True) and check.passes[:2] == (False, False)
+    scale = check.limit_cycle_scale_rad[0]
     position = _rms(paper_run["position"], 4.8, 6.0)[:2]
     assert np.all((0.5 * scale < position) & (position < 2 * scale))
+    assert np.all(position > 100 * np.array(check.encoder_count_rad[:2]))
     early = _rms(paper_run["disturbance"], 2.4, 3.6)[:2]
     late = _rms(paper_run["disturbance"], 4.8, 6.0)[:2]
     assert np.all((late > 1.0) & (late < 10.0))
@@ -145,13 +156,14 @@ def _nonlinear_plant(
 
 def test_stable_preset_converges_on_a_nonlinear_plant() -> None:
     errors, _ = _nonlinear_plant(NSC_STABLE, 3.0)
-    # Joints 3–6, measured over 2–3 s: velocity 1.7·10⁻⁴ rad/s, disturbance 0.011 rad/s²
-    # (over the first 0.2 s: 2.7·10⁻³ rad/s, 0.34 rad/s²).
-    late_velocity = _rms(errors["velocity"], 2.0, 3.0)[2:]
-    late_disturbance = _rms(errors["disturbance"], 2.0, 3.0)[2:]
+    # Measured over 2–3 s: velocity 1.8·10⁻⁴ rad/s on joints 1–2 and 1.7·10⁻⁴ on joints
+    # 3–6, disturbance 0.016 and 0.011 rad/s² (over the first 0.2 s: 2.4·10⁻³ and
+    # 2.7·10⁻³ rad/s, 0.34 rad/s²).
+    late_velocity = _rms(errors["velocity"], 2.0, 3.0)
+    late_disturbance = _rms(errors["disturbance"], 2.0, 3.0)
     assert np.all(late_velocity < 5e-4)
     assert np.all(late_disturbance < 0.03)
-    assert np.all(_rms(errors["disturbance"], 0.0, 0.2)[2:] > 10 * late_disturbance)
+    assert np.all(_rms(errors["disturbance"], 0.0, 0.2) > 10 * late_disturbance)
 
 
 def test_clipping_uses_position_limits_and_symmetric_velocity_limits() -> None:
