@@ -11,8 +11,9 @@ import importlib
 
 from controller.law import ControlLaw
 from hil.errors import ConfigError
+from hil.scenario import GAIN_PRESET_NAMES
 
-GAIN_PRESETS = ("default", "paper", "stable")
+GAIN_PRESETS = GAIN_PRESET_NAMES
 """Gain presets of the built-in laws (see :mod:`controller.laws.gains`)."""
 
 

@@ -40,6 +40,7 @@ from hil.process import (
     pin_realtime_cpus,
     request_realtime_priority,
 )
+from hil.scenario import load_case
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -71,13 +72,14 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     """What to run: the law, its gains, the reference (shared with ``hil run``)."""
     parser.add_argument(
         "--law",
-        default="idc",
-        help="control law: idc, ridc, dstc, nsc, or yours as package.module:Class (default idc)",
+        default=None,
+        help="control law: idc, ridc, dstc, nsc, or yours as package.module:Class "
+        "(default: the case's, or idc)",
     )
     parser.add_argument(
         "--gains",
         choices=GAIN_PRESETS,
-        default="default",
+        default=None,
         help="gain preset of a built-in law (default: the paper's where its observer check "
         "passes, the stable variant where not)",
     )
@@ -100,10 +102,17 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
-    """The experiment the options describe (raises ConfigError)."""
+    """The experiment the options describe (raises ConfigError).
+
+    A law or gain preset left out on the command line comes from the case, if it names
+    one, else the default (IDC, the default preset).
+    """
+    case = load_case(args.case) if args.case is not None else None
+    law = args.law or (case.law if case else None) or "idc"
+    gains = args.gains or (case.gains if case else None) or "default"
     return ExperimentSpec(
-        law=args.law,
-        gains=args.gains,
+        law=law,
+        gains=gains,
         case=args.case,
         trajectory=args.trajectory,
         repeatability=args.repeatability,

@@ -170,13 +170,13 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         repr(args.cycle_ms),
         "--trajectory",
         args.trajectory,
-        "--law",
-        args.law,
-        "--gains",
-        args.gains,
         "--max-consecutive-failures",
         str(args.max_consecutive_failures),
     ]
+    if args.law is not None:
+        master_args += ["--law", args.law]
+    if args.gains is not None:
+        master_args += ["--gains", args.gains]
     if args.case is not None:
         master_args += ["--case", str(args.case)]
     if args.repeatability is not None:

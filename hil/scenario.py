@@ -35,6 +35,9 @@ CURVE_NAMES = ("figure_eight", "space_curve")
 ROMAN_NUMERALS = ("I", "II", "III", "IV")
 """Names of the shipped cases, in order: case ``n`` is ``ROMAN_NUMERALS[n - 1]``."""
 
+GAIN_PRESET_NAMES = ("default", "paper", "stable")
+"""Gain presets a case may name (:mod:`controller.laws.gains`)."""
+
 MAX_PAYLOAD_KG = 10.0
 """Largest payload a case may put on the flange [kg] (the plant's bound)."""
 
@@ -67,6 +70,11 @@ class Case:
     """Payload centre of mass in the flange frame [m], each within ±0.3."""
     description: str = ""
     """One line for humans."""
+    law: str | None = None
+    """Control law to run when the command line names none: a built-in law's name
+    (idc, ridc, dstc, nsc) or ``package.module:Class``; None: the command's default."""
+    gains: str | None = None
+    """Gain preset of a built-in law (default, paper, stable); None: the default."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -98,6 +106,14 @@ class Case:
             )
         if not isinstance(self.description, str):
             raise ConfigError(f"description: expected a string, got {self.description!r}")
+        if self.law is not None and (not isinstance(self.law, str) or not self.law.strip()):
+            raise ConfigError(
+                f"law: expected a law's name or 'package.module:Class', got {self.law!r}"
+            )
+        if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
+            raise ConfigError(
+                f"gains: expected one of {list(GAIN_PRESET_NAMES)}, got {self.gains!r}"
+            )
 
     @property
     def loops_time_s(self) -> float:

@@ -124,3 +124,12 @@ def test_scenario_stays_light() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.split() == ["False", "False"]
+
+
+def test_a_case_may_name_its_law_and_gains(tmp_path: Path) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(GOOD + 'law = "my_law:GravityPd"\ngains = "paper"\n')
+    case = load_case(path)
+    assert (case.law, case.gains) == ("my_law:GravityPd", "paper")
+    assert "gains: expected one of" in _rejected(tmp_path, GOOD + 'gains = "fast"\n')
+    assert "law: expected" in _rejected(tmp_path, GOOD + 'law = ""\n')
