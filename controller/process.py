@@ -153,6 +153,19 @@ def _command_handler(master: Master, stop: StopSignal, keys, extras: dict):
     return on_query
 
 
+def _report_law(prepared) -> None:
+    """Say at start-up which law runs with which gains, and its observer check."""
+    describe = getattr(prepared.law, "describe", None)
+    config = describe() if describe else {}
+    line = f"master: law {prepared.law.name}"
+    if "preset" in config:
+        line += f", gains {config['preset']}"
+    print(f"{line}, reference {prepared.name}", file=sys.stderr, flush=True)
+    check = config.get("observer_check")
+    if check:
+        print(f"master: {check['summary']}", file=sys.stderr, flush=True)
+
+
 def main(args: argparse.Namespace) -> int:
     """Run one master session; write the result; return the exit status."""
     stop = StopSignal()
@@ -179,6 +192,7 @@ def main(args: argparse.Namespace) -> int:
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)
         return 2
+    _report_law(prepared)
     bus = ZenohBus(session, keys, JOINT_COUNT)
     model = DynamicsModel()
     master = Master(
