@@ -200,6 +200,14 @@ class Master:
         )
         return positions_rad(counts, self.scalings)
 
+    def _torque_actual(self) -> np.ndarray:
+        """The drives' torque actual values of the latest replies [N·m]."""
+        per_mille = np.array(
+            [self.inputs[s].torque_per_mille if s in self.inputs else 0 for s in self._slaves()],
+            dtype=float,
+        )
+        return per_mille * np.array([s.rated_torque_nm for s in self.scalings]) / 1000.0
+
     def _slaves(self) -> range:
         return range(1, self.config.slave_count + 1)
 
@@ -332,6 +340,7 @@ class Master:
                 measured,
                 self._torques_nm,
                 estimates() if estimates else None,
+                self._torque_actual(),
             )
         self._last_reference = reference.position_rad
         for state in self.power_states():

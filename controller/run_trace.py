@@ -30,6 +30,10 @@ class TraceArrays:
     """Encoder positions [rad], shape (N, n)."""
     torque_nm: np.ndarray
     """Torques the law commanded in this cycle [N·m], shape (N, n)."""
+    torque_actual_nm: np.ndarray
+    """The drives' torque actual values (0x6077) in the same replies as the encoder
+    positions: the torque acting from that Sync0 on, after clamping and the 1 ‰
+    quantisation [N·m], shape (N, n)."""
     velocity_estimate_rad_s: np.ndarray | None
     """The law's velocity estimate [rad/s], shape (N, n), if it reports one."""
     disturbance_estimate_rad_s2: np.ndarray | None
@@ -49,6 +53,7 @@ class RunTrace:
         self._reference_velocity: list[np.ndarray] = []
         self._measured: list[np.ndarray] = []
         self._torque: list[np.ndarray] = []
+        self._torque_actual: list[np.ndarray] = []
         self._velocity_estimate: list[np.ndarray] = []
         self._disturbance_estimate: list[np.ndarray] = []
 
@@ -63,6 +68,7 @@ class RunTrace:
         measured_rad: np.ndarray,
         torque_nm: np.ndarray,
         estimates: dict[str, np.ndarray] | None,
+        torque_actual_nm: np.ndarray | None = None,
     ) -> None:
         """Record one cycle; ``estimates`` is what the law's ``estimates()`` returned."""
         self._plant_cycles.append(plant_cycle)
@@ -71,6 +77,11 @@ class RunTrace:
         self._reference_velocity.append(np.array(reference.velocity_rad_s, dtype=float))
         self._measured.append(np.array(measured_rad, dtype=float))
         self._torque.append(np.array(torque_nm, dtype=float))
+        self._torque_actual.append(
+            np.full(len(self._torque[-1]), np.nan)
+            if torque_actual_nm is None
+            else np.array(torque_actual_nm, dtype=float)
+        )
         estimates = estimates or {}
         for name, rows in (
             ("velocity_rad_s", self._velocity_estimate),
@@ -95,6 +106,7 @@ class RunTrace:
             reference_velocity_rad_s=stacked(self._reference_velocity),
             measured_rad=stacked(self._measured),
             torque_nm=stacked(self._torque),
+            torque_actual_nm=stacked(self._torque_actual),
             velocity_estimate_rad_s=optional(self._velocity_estimate),
             disturbance_estimate_rad_s2=optional(self._disturbance_estimate),
         )

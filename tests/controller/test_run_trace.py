@@ -1,0 +1,26 @@
+"""The master's trace of a run, through the in-process rig."""
+
+import numpy as np
+
+from controller.master import MasterConfig
+from hil.arm import JOINTS
+from hil.local_rig import local_master
+
+
+def test_the_trace_holds_every_tracked_cycle_and_the_drives_torque_values():
+    master, bus = local_master(MasterConfig(duration_s=0.5, seed=1))
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    trace = master.trace.arrays()
+    assert len(trace) == result["cycles"] == 501
+    assert np.array_equal(np.diff(trace.plant_cycles), np.ones(len(trace) - 1))
+    assert np.allclose(np.diff(trace.time_s), 1e-3)
+    # Each reply carries the torque the drive applies from its Sync0: the previous cycle's
+    # command, rounded to 1 ‰ of rated torque.
+    step = np.array([joint.rated_torque_nm for joint in JOINTS]) / 1000.0
+    error = trace.torque_actual_nm[1:] - trace.torque_nm[:-1]
+    assert np.all(np.abs(error) <= step / 2 + 1e-12)
+    rms = np.degrees(np.sqrt(np.mean((trace.measured_rad - trace.reference_rad) ** 2, axis=0)))
+    assert np.allclose(rms, result["rms_joint_deg"])
