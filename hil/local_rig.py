@@ -9,8 +9,11 @@ and a fast, exact stand-in for unit tests of the master.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
+from controller.experiment import ExperimentSpec, complete_result, prepare
 from controller.law import ControlLaw
 from controller.laws.computed_torque import ComputedTorque
 from controller.master import Master, MasterConfig
@@ -106,3 +109,37 @@ def local_master(
     bus = LocalBus(drives, arm)
     model = DynamicsModel()
     return Master(bus, law or ComputedTorque(), model, config, trajectory=trajectory), bus
+
+
+def local_experiment(
+    config: MasterConfig,
+    spec: ExperimentSpec | None = None,
+    jitter: JitterModel | None = None,
+    payload_kg: float = 0.0,
+) -> dict:
+    """The full result of one experiment in-process: what ``hil run`` would write.
+
+    ``spec`` defaults to the configuration's trajectory and duration with IDC.
+    """
+    spec = spec or ExperimentSpec(trajectory=config.trajectory, duration_s=config.duration_s)
+    prepared = prepare(spec, config.cycle_s)
+    master, bus = local_master(
+        replace(config, trajectory=prepared.name),
+        law=prepared.law,
+        jitter=jitter,
+        payload_kg=payload_kg,
+        trajectory=prepared.trajectory,
+    )
+    try:
+        result = master.run()
+        result, _ = complete_result(
+            result,
+            master.trace.arrays(),
+            prepared,
+            master.model,
+            config.cycle_s,
+            lambda first, last: bus.plant_history(first, last, 0.0),
+        )
+    finally:
+        bus.arm.close()
+    return result

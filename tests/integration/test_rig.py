@@ -12,7 +12,7 @@ import time
 import pytest
 
 from controller.master import MasterConfig
-from hil.local_rig import local_master
+from hil.local_rig import local_experiment
 from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
 
 pytestmark = pytest.mark.integration
@@ -38,11 +38,7 @@ def test_lockstep_run_tracks_is_deterministic_and_matches_the_in_process_rig(rig
     assert_nothing_left(rig)
 
     # The same code with no zenoh in between gives the same numbers, bit for bit.
-    master, bus = local_master(MasterConfig(duration_s=2.0, seed=7))
-    try:
-        local = master.run()
-    finally:
-        bus.arm.close()
+    local = local_experiment(MasterConfig(duration_s=2.0, seed=7))
     assert without_timing(local) == without_timing(first)
 
 
@@ -51,11 +47,7 @@ def test_a_batching_drive_host_gives_the_same_bits_as_six_drive_processes(rig):
     assert rig.run("--drive-host", "--duration", "2", "--seed", "7") == 0, rig.output()
     hosted = rig.result()
     assert hosted["error"] is None and hosted["cycles"] == 2001
-    master, bus = local_master(MasterConfig(duration_s=2.0, seed=7))
-    try:
-        local = master.run()
-    finally:
-        bus.arm.close()
+    local = local_experiment(MasterConfig(duration_s=2.0, seed=7))
     assert without_timing(hosted) == without_timing(local)
     assert_nothing_left(rig)
 
@@ -132,10 +124,6 @@ def test_malformed_messages_on_every_key_are_dropped_and_change_nothing(rig, tmp
     assert fuzzed["error"] is None
     output = rig.output()
     assert "dropped" in output  # the processes counted what they refused
-    master, bus = local_master(MasterConfig(duration_s=2.0, seed=3))
-    try:
-        clean = master.run()
-    finally:
-        bus.arm.close()
+    clean = local_experiment(MasterConfig(duration_s=2.0, seed=3))
     assert without_timing(fuzzed) == without_timing(clean)
     assert rig_processes(rig.prefix) == []
