@@ -28,6 +28,14 @@ from hil.errors import ConfigError, HilError
 HISTORY_TIMEOUT_S = 10.0
 """How long to wait for the plant's history after a run [s]."""
 
+DEFAULT_MODEL_PATH = Path("identified_model.json")
+"""Where ``hil identify`` writes the identified model and ``--model auto`` looks for it
+(relative to the working directory)."""
+
+MODEL_CHOICES = ("auto", "nominal", "identified")
+"""``--model``: the identified model if its file exists (auto), the nominal CAD model,
+the identified model (an error if there is none), or else the path of a model file."""
+
 
 @dataclass(frozen=True)
 class ExperimentSpec:
@@ -45,15 +53,20 @@ class ExperimentSpec:
     """Run experiment 2 with this many stops instead of tracking."""
     duration_s: float | None = None
     """Cut the run after this long [s]; None runs the reference to its end."""
+    model: str = "auto"
+    """The controller's model: one of :data:`MODEL_CHOICES` or a model file's path."""
+    excitation: str | None = None
+    """An excitation file (:mod:`controller.excitation_file`) to follow instead."""
 
     def __post_init__(self) -> None:
         if self.gains not in GAIN_PRESETS:
             raise ConfigError(f"gains must be one of {list(GAIN_PRESETS)}, got {self.gains!r}")
         if self.repeatability is not None and not 1 <= self.repeatability <= 1000:
             raise ConfigError(f"repeatability stops must be 1..1000, got {self.repeatability}")
-        if self.repeatability is not None and self.case is not None:
-            raise ConfigError("choose a tracking case or the repeatability test, not both")
-        if self.case is None and self.repeatability is None and self.trajectory not in TRAJECTORIES:
+        chosen = [self.case is not None, self.repeatability is not None, bool(self.excitation)]
+        if sum(chosen) > 1:
+            raise ConfigError("choose one of a case, the repeatability test or an excitation")
+        if not any(chosen) and self.trajectory not in TRAJECTORIES:
             raise ConfigError(
                 f"trajectory must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}"
             )
@@ -67,6 +80,8 @@ class Prepared:
 
     law: ControlLaw
     """The law, freshly built."""
+    model: DynamicsModel
+    """The controller's model (nominal or identified; its ``name`` says which)."""
     trajectory: Trajectory
     """The reference the master follows."""
     name: str
@@ -79,7 +94,11 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     """Build the law and the trajectory; reject an infeasible reference up front."""
     law = load_law(spec.law, spec.gains)
     extras: dict = {"case": None, "payload_kg": None}
-    if spec.repeatability is not None:
+    if spec.excitation:
+        from controller.excitation_file import load_excitation
+
+        trajectory = load_excitation(Path(spec.excitation))
+    elif spec.repeatability is not None:
         from controller.cartesian_trajectory import RepeatabilityTrajectory
 
         trajectory = RepeatabilityTrajectory(repetitions=spec.repeatability)
@@ -93,7 +112,30 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
         extras.update(case=case.name, payload_kg=case.payload_kg)
     else:
         trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
-    return Prepared(law, trajectory, trajectory.name, extras)
+    model = load_model(spec.model)
+    if model.name != "nominal":
+        extras["model_file"] = str(model_path(spec.model))
+    return Prepared(law, model, trajectory, trajectory.name, extras)
+
+
+def model_path(choice: str) -> Path:
+    """The model file ``choice`` refers to (not for "nominal")."""
+    return DEFAULT_MODEL_PATH if choice in ("auto", "identified") else Path(choice)
+
+
+def load_model(choice: str) -> DynamicsModel:
+    """The controller's model for ``--model`` (see :data:`MODEL_CHOICES`)."""
+    if choice == "nominal" or (choice == "auto" and not DEFAULT_MODEL_PATH.exists()):
+        return DynamicsModel()
+    path = model_path(choice)
+    if not path.exists():
+        raise ConfigError(
+            f"model file {path} does not exist (run 'hil identify --out {path}', or use "
+            f"--model nominal)"
+        )
+    from controller.identified_model import IdentifiedModel
+
+    return IdentifiedModel.from_file(path)
 
 
 def _stops(trace: TraceArrays, stop_times_s, rows_positions: np.ndarray, model) -> np.ndarray:

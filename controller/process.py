@@ -25,7 +25,6 @@ from controller.experiment import (
 )
 from controller.law_registry import GAIN_PRESETS
 from controller.master import Master, MasterConfig
-from controller.model import DynamicsModel
 from controller.trajectory import TRAJECTORIES
 from controller.zenoh_bus import ZenohBus
 from hil.arm import JOINT_COUNT
@@ -94,6 +93,18 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         help="run the repeatability test with N stops instead of tracking",
     )
     parser.add_argument(
+        "--excitation",
+        default=None,
+        metavar="FILE",
+        help="follow an excitation trajectory file (written by hil identify)",
+    )
+    parser.add_argument(
+        "--model",
+        default="auto",
+        help="the controller's model: auto (identified if identified_model.json exists, "
+        "else nominal), nominal, identified, or a model file (default auto)",
+    )
+    parser.add_argument(
         "--trajectory",
         choices=sorted(TRAJECTORIES),
         default="joint_test",
@@ -117,6 +128,8 @@ def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
         trajectory=args.trajectory,
         repeatability=args.repeatability,
         duration_s=args.duration,
+        model=args.model,
+        excitation=args.excitation,
     )
 
 
@@ -160,6 +173,9 @@ def _report_law(prepared) -> None:
     line = f"master: law {prepared.law.name}"
     if "preset" in config:
         line += f", gains {config['preset']}"
+    line += f", {prepared.model.name} model"
+    if "model_file" in prepared.extras:
+        line += f" from {prepared.extras['model_file']}"
     print(f"{line}, reference {prepared.name}", file=sys.stderr, flush=True)
     check = config.get("observer_check")
     if check:
@@ -194,7 +210,7 @@ def main(args: argparse.Namespace) -> int:
         return 2
     _report_law(prepared)
     bus = ZenohBus(session, keys, JOINT_COUNT)
-    model = DynamicsModel()
+    model = prepared.model
     master = Master(
         bus, prepared.law, model, config, stop, scheduling, trajectory=prepared.trajectory
     )

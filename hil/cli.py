@@ -173,6 +173,7 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         "--max-consecutive-failures",
         str(args.max_consecutive_failures),
     ]
+    master_args += ["--model", args.model]
     if args.law is not None:
         master_args += ["--law", args.law]
     if args.gains is not None:
@@ -181,6 +182,8 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         master_args += ["--case", str(args.case)]
     if args.repeatability is not None:
         master_args += ["--repeatability", str(args.repeatability)]
+    if args.excitation is not None:
+        master_args += ["--excitation", str(args.excitation)]
     if duration is not None:
         master_args += ["--duration", repr(duration)]
     if getattr(args, "out", None) is not None:
@@ -293,6 +296,7 @@ def _experiment_args(args: argparse.Namespace, out: Path, **changes) -> argparse
         "duration": None,
         "case": None,
         "repeatability": None,
+        "excitation": None,
         "trajectory": "joint_test",
         **changes,
     }

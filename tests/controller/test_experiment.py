@@ -44,7 +44,7 @@ def test_a_case_gives_its_name_payload_and_a_reference_that_starts_at_rest():
     [
         ({"gains": "fast"}, "gains must be one of"),
         ({"repeatability": 0}, "repeatability stops"),
-        ({"repeatability": 3, "case": "I"}, "not both"),
+        ({"repeatability": 3, "case": "I"}, "choose one of"),
         ({"trajectory": "zigzag"}, "trajectory must be one of"),
         ({"duration_s": -1.0}, "duration"),
     ],
