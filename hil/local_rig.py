@@ -87,6 +87,7 @@ def local_master(
     payload_kg: float = 0.0,
     substeps: int = 4,
     trajectory: Trajectory | None = None,
+    model: DynamicsModel | None = None,
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home)."""
     drives = [
@@ -107,7 +108,7 @@ def local_master(
     )
     arm.reset(np.radians(HOME_POSE_DEG))
     bus = LocalBus(drives, arm)
-    model = DynamicsModel()
+    model = model or DynamicsModel()
     return Master(bus, law or ComputedTorque(), model, config, trajectory=trajectory), bus
 
 
@@ -121,7 +122,9 @@ def local_experiment(
 
     ``spec`` defaults to the configuration's trajectory and duration with IDC.
     """
-    spec = spec or ExperimentSpec(trajectory=config.trajectory, duration_s=config.duration_s)
+    spec = spec or ExperimentSpec(
+        trajectory=config.trajectory, duration_s=config.duration_s, model="nominal"
+    )
     prepared = prepare(spec, config.cycle_s)
     master, bus = local_master(
         replace(config, trajectory=prepared.name),
@@ -129,6 +132,7 @@ def local_experiment(
         jitter=jitter,
         payload_kg=payload_kg,
         trajectory=prepared.trajectory,
+        model=prepared.model,
     )
     try:
         result = master.run()
