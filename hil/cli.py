@@ -4,6 +4,7 @@ hil up                      start the whole rig; Ctrl-C stops it
 hil run --out DIR           start the rig, run one experiment, write DIR/result.json, stop
 hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table and figures
 hil repeatability --out DIR experiment 2: stops at one target, their spread
+hil identify [--out FILE]   identify the dynamics through the rig; write the model file
 hil status                  list the live processes and their states
 hil bench [--json FILE]     throughput and timing figures
 hil master|drive|plant ...  start one process on its own (the rig can span hosts)
@@ -425,6 +426,37 @@ def cmd_repeatability(args: argparse.Namespace) -> int:
     return status
 
 
+def cmd_identify(args: argparse.Namespace) -> int:
+    from hil.identify import identify
+
+    stop = StopSignal()
+    stop.install()
+    args.duration = None
+    args.case = None
+    args.repeatability = None
+    args.seed = 0 if args.seed is None else args.seed
+    if args.payload_kg not in (None, 0.0):
+        raise ConfigError("identification runs without a payload (it is not part of the model)")
+
+    def run_experiment(run_args: argparse.Namespace) -> int:
+        _resolve(run_args)
+        status, result = _run_once(run_args, stop)
+        if result is not None:
+            print(f"hil identify:   {_summary(result)}", file=sys.stderr, flush=True)
+        return status if not stop.is_set() else 130
+
+    report = identify(args, run_experiment)
+    print(
+        f"hil identify: {report['base_parameter_count']} base parameters, condition number "
+        f"{report['condition_number']:.1f}, validation torque error per joint "
+        + " ".join(f"{100 * v:.2f}%" for v in report["validation_torque_rms_rel"])
+        + f"; model in {report['model_file']}",
+        file=sys.stderr,
+    )
+    print(json.dumps({k: report[k] for k in ("condition_number", "validation_torque_rms_rel")}))
+    return 0
+
+
 def cmd_status(args: argparse.Namespace) -> int:
     from hil.session import wait_for_links
     from hil.status import rig_status
@@ -508,6 +540,18 @@ def build_parser() -> argparse.ArgumentParser:
     repeatability.add_argument("--n", type=int, default=6, help="stops (default 6; ISO 9283: 30)")
     repeatability.add_argument("--out", type=Path, required=True, help="directory for the result")
     repeatability.set_defaults(handler=cmd_repeatability)
+
+    identify = commands.add_parser(
+        "identify", help="identify the arm's dynamics through the rig; write a model file"
+    )
+    _add_rig_options(identify, None)
+    identify.add_argument(
+        "--out",
+        type=Path,
+        default=Path("identified_model.json"),
+        help="model file to write (default identified_model.json: what --model auto uses)",
+    )
+    identify.set_defaults(handler=cmd_identify, drive_host=True)
 
     status = commands.add_parser("status", help="list the live processes and their states")
     status.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)

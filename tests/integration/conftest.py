@@ -64,7 +64,7 @@ class RigRun:
         if verb in ("run", "up", "reproduce", "repeatability") and "--model" not in arguments:
             # Independent of an identified_model.json a developer may have made here.
             words += ["--model", "nominal"]
-        if verb == "run":
+        if verb == "run" and "--out" not in arguments:
             words += ["--out", str(self.out)]
         if verb == "up":
             words += ["--log-dir", str(self.out / "logs")]
