@@ -494,6 +494,17 @@ def _process_command(module: str):
     return run
 
 
+def _add_drive_processes_option(parser: argparse.ArgumentParser) -> None:
+    """Series of runs use the drive host unless told otherwise."""
+    parser.add_argument(
+        "--one-process-per-drive",
+        dest="drive_host",
+        action="store_false",
+        help="six drive processes instead of the drive host (same numbers, about half as fast)",
+    )
+    parser.set_defaults(drive_host=True)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hil", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -525,13 +536,8 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
     )
-    reproduce.add_argument(
-        "--one-process-per-drive",
-        dest="drive_host",
-        action="store_false",
-        help="six drive processes instead of the drive host (same numbers, about half as fast)",
-    )
-    reproduce.set_defaults(handler=cmd_reproduce, drive_host=True)
+    _add_drive_processes_option(reproduce)
+    reproduce.set_defaults(handler=cmd_reproduce)
 
     repeatability = commands.add_parser(
         "repeatability", help="experiment 2: stop at one target N times, measure the spread"
@@ -551,7 +557,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=Path("identified_model.json"),
         help="model file to write (default identified_model.json: what --model auto uses)",
     )
-    identify.set_defaults(handler=cmd_identify, drive_host=True)
+    _add_drive_processes_option(identify)
+    identify.set_defaults(handler=cmd_identify)
 
     status = commands.add_parser("status", help="list the live processes and their states")
     status.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)
