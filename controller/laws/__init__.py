@@ -2,7 +2,9 @@
 
 :data:`LAWS` names the paper's four: IDC (:mod:`.computed_torque`), RIDC (:mod:`.ridc`),
 DSTC (:mod:`.dstc`) and NSC (:mod:`.nsc`). Their gains and presets are in
-:mod:`.gains`; the shared pieces are :mod:`.velocity` (the baselines' backward
+:mod:`.gains`; what they share around their equations (gains and presets, estimates,
+the common keys of ``describe()``, RIDC's and DSTC's observer front end) is
+:mod:`.preset_law`; the other shared pieces are :mod:`.velocity` (the baselines' backward
 difference), :mod:`.disturbance_observer` (RIDC, DSTC), :mod:`.nonsmooth_observer`
 (NSC), :mod:`.nonsmooth` (sig, clipping) and :mod:`.delayed_torque` (which torque the
 observers integrate).

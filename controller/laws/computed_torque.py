@@ -14,18 +14,26 @@ gains are the paper's (Table I, :data:`~controller.laws.gains.IDC_PAPER`).
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import numpy as np
 
 from controller.law import ControlInput
-from controller.laws.gains import IdcGains, choose_gains
+from controller.laws.gains import IdcGains
+from controller.laws.preset_law import PresetLaw
 from controller.laws.velocity import BackwardDifference
 from controller.model import DynamicsModel
 
 
-class ComputedTorque:
-    """Inverse dynamics control with encoder-difference velocity."""
+class ComputedTorque(PresetLaw[IdcGains]):
+    """Inverse dynamics control with encoder-difference velocity.
+
+    :meth:`estimates` gives the velocity used in the latest compute [rad/s] (backward
+    difference); IDC has no disturbance estimate.
+    """
 
     name = "idc"
+    estimate_names: ClassVar[tuple[str, ...]] = ("velocity_rad_s",)
 
     def __init__(
         self,
@@ -35,31 +43,23 @@ class ComputedTorque:
     ) -> None:
         """``gains`` or a ``preset`` ("paper", "stable", "default": all the paper's);
         ``velocity_cutoff_hz`` low-pass filters the velocity (None: off)."""
-        chosen, self.preset = choose_gains(self.name, gains, preset, IdcGains)
-        assert isinstance(chosen, IdcGains)
-        self.gains: IdcGains = chosen
-        """The gains in use."""
-        self.requested_preset = preset
-        """The preset asked for ("default" unless given)."""
-        self.kp = np.asarray(chosen.kp, dtype=float)
+        super().__init__(gains, preset, IdcGains)
+        self.kp = np.asarray(self.gains.kp, dtype=float)
         """Kp per joint [1/s²]."""
-        self.kd = np.asarray(chosen.kd, dtype=float)
+        self.kd = np.asarray(self.gains.kd, dtype=float)
         """Kd per joint [1/s]."""
         self._velocity = BackwardDifference(velocity_cutoff_hz)
-        self._model: DynamicsModel | None = None
-        self._latest_velocity: np.ndarray | None = None
 
     def reset(self, model: DynamicsModel, cycle_s: float, position_rad: np.ndarray) -> None:
-        self._model = model
+        """Start at rest at ``position_rad`` [rad]."""
+        super().reset(model, cycle_s, position_rad)
         self._velocity.reset(position_rad, cycle_s)
-        self._latest_velocity = np.zeros_like(np.asarray(position_rad, dtype=float))
 
     def compute(self, control_input: ControlInput) -> np.ndarray:
-        if self._model is None:
-            raise RuntimeError("ComputedTorque.compute called before reset")
+        model = self._model_for_compute()
         q = control_input.measured_position_rad
         velocity = self._velocity.update(q)
-        self._latest_velocity = velocity
+        self._latest = {"velocity_rad_s": velocity}
         reference = control_input.reference
         acceleration = (
             reference.acceleration_rad_s2
@@ -67,23 +67,9 @@ class ComputedTorque:
             - self.kd * (velocity - reference.velocity_rad_s)
         )
         return (
-            self._model.mass_matrix(q) @ acceleration
-            + self._model.bias(q, velocity)
-            + self._model.friction(velocity)
+            model.mass_matrix(q) @ acceleration + model.bias(q, velocity) + model.friction(velocity)
         )
 
-    def estimates(self) -> dict[str, np.ndarray]:
-        """The velocity used in the latest :meth:`compute` [rad/s] (backward difference)."""
-        if self._latest_velocity is None:
-            raise RuntimeError("ComputedTorque.estimates called before reset")
-        return {"velocity_rad_s": self._latest_velocity.copy()}
-
-    def describe(self) -> dict:
-        """Configuration for results (JSON-serialisable)."""
-        return {
-            "law": self.name,
-            "preset": self.preset,
-            "requested_preset": self.requested_preset,
-            "gains": self.gains.as_dict(),
-            "velocity": self._velocity.describe(),
-        }
+    def _describe_law(self) -> dict[str, Any]:
+        """How the velocity is obtained."""
+        return {"velocity": self._velocity.describe()}

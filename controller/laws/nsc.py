@@ -42,21 +42,27 @@ Choices:
 from __future__ import annotations
 
 import logging
+from typing import Any
 
 import numpy as np
 
 from controller.law import ControlInput
 from controller.laws.delayed_torque import DelayedTorque
-from controller.laws.gains import NOMINAL_CYCLE_S, NscGains, choose_gains, observer_check
+from controller.laws.gains import NOMINAL_CYCLE_S, NscGains, observer_check
 from controller.laws.nonsmooth import sig
 from controller.laws.nonsmooth_observer import NonsmoothEstimate, NonsmoothObserver
+from controller.laws.preset_law import PresetLaw
 from controller.model import DynamicsModel
 
 _log = logging.getLogger(__name__)
 
 
-class Nsc:
-    """Observer-based non-smooth control from positions only."""
+class Nsc(PresetLaw[NscGains]):
+    """Observer-based non-smooth control from positions only.
+
+    :meth:`estimates` gives x̂2 = ẑ2 + ẋ_r [rad/s] and ẑ3 [rad/s²] for the latest
+    compute's t_k (module doc).
+    """
 
     name = "nsc"
 
@@ -68,36 +74,26 @@ class Nsc:
     ) -> None:
         """``gains`` or a ``preset`` ("paper", "stable", "default"); ``mass_at_reference``
         takes M at the reference instead of the measured position."""
-        chosen, self.preset = choose_gains(self.name, gains, preset, NscGains)
-        assert isinstance(chosen, NscGains)
-        self.gains: NscGains = chosen
-        """The gains in use."""
-        self.requested_preset = preset
-        """The preset asked for ("default" unless given)."""
+        super().__init__(gains, preset, NscGains)
         self.mass_at_reference = mass_at_reference
         """True: τ = M(x_r)(…); False: τ = M(x1)(…)."""
-        self.check = observer_check(chosen, NOMINAL_CYCLE_S)
+        self.check = observer_check(self.gains, NOMINAL_CYCLE_S)
         """The observer check at the cycle of the latest reset (1 ms before one)."""
-        sigma, ell = chosen.sigma, chosen.ell
+        sigma, ell = self.gains.sigma, self.gains.ell
         self._ell = ell
-        self._k1 = np.asarray(chosen.k1)
-        self._k2 = np.asarray(chosen.k2)
+        self._k1 = np.asarray(self.gains.k1)
+        self._k2 = np.asarray(self.gains.k2)
         self._position_exponent = 1.0 + 2.0 * sigma
         self._velocity_exponent = (1.0 + 2.0 * sigma) / (1.0 + sigma)
-        self._observer = NonsmoothObserver(chosen)
+        self._observer = NonsmoothObserver(self.gains)
         self._torque = DelayedTorque()
-        self._model: DynamicsModel | None = None
-        self._cycle_s = 0.0
         self._observer_started = False
-        self._latest: dict[str, np.ndarray] | None = None
 
     def reset(self, model: DynamicsModel, cycle_s: float, position_rad: np.ndarray) -> None:
-        self._model = model
-        self._cycle_s = cycle_s
+        """Start at rest at ``position_rad`` [rad]; check (and log) the observer at ``cycle_s``."""
+        super().reset(model, cycle_s, position_rad)
         self._torque.reset(model, position_rad)
         self._observer_started = False
-        rest = np.zeros_like(np.asarray(position_rad, dtype=float))
-        self._latest = {"velocity_rad_s": rest.copy(), "disturbance_rad_s2": rest.copy()}
         self.check = observer_check(self.gains, cycle_s)
         if self.check.ok:
             _log.info("%s (preset %s)", self.check.summary(), self.preset)
@@ -105,9 +101,7 @@ class Nsc:
             _log.warning("%s (preset %s)", self.check.summary(), self.preset)
 
     def compute(self, control_input: ControlInput) -> np.ndarray:
-        if self._model is None:
-            raise RuntimeError("Nsc.compute called before reset")
-        model = self._model
+        model = self._model_for_compute()
         q = control_input.measured_position_rad
         reference = control_input.reference
         position_error = q - reference.position_rad
@@ -140,19 +134,9 @@ class Nsc:
             mass = self._model.mass_matrix(control_input.measured_position_rad)
         return mass @ (self._ell**2 * feedback + feedforward)
 
-    def estimates(self) -> dict[str, np.ndarray]:
-        """x̂2 = ẑ2 + ẋ_r [rad/s] and ẑ3 [rad/s²] for the latest compute's t_k (module doc)."""
-        if self._latest is None:
-            raise RuntimeError("Nsc.estimates called before reset")
-        return {name: value.copy() for name, value in self._latest.items()}
-
-    def describe(self) -> dict:
-        """Configuration for results (JSON-serialisable), with the observer check."""
+    def _describe_law(self) -> dict[str, Any]:
+        """Where M is taken, the observer, and its check."""
         return {
-            "law": self.name,
-            "preset": self.preset,
-            "requested_preset": self.requested_preset,
-            "gains": self.gains.as_dict(),
             "mass_at_reference": self.mass_at_reference,
             "observer": "non-smooth observer, explicit Euler per cycle, previous command",
             "observer_check": self.check.as_dict(),

@@ -16,15 +16,16 @@ from __future__ import annotations
 import numpy as np
 
 from controller.law import ControlInput
-from controller.laws.delayed_torque import DelayedTorque
-from controller.laws.disturbance_observer import DisturbanceObserver
-from controller.laws.gains import RidcGains, choose_gains
-from controller.laws.velocity import BackwardDifference
-from controller.model import DynamicsModel
+from controller.laws.gains import RidcGains
+from controller.laws.preset_law import ObservedBaseline
 
 
-class Ridc:
-    """IDC plus a disturbance observer, with encoder-difference velocity."""
+class Ridc(ObservedBaseline[RidcGains]):
+    """IDC plus a disturbance observer, with encoder-difference velocity.
+
+    :meth:`estimates` gives the velocity (backward difference) [rad/s] and d̂ [rad/s²] of
+    the latest compute.
+    """
 
     name = "ridc"
 
@@ -36,64 +37,19 @@ class Ridc:
     ) -> None:
         """``gains`` or a ``preset`` ("paper", "stable", "default": all the paper's);
         ``velocity_cutoff_hz`` low-pass filters the velocity (None: off)."""
-        chosen, self.preset = choose_gains(self.name, gains, preset, RidcGains)
-        assert isinstance(chosen, RidcGains)
-        self.gains: RidcGains = chosen
-        """The gains in use."""
-        self.requested_preset = preset
-        """The preset asked for ("default" unless given)."""
-        self._kp = np.asarray(chosen.kp)
-        self._kd = np.asarray(chosen.kd)
-        self._velocity = BackwardDifference(velocity_cutoff_hz)
-        self._observer = DisturbanceObserver(np.asarray(chosen.ld))
-        self._torque = DelayedTorque()
-        self._model: DynamicsModel | None = None
-        self._cycle_s = 0.0
-        self._latest: dict[str, np.ndarray] | None = None
-
-    def reset(self, model: DynamicsModel, cycle_s: float, position_rad: np.ndarray) -> None:
-        self._model = model
-        self._cycle_s = cycle_s
-        rest = np.zeros_like(np.asarray(position_rad, dtype=float))
-        self._velocity.reset(position_rad, cycle_s)
-        self._observer.reset(rest)
-        self._torque.reset(model, position_rad)
-        self._latest = {"velocity_rad_s": rest.copy(), "disturbance_rad_s2": rest.copy()}
+        super().__init__(gains, preset, RidcGains, velocity_cutoff_hz)
+        self._kp = np.asarray(self.gains.kp)
+        self._kd = np.asarray(self.gains.kd)
 
     def compute(self, control_input: ControlInput) -> np.ndarray:
-        if self._model is None:
-            raise RuntimeError("Ridc.compute called before reset")
         q = control_input.measured_position_rad
         reference = control_input.reference
-        velocity = self._velocity.update(q)
-        mass = self._model.mass_matrix(q)
-        drift = self._model.drift(q, velocity)
-        disturbance = self._observer.update(
-            velocity, self._torque.acting_nm, mass, drift, self._cycle_s
-        )
+        observed = self._observe(q)
         acceleration = (
-            -drift
-            - disturbance
+            -observed.drift_rad_s2
+            - observed.disturbance_rad_s2
             + reference.acceleration_rad_s2
             - self._kp * (q - reference.position_rad)
-            - self._kd * (velocity - reference.velocity_rad_s)
+            - self._kd * (observed.velocity_rad_s - reference.velocity_rad_s)
         )
-        self._latest = {"velocity_rad_s": velocity, "disturbance_rad_s2": disturbance}
-        return self._torque.command(mass @ acceleration)
-
-    def estimates(self) -> dict[str, np.ndarray]:
-        """Velocity (backward difference) [rad/s] and d̂ [rad/s²] of the latest compute."""
-        if self._latest is None:
-            raise RuntimeError("Ridc.estimates called before reset")
-        return {name: value.copy() for name, value in self._latest.items()}
-
-    def describe(self) -> dict:
-        """Configuration for results (JSON-serialisable)."""
-        return {
-            "law": self.name,
-            "preset": self.preset,
-            "requested_preset": self.requested_preset,
-            "gains": self.gains.as_dict(),
-            "velocity": self._velocity.describe(),
-            "observer": "disturbance observer, explicit Euler per cycle, previous command",
-        }
+        return self._command(observed, observed.mass_matrix @ acceleration)
