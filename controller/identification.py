@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio
 
 from controller.base_parameters import BaseParameters
+from controller.identified_model import COULOMB_SMOOTHING_RAD_S
 from controller.signal_processing import velocity_and_acceleration, zero_phase_lowpass
 
 CUTOFF_HZ = 10.0
@@ -42,8 +43,9 @@ quantisation noise of the differentiated encoder counts)."""
 EDGE_S = 0.5
 """Left out at each end of a record [s]: the filter's transients."""
 
-SLOW_RAD_S = 0.05
-"""A joint's rows with |q̇| below this are left out [rad/s] (see the module docstring)."""
+SLOW_RAD_S = COULOMB_SMOOTHING_RAD_S
+"""A joint's rows with |q̇| below this are left out [rad/s] (see the module docstring);
+the identified model's Coulomb term is smoothed over the same band."""
 
 DECIMATION = 5
 """Use every this-many-th sample."""

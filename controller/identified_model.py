@@ -93,6 +93,10 @@ from controller.regressor import (
 from hil.arm import JOINT_COUNT, JOINTS, URDF_PATH
 from hil.errors import ConfigError
 
+COULOMB_SMOOTHING_RAD_S = 0.05
+"""Default v_s of :class:`IdentifiedModel`'s smoothed Coulomb term [rad/s]; equal to
+the velocity below which identification leaves rows out."""
+
 FORMAT = "xb4-hil identified model"
 """Value of the file's ``format`` key."""
 
@@ -377,10 +381,27 @@ class IdentifiedModel(DynamicsModel):
 
     Same API as :class:`controller.model.DynamicsModel`; ``friction`` includes viscous,
     Coulomb and offset terms (module docstring).
+
+    **[choice]** At control rate the Coulomb term is fc·tanh(q̇ / v_s), not fc·sign(q̇):
+    the laws evaluate friction at an estimated velocity (a backward difference, an
+    observer's estimate or the reference's), and sign() of it chatters by ±fc around
+    every reversal. Measured on case I with this model: NSC 0.141° with sign, 0.013°
+    with v_s = 0.05 rad/s; IDC 0.131° and 0.107°. v_s defaults to the identification's
+    own threshold (:data:`controller.identification.SLOW_RAD_S`): below it the data say
+    nothing about Coulomb friction, so the model makes no claim there either.
     """
 
-    def __init__(self, parameters: IdentifiedParameters, urdf_path: Path = URDF_PATH) -> None:
+    def __init__(
+        self,
+        parameters: IdentifiedParameters,
+        urdf_path: Path = URDF_PATH,
+        coulomb_smoothing_rad_s: float = COULOMB_SMOOTHING_RAD_S,
+    ) -> None:
+        if not coulomb_smoothing_rad_s > 0:
+            raise ConfigError(f"Coulomb smoothing must be > 0 rad/s, got {coulomb_smoothing_rad_s}")
         super().__init__(urdf_path, name="identified")
+        self.coulomb_smoothing_rad_s = coulomb_smoothing_rad_s
+        """v_s of the smoothed Coulomb term [rad/s] (class docstring)."""
         self.parameters = parameters
         """The identified base parameters this model evaluates."""
         _check_kinematics(self.model, parameters.base, urdf_path)
@@ -417,12 +438,12 @@ class IdentifiedModel(DynamicsModel):
         return cls(load_identified(path), urdf_path)
 
     def friction(self, velocity_rad_s: np.ndarray) -> np.ndarray:
-        """fv·q̇ + fc·sign(q̇) + fo [N·m], sign(0) = 0; fo is the constant torque offset."""
+        """fv·q̇ + fc·tanh(q̇ / v_s) + fo [N·m]; fo is the constant torque offset."""
         velocity = np.asarray(velocity_rad_s, dtype=float)
         return (
             self.viscous_nm_s_rad * velocity
-            + self.coulomb_nm * np.sign(velocity)
-            + (self.offset_nm)
+            + self.coulomb_nm * np.tanh(velocity / self.coulomb_smoothing_rad_s)
+            + self.offset_nm
         )
 
     def physically_consistent_bodies(self) -> tuple[bool, ...]:

@@ -149,13 +149,23 @@ def test_friction_is_viscous_coulomb_and_offset(base: BaseParameters, model) -> 
         values[base.independent.index(14 * joint + 13)] = offset
     with_offset = IdentifiedModel(IdentifiedParameters.from_base(base, values))
     velocity = np.array([0.0, 0.3, -0.2, 0.0, 2.0, -1.0])
+    smoothing = with_offset.coulomb_smoothing_rad_s
     expected = (
         with_offset.viscous_nm_s_rad * velocity
-        + with_offset.coulomb_nm * np.sign(velocity)
+        + with_offset.coulomb_nm * np.tanh(velocity / smoothing)
         + offsets
     )
     np.testing.assert_allclose(with_offset.friction(velocity), expected, rtol=1e-12)
     assert with_offset.friction(np.zeros(6)).tolist() == pytest.approx(offsets.tolist())
+    # Well above the smoothing band the Coulomb term is fc·sign(q̇), as identified.
+    fast = np.array([1.0, -1.0, 2.0, -2.0, 1.5, -3.0])
+    sign = with_offset.viscous_nm_s_rad * fast + with_offset.coulomb_nm * np.sign(fast) + offsets
+    np.testing.assert_allclose(with_offset.friction(fast), sign, rtol=1e-7)
+
+
+def test_the_coulomb_smoothing_must_be_positive(base: BaseParameters, model) -> None:
+    with pytest.raises(ConfigError, match="smoothing"):
+        IdentifiedModel(model.parameters, coulomb_smoothing_rad_s=0.0)
 
 
 def test_save_load_round_trip(tmp_path: Path, identified: IdentifiedParameters) -> None:
