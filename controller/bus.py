@@ -50,6 +50,10 @@ class Bus(Protocol):
         """Publish a telemetry message (decimated by the caller)."""
         ...
 
+    def publish_slave_telemetry(self, payload: bytes) -> None:
+        """Publish the slaves' states (:class:`~hil.wire.SlaveTelemetry`), decimated alike."""
+        ...
+
     def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
         """The plant's true states of cycles ``first``..``last`` (:mod:`plant.history`).
 

@@ -39,7 +39,15 @@ from hil.errors import ConfigError, HilError
 from hil.ethercat import AL_STATE_MASK, AlState
 from hil.pacing import Pacing
 from hil.process import StopSignal
-from hil.wire import InputFrame, MasterPhase, OutputFrame, RxPdo, Telemetry
+from hil.wire import (
+    InputFrame,
+    MasterPhase,
+    OutputFrame,
+    RxPdo,
+    SlaveStatus,
+    SlaveTelemetry,
+    Telemetry,
+)
 
 MODE_CST = 10
 """Modes of operation: cyclic synchronous torque."""
@@ -442,6 +450,11 @@ class Master:
             torque_nm=tuple(float(v) for v in self._torques_nm[:n]),
         )
         self.bus.publish_telemetry(message.encode())
+        # The slaves' states from the replies already in hand, so that a display never
+        # has to query a drive's mailbox (acyclic traffic on the bus) during a run.
+        if self.inputs:
+            slaves = tuple(SlaveStatus.from_input(self.inputs[s]) for s in sorted(self.inputs))
+            self.bus.publish_slave_telemetry(SlaveTelemetry(self._cycle, slaves).encode())
 
     def run(self) -> dict:
         """Bring the bus up, run the trajectory, disable the drives; return the result."""

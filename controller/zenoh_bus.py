@@ -42,6 +42,9 @@ class ZenohBus:
         self._last_frame: bytes | None = None
         self._frame_publisher = session.declare_publisher(keys.output_frame, express=True)
         self._telemetry_publisher = session.declare_publisher(keys.telemetry, express=True)
+        self._slave_telemetry_publisher = session.declare_publisher(
+            keys.slave_telemetry, express=True
+        )
         self._subscribers = [
             session.declare_subscriber(keys.input_frames, self._on_input),
             session.declare_subscriber(keys.input_batches, self._on_input_batch),
@@ -155,6 +158,9 @@ class ZenohBus:
 
     def publish_telemetry(self, payload: bytes) -> None:
         self._telemetry_publisher.put(payload)
+
+    def publish_slave_telemetry(self, payload: bytes) -> None:
+        self._slave_telemetry_publisher.put(payload)
 
     # ---------------------------------------------------------------- acyclic
 

@@ -1,6 +1,7 @@
 """The ``hil`` command: start the rig, run experiments, inspect, benchmark.
 
-hil up                      start the whole rig; Ctrl-C stops it
+hil up                      start the whole rig and its web dashboard; Ctrl-C stops it
+hil dashboard               the web dashboard alone, for a rig already running
 hil run --out DIR           start the rig, run one experiment, write DIR/result.json, stop
 hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table and figures
 hil repeatability --out DIR experiment 2: stops at one target, their spread
@@ -21,7 +22,7 @@ from pathlib import Path
 
 from hil.errors import ConfigError, HilError
 from hil.keys import Keys
-from hil.launcher import DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
+from hil.launcher import DASHBOARD_ROLE, DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
 from hil.pacing import Pacing
 from hil.process import StopSignal
 
@@ -201,9 +202,19 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
     monitor = TelemetryMonitor(session, Keys(layout.prefix))
     status = 0
     last_line = time.monotonic()
+    dashboard_reported = False
     try:
         while master.process.poll() is None:
-            dead = launcher.unexpected_exits()
+            exits = launcher.unexpected_exits()
+            dead = [(role, code) for role, code in exits if role != DASHBOARD_ROLE]
+            if not dashboard_reported and len(dead) < len(exits):
+                # Only a view: the rig goes on without it.
+                print(
+                    "\nhil: the dashboard exited; the rig goes on without it "
+                    "(see its log, dashboard.log)",
+                    file=sys.stderr,
+                )
+                dashboard_reported = True
             if dead:
                 print(
                     f"\nhil: {', '.join(f'{r} exited with {c}' for r, c in dead)}", file=sys.stderr
@@ -239,14 +250,38 @@ def cmd_up(args: argparse.Namespace) -> int:
     args.duration = None
     _resolve(args)
     layout = _layout(args)
+    dashboard = ""
+    if args.dashboard:
+        from dashboard.web_server import check_port_free, dashboard_url
+
+        # Before anything starts: the URL printed below must be the page's.
+        check_port_free(args.dashboard_host, args.dashboard_port)
+        dashboard = f", dashboard {dashboard_url(args.dashboard_host, args.dashboard_port)}"
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
     print(
         f"hil: rig on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}, "
-        f"prefix {layout.prefix!r}, logs in {log_dir}; Ctrl-C stops it",
+        f"prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; Ctrl-C stops it",
         file=sys.stderr,
     )
     args.out = None
     launcher, master = _launch(args, layout, log_dir, duration=None)
+    if args.dashboard:
+        # Last, so that a dashboard never delays the rig's start-up; it joins as a
+        # client whenever it is ready.
+        launcher.start(
+            DASHBOARD_ROLE,
+            "dashboard",
+            [
+                "--mode",
+                args.mode,
+                "--cycle-ms",
+                repr(args.cycle_ms),
+                "--host",
+                args.dashboard_host,
+                "--port",
+                str(args.dashboard_port),
+            ],
+        )
     return _supervise(launcher, master, layout, stop, live=True)
 
 
@@ -514,6 +549,25 @@ def build_parser() -> argparse.ArgumentParser:
     up = commands.add_parser("up", help="start the whole rig until Ctrl-C")
     _add_rig_options(up, DEFAULT_BASE_PORT)
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
+    from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT
+
+    up.add_argument(
+        "--no-dashboard",
+        dest="dashboard",
+        action="store_false",
+        help="do not start the web dashboard",
+    )
+    up.add_argument(
+        "--dashboard-port",
+        type=int,
+        default=DEFAULT_HTTP_PORT,
+        help=f"HTTP port of the web dashboard (default {DEFAULT_HTTP_PORT})",
+    )
+    up.add_argument(
+        "--dashboard-host",
+        default=DEFAULT_HOST,
+        help=f"address the dashboard is served on (default {DEFAULT_HOST})",
+    )
     up.set_defaults(handler=cmd_up)
 
     run = commands.add_parser("run", help="start the rig, run one experiment, stop")
@@ -578,6 +632,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(handler=cmd_bench)
 
     for name, module, text in (
+        ("dashboard", "dashboard", "the web dashboard of a running rig"),
         ("master", "controller", "the EtherCAT master and controller alone"),
         ("drive", "drive_emulator", "drive slave(s) alone"),
         ("plant", "plant", "the PyBullet arm alone"),

@@ -113,6 +113,11 @@ class Keys:
         return f"{self.prefix}/telemetry/master"
 
     @property
+    def slave_telemetry(self) -> str:
+        """Master → display, :class:`~hil.wire.SlaveTelemetry` beside each Telemetry."""
+        return f"{self.prefix}/telemetry/slaves"
+
+    @property
     def master_command(self) -> str:
         """Queryable of the master: status and run control (JSON)."""
         return f"{self.prefix}/master/cmd"

@@ -28,6 +28,11 @@ from hil.session import loopback_endpoint
 ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
 """The rig's processes, in port order: base port + index."""
 
+DASHBOARD_ROLE = "dashboard"
+"""The web dashboard: launched beside the rig, but not one of :data:`ROLES`. It only
+dials the others (they never dial it), listens on nothing and declares no liveliness
+token, so the rig's processes, ports and start-up do not change with it."""
+
 DEFAULT_BASE_PORT = 7460
 """Port of the master; the plant and the drives take the next seven, a dashboard and a
 client the two after. Not 7447, the port of a zenoh router a user may already run."""
@@ -108,12 +113,18 @@ class RigLayout:
         return [self.endpoint(role) for role in ROLES]
 
     def zenoh_arguments(self, role: str) -> list[str]:
-        """``--listen``/``--connect`` options of ``role``.
+        """``--listen``/``--connect`` options of ``role`` (one of :data:`ROLES`, or the dashboard).
 
         Each pair of processes has one dialer: a process connects to the roles before
         it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
         other at once was seen to leave some pairs unconnected for good.
         """
+        if role == DASHBOARD_ROLE:
+            # A late joiner like ``hil status``: it dials every process of the rig.
+            arguments = ["--prefix", self.prefix]
+            for other in ROLES:
+                arguments += ["--connect", self.endpoint(other)]
+            return arguments
         arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
         for other in ROLES[: ROLES.index(role)]:
             arguments += ["--connect", self.endpoint(other)]

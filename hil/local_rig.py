@@ -76,6 +76,9 @@ class LocalBus:
     def publish_telemetry(self, payload: bytes) -> None:
         """Nobody listens in-process."""
 
+    def publish_slave_telemetry(self, payload: bytes) -> None:
+        """Nobody listens in-process."""
+
     def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
         return self.history.window(first, last)
 

@@ -60,6 +60,8 @@ class MessageType(IntEnum):
     """Drive host → master: the TxPDOs of every slave it hosts, for one cycle."""
     PLANT_COMMAND_BATCH = 9
     """Drive host → plant: the commands of every joint it drives, for one cycle."""
+    SLAVE_TELEMETRY = 10
+    """Master → display: each slave's state from its latest TxPDO (decimated)."""
 
 
 def _check_int(name: str, value: int, low: int, high: int) -> None:
@@ -689,3 +691,101 @@ class Telemetry:
             values[count : 2 * count],
             values[2 * count :],
         )
+
+
+@dataclass(frozen=True)
+class SlaveStatus:
+    """One slave's state as the master last received it, 16 bytes: ``<BBHHHhHi``.
+
+    Slave, AL state, AL status code, statusword, error code, torque actual, missed
+    Sync0 events, Sync0 offset: the fields of its latest :class:`InputFrame` a display
+    needs, so that it never has to query a drive's mailbox during a run.
+    """
+
+    slave: int
+    """Slave position on the bus, 1 to 255."""
+    al_state: int
+    """EtherCAT application-layer state (AL status register 0x0130, with error flag)."""
+    al_status_code: int
+    """AL status code (register 0x0134), 0 = no error."""
+    statusword: int
+    """Statusword, object 0x6041, uint16."""
+    error_code: int
+    """Error code, object 0x603F, uint16 (0 = no error)."""
+    torque_per_mille: int
+    """Torque actual value, object 0x6077, int16 [per mille of rated torque]."""
+    missed_sync_events: int
+    """Sync0 events whose set-point came late (object 0x1C32:0B), mod 65536."""
+    sync0_offset_ns: int
+    """When the slave's Sync0 fired relative to k·T in that frame's cycle [ns]."""
+
+    LAYOUT = struct.Struct("<BBHHHhHi")
+
+    def __post_init__(self) -> None:
+        _check_int("slave", self.slave, 1, 255)
+        _check_int("al_state", self.al_state, 0, 255)
+        _check_int("al_status_code", self.al_status_code, 0, 0xFFFF)
+        _check_int("statusword", self.statusword, 0, 0xFFFF)
+        _check_int("error_code", self.error_code, 0, 0xFFFF)
+        _check_int("torque_per_mille", self.torque_per_mille, -32768, 32767)
+        _check_int("missed_sync_events", self.missed_sync_events, 0, 0xFFFF)
+        _check_int("sync0_offset_ns", self.sync0_offset_ns, -(1 << 31), (1 << 31) - 1)
+
+    @classmethod
+    def from_input(cls, frame: InputFrame) -> SlaveStatus:
+        """The status an input frame reports."""
+        return cls(
+            frame.slave,
+            frame.al_state,
+            frame.al_status_code,
+            frame.statusword,
+            frame.error_code,
+            frame.torque_per_mille,
+            frame.missed_sync_events,
+            frame.sync0_offset_ns,
+        )
+
+    def body(self) -> bytes:
+        """The 16 bytes of this entry."""
+        return self.LAYOUT.pack(
+            self.slave,
+            self.al_state,
+            self.al_status_code,
+            self.statusword,
+            self.error_code,
+            self.torque_per_mille,
+            self.missed_sync_events,
+            self.sync0_offset_ns,
+        )
+
+
+@dataclass(frozen=True)
+class SlaveTelemetry:
+    """Master → display, on ``{prefix}/telemetry/slaves``, in the cycles of :class:`Telemetry`.
+
+    Body: count u8, 3 pad, then count × :class:`SlaveStatus` (16 bytes each), slave
+    numbers ascending. 16 + 16·n bytes. Only slaves that have answered at least once
+    are listed.
+    """
+
+    cycle: int
+    """Bus cycle k in which the master published it (that of the Telemetry beside it)."""
+    slaves: tuple[SlaveStatus, ...]
+    """One per slave that has answered, slave numbers strictly ascending."""
+
+    def __post_init__(self) -> None:
+        _check_int("cycle", self.cycle, 0, UINT64_MAX)
+        _check_int("slave count", len(self.slaves), 1, 255)
+        numbers = [status.slave for status in self.slaves]
+        if numbers != sorted(set(numbers)):
+            raise FieldOutOfRangeError(f"slave numbers must be strictly ascending, got {numbers}")
+
+    def encode(self) -> bytes:
+        return _encode_batch(
+            MessageType.SLAVE_TELEMETRY, self.cycle, [status.body() for status in self.slaves]
+        )
+
+    @classmethod
+    def decode(cls, payload: bytes) -> SlaveTelemetry:
+        cycle, bodies = _batch_bodies(payload, MessageType.SLAVE_TELEMETRY, SlaveStatus.LAYOUT.size)
+        return cls(cycle, tuple(SlaveStatus(*SlaveStatus.LAYOUT.unpack(b)) for b in bodies))

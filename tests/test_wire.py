@@ -41,6 +41,8 @@ from hil.wire import (
     PlantCommandBatch,
     PlantState,
     RxPdo,
+    SlaveStatus,
+    SlaveTelemetry,
     Telemetry,
 )
 
@@ -143,6 +145,25 @@ plant_command_batches = st.builds(
     st.lists(plant_commands, min_size=1, max_size=8),
 )
 
+slave_statuses = st.builds(
+    SlaveStatus,
+    slave=st.integers(1, 255),
+    al_state=uint(8),
+    al_status_code=uint(16),
+    statusword=uint(16),
+    error_code=uint(16),
+    torque_per_mille=sint(16),
+    missed_sync_events=uint(16),
+    sync0_offset_ns=sint(32),
+)
+slave_telemetries = st.builds(
+    lambda cycle, statuses: SlaveTelemetry(
+        cycle, tuple(sorted({s.slave: s for s in statuses}.values(), key=lambda s: s.slave))
+    ),
+    cycles,
+    st.lists(slave_statuses, min_size=1, max_size=8),
+)
+
 MESSAGES = {
     OutputFrame: (output_frames, MessageType.OUTPUT_FRAME),
     InputFrame: (input_frames, MessageType.INPUT_FRAME),
@@ -153,6 +174,7 @@ MESSAGES = {
     Telemetry: (telemetries, MessageType.TELEMETRY),
     InputBatch: (input_batches, MessageType.INPUT_BATCH),
     PlantCommandBatch: (plant_command_batches, MessageType.PLANT_COMMAND_BATCH),
+    SlaveTelemetry: (slave_telemetries, MessageType.SLAVE_TELEMETRY),
 }
 CLASSES = list(MESSAGES)
 any_message = st.one_of(*(strategy for strategy, _ in MESSAGES.values()))
@@ -178,6 +200,8 @@ def documented_size(message) -> int:
         return HEADER_SIZE + 4 + 28 * len(message.frames)
     if isinstance(message, PlantCommandBatch):
         return HEADER_SIZE + 4 + 16 * len(message.commands)
+    if isinstance(message, SlaveTelemetry):
+        return HEADER_SIZE + 4 + 16 * len(message.slaves)
     raise AssertionError(message)
 
 
@@ -208,6 +232,58 @@ def test_input_batch_round_trip(message: InputBatch) -> None:
 @given(plant_command_batches)
 def test_plant_command_batch_round_trip(message: PlantCommandBatch) -> None:
     _round_trip(message)
+
+
+@given(slave_telemetries)
+def test_slave_telemetry_round_trip(message: SlaveTelemetry) -> None:
+    _round_trip(message)
+
+
+@given(input_frames)
+def test_slave_status_carries_the_input_frames_fields(frame: InputFrame) -> None:
+    status = SlaveStatus.from_input(frame)
+    for name in (
+        "slave",
+        "al_state",
+        "al_status_code",
+        "statusword",
+        "error_code",
+        "torque_per_mille",
+        "missed_sync_events",
+        "sync0_offset_ns",
+    ):
+        assert getattr(status, name) == getattr(frame, name)
+
+
+def test_slave_telemetry_body_layout() -> None:
+    """count u8, 3 pad, then per slave ``<BBHHHhHi`` (README, wire contract)."""
+    message = SlaveTelemetry(
+        9,
+        (
+            SlaveStatus(2, 0x18, 0x001B, 0x0237, 0x7300, -1000, 65535, -2_000_000),
+            SlaveStatus(5, 8, 0, 0x1237, 0, 12, 3, 150_000),
+        ),
+    )
+    payload = message.encode()
+    assert payload[HEADER_SIZE : HEADER_SIZE + 4] == bytes([2, 0, 0, 0])
+    assert struct.unpack_from("<BBHHHhHi", payload, HEADER_SIZE + 4) == (
+        2,
+        0x18,
+        0x001B,
+        0x0237,
+        0x7300,
+        -1000,
+        65535,
+        -2_000_000,
+    )
+    assert struct.unpack_from("<BBHHHhHi", payload, HEADER_SIZE + 20)[0] == 5
+
+
+@pytest.mark.parametrize("slaves", [(3, 3), (4, 2)])
+def test_slave_telemetry_lists_each_slave_once_in_order(slaves) -> None:
+    with pytest.raises(FieldOutOfRangeError) as error:
+        SlaveTelemetry(0, tuple(SlaveStatus(s, 8, 0, 0, 0, 0, 0, 0) for s in slaves))
+    assert_says(error, "ascending", str(list(slaves)))
 
 
 def test_a_batch_holds_one_cycle_only() -> None:
@@ -445,7 +521,7 @@ def test_wrong_message_type_is_rejected(cls, other) -> None:
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
-@pytest.mark.parametrize("kind", [0, 10, 255])
+@pytest.mark.parametrize("kind", [0, 11, 255])
 def test_unknown_message_type_is_rejected(cls, kind: int) -> None:
     payload = bytearray(_sample(cls).encode())
     payload[3] = kind
@@ -482,6 +558,17 @@ _INPUT_FIELDS = dict(
     sync0_offset_ns=0,
 )
 
+_SLAVE_STATUS_FIELDS = dict(
+    slave=1,
+    al_state=8,
+    al_status_code=0,
+    statusword=0,
+    error_code=0,
+    torque_per_mille=0,
+    missed_sync_events=0,
+    sync0_offset_ns=0,
+)
+
 OUT_OF_RANGE = [
     ("controlword", 0x10000, lambda v: RxPdo(v, 10, 0)),
     ("controlword", -1, lambda v: RxPdo(v, 10, 0)),
@@ -514,6 +601,22 @@ OUT_OF_RANGE = [
             ("sync0_offset_ns", 1 << 31),
         ]
     ),
+    *(
+        (name, value, lambda v, name=name: SlaveStatus(**{**_SLAVE_STATUS_FIELDS, name: v}))
+        for name, value in [
+            ("slave", 0),
+            ("slave", 256),
+            ("al_state", -1),
+            ("al_status_code", 0x10000),
+            ("statusword", 0x10000),
+            ("error_code", -1),
+            ("torque_per_mille", -32769),
+            ("missed_sync_events", 0x10000),
+            ("sync0_offset_ns", -(1 << 31) - 1),
+        ]
+    ),
+    ("slave count", 0, lambda v: SlaveTelemetry(0, ())),
+    ("cycle", -1, lambda v: SlaveTelemetry(v, (SlaveStatus(**_SLAVE_STATUS_FIELDS),))),
     ("joint", 0, lambda v: PlantCommand(0, v, True, 0, 0.0)),
     ("joint", 256, lambda v: PlantCommand(0, v, True, 0, 0.0)),
     ("offset_ns", 1 << 31, lambda v: PlantCommand(0, 1, True, v, 0.0)),
@@ -631,7 +734,8 @@ def test_decode_refuses_an_unknown_phase(phase: int) -> None:
 
 
 @pytest.mark.parametrize(
-    ("cls", "count_at"), [(OutputFrame, 20), (PlantState, 20), (Telemetry, 21)]
+    ("cls", "count_at"),
+    [(OutputFrame, 20), (PlantState, 20), (Telemetry, 21), (SlaveTelemetry, 12)],
 )
 def test_decode_refuses_a_count_of_zero(cls, count_at: int) -> None:
     """Count 0 with a body sized for one entry: the size matches, the count does not."""
@@ -671,6 +775,12 @@ def _sample(cls, count: int = 2):
         PlantCommandBatch: lambda: PlantCommandBatch(
             7, tuple(PlantCommand(7, joint, False, -1500, 1.25) for joint in range(1, count + 1))
         ),
+        SlaveTelemetry: lambda: SlaveTelemetry(
+            7,
+            tuple(
+                SlaveStatus(slave, 8, 0, 0x1237, 0, -25, 0, 1200) for slave in range(1, count + 1)
+            ),
+        ),
     }[cls]()
 
 
@@ -691,7 +801,7 @@ def _well_framed(cls) -> st.SearchStrategy[bytes]:
             body_size = 32 + 24 * count
         elif cls is InputBatch:
             body_size = 4 + 28 * count
-        elif cls is PlantCommandBatch:
+        elif cls in (PlantCommandBatch, SlaveTelemetry):
             body_size = 4 + 16 * count
         else:
             body_size = {
@@ -708,6 +818,7 @@ def _well_framed(cls) -> st.SearchStrategy[bytes]:
             Telemetry: 9,
             InputBatch: 0,
             PlantCommandBatch: 0,
+            SlaveTelemetry: 0,
         }.get(cls)
         if count_at is not None and len(body) > count_at:
             body[count_at] = count

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -122,12 +121,10 @@ def test_bad_arguments_are_rejected() -> None:
         CartesianTrajectory(FigureEight(), loops=1, speed=10.0, ramp_s=2.0)
 
 
-def test_case_trajectory_builds_a_case_quickly() -> None:
+def test_case_trajectory_covers_the_case_on_the_cycle_grid() -> None:
+    # Build time (about 1 s) is a figure, not a test: timed tests flake on a shared machine.
     case = load_case(4)
-    started = time.perf_counter()
     trajectory = case_trajectory(case)
-    elapsed = time.perf_counter() - started
-    assert elapsed < 5.0, f"building case IV took {elapsed:.2f} s"
     assert trajectory.name == "case_IV"
     assert trajectory.duration_s == pytest.approx(case.duration_s)
     assert 10.0 <= trajectory.duration_s <= 14.0

@@ -36,10 +36,10 @@ def rig_processes(prefix: str) -> list[tuple[int, str]]:
     return found
 
 
-def bound_ports(base_port: int) -> list[int]:
-    """Ports of the rig's range that something still listens on."""
+def bound_ports(base_port: int, others: tuple[int, ...] = ()) -> list[int]:
+    """Ports of the rig's range (and ``others``) that something still listens on."""
     bound = []
-    for port in range(base_port, base_port + len(ROLES) + 2):
+    for port in (*range(base_port, base_port + len(ROLES) + 2), *others):
         with socket.socket() as probe:
             probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
@@ -54,7 +54,10 @@ class RigRun:
 
     def __init__(self, tmp_path: Path) -> None:
         self.prefix = f"t{uuid.uuid4().hex[:10]}"
-        self.base_port = free_base_port()
+        # The rig's range and one more port after it, for the dashboard's page.
+        self.base_port = free_base_port(count=len(ROLES) + 3)
+        self.dashboard_port = self.base_port + len(ROLES) + 2
+        """HTTP port of ``hil up``'s dashboard (never the default 8080 a user may run)."""
         self.out = tmp_path / self.prefix
         self.process: subprocess.Popen | None = None
 
@@ -68,6 +71,8 @@ class RigRun:
             words += ["--out", str(self.out)]
         if verb == "up":
             words += ["--log-dir", str(self.out / "logs")]
+            if "--dashboard-port" not in arguments:
+                words += ["--dashboard-port", str(self.dashboard_port)]
         return words
 
     def start(self, verb: str, *arguments: str, env: dict | None = None) -> subprocess.Popen:
@@ -154,14 +159,15 @@ def rig(tmp_path):
 
 
 def assert_nothing_left(slot: RigRun) -> None:
-    """No process of the rig runs and no port of its range is bound."""
+    """No process of the rig runs and no port of its range (or the dashboard's) is bound."""
+    ports = (slot.dashboard_port,)
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline and (
-        rig_processes(slot.prefix) or bound_ports(slot.base_port)
+        rig_processes(slot.prefix) or bound_ports(slot.base_port, ports)
     ):
         time.sleep(0.2)
     assert rig_processes(slot.prefix) == []
-    assert bound_ports(slot.base_port) == []
+    assert bound_ports(slot.base_port, ports) == []
 
 
 def without_timing(result: dict) -> dict:

@@ -1,0 +1,113 @@
+"""The master panel: what the master is doing and how the bus keeps up.
+
+Cycle, phase, working counter, WKC errors, missed cycles, lateness and execution time
+come with every telemetry message; law, case, model, mode and cycle time from the
+master's status answer (once a second).
+"""
+
+from __future__ import annotations
+
+from dashboard.markup import (
+    FAULT_COLOR,
+    MUTED_COLOR,
+    OK_COLOR,
+    WARNING_COLOR,
+    Field,
+    fields_table,
+    number,
+)
+from hil.wire import MasterPhase, Telemetry
+
+TELEMETRY_STALE_S = 2.0
+"""No telemetry for this long: the master is not running (or not reachable) [s]."""
+
+PHASE_COLORS = {
+    MasterPhase.BRINGING_UP: WARNING_COLOR,
+    MasterPhase.RUNNING: OK_COLOR,
+    MasterPhase.STOPPING: WARNING_COLOR,
+    MasterPhase.SAFETY_STOP: FAULT_COLOR,
+    MasterPhase.STOPPED: MUTED_COLOR,
+}
+"""How each phase is coloured."""
+
+
+def _link(telemetry_age_s: float | None) -> Field:
+    if telemetry_age_s is None:
+        return Field("telemetry", "link", "waiting", MUTED_COLOR)
+    if telemetry_age_s > TELEMETRY_STALE_S:
+        return Field("telemetry", "link", f"none for {telemetry_age_s:.0f} s", FAULT_COLOR)
+    return Field("telemetry", "link", "live", OK_COLOR)
+
+
+def _telemetry_fields(
+    telemetry: Telemetry | None, cycle_s: float | None, stale: bool
+) -> list[Field]:
+    if telemetry is None:
+        return [Field("phase", "phase", "—")]
+    complete = telemetry.working_counter == telemetry.expected_working_counter
+    # A master that stopped publishing is not "RUNNING": say it is the last phase seen.
+    phase = (
+        Field("phase", "phase", f"{telemetry.phase.name} (last seen)", MUTED_COLOR)
+        if stale
+        else Field("phase", "phase", telemetry.phase.name, PHASE_COLORS[telemetry.phase])
+    )
+    return [
+        phase,
+        Field("cycle", "cycle", str(telemetry.cycle)),
+        Field(
+            "bus time",
+            "bus-time-s",
+            number(telemetry.cycle * cycle_s if cycle_s else None, 2, "s"),
+        ),
+        Field("run time", "run-time-s", number(telemetry.time_ns / 1e9, 2, "s")),
+        Field(
+            "WKC",
+            "working-counter",
+            f"{telemetry.working_counter}/{telemetry.expected_working_counter}",
+            OK_COLOR if complete else FAULT_COLOR,
+        ),
+        Field(
+            "WKC errors",
+            "wkc-errors",
+            str(telemetry.wkc_errors),
+            FAULT_COLOR if telemetry.wkc_errors else None,
+        ),
+        Field(
+            "missed cycles",
+            "missed-cycles",
+            str(telemetry.missed_cycles),
+            FAULT_COLOR if telemetry.missed_cycles else None,
+        ),
+        Field("lateness", "lateness-us", number(telemetry.lateness_ns / 1e3, 1, "µs")),
+        Field("execution", "execution-us", number(telemetry.execution_ns / 1e3, 1, "µs")),
+    ]
+
+
+def master_panel_html(
+    telemetry: Telemetry | None,
+    status: dict | None,
+    telemetry_age_s: float | None,
+    decode_errors: int,
+) -> str:
+    """The panel's HTML from the latest telemetry and status (either may be None)."""
+    status = status or {}
+    cycle_s = status.get("cycle_s")
+    stale = telemetry_age_s is not None and telemetry_age_s > TELEMETRY_STALE_S
+    fields = [_link(telemetry_age_s), *_telemetry_fields(telemetry, cycle_s, stale)]
+    fields += [
+        Field("law", "law", str(status.get("law") or "—")),
+        Field("case", "case", str(status.get("case") or "—")),
+        Field("model", "model", str(status.get("model") or "—")),
+        Field("mode", "mode", str(status.get("mode") or "—")),
+        Field("cycle time", "cycle-time-ms", number(cycle_s * 1e3 if cycle_s else None, 3, "ms")),
+        Field("trajectory", "trajectory", str(status.get("trajectory") or "—")),
+        Field(
+            "refused msgs",
+            "decode-errors",
+            str(decode_errors),
+            FAULT_COLOR if decode_errors else None,
+        ),
+    ]
+    if status.get("error"):
+        fields.append(Field("error", "error", str(status["error"]), FAULT_COLOR))
+    return fields_table(fields)

@@ -1,0 +1,166 @@
+"""The web dashboard: a read-only view of a running rig in the browser.
+
+Joins the rig's zenoh session as a client (it dials every process, like ``hil status``;
+nobody dials it, it declares no liveliness token), subscribes to the master's decimated
+telemetry and the slaves' states beside it, asks the master for its status once a
+second, and serves the page with viser. It never queries a drive: the bus carries
+nothing for it.
+
+So that it cannot disturb the rig: the zenoh callbacks only store messages; the page is
+refreshed from the main loop at most ``--refresh-hz`` times a second; the process runs
+at a lower CPU priority (nice), and with a realtime rig it keeps off the master's CPU.
+It stops on SIGINT or SIGTERM (``hil up`` sends SIGINT when the rig stops), closing its
+HTTP port and its zenoh session.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+from dashboard.master_status import MasterStatusPoller
+from dashboard.presenter import Presenter
+from dashboard.telemetry_feed import TelemetryFeed
+from dashboard.tracking_history import TrackingHistory
+from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT, dashboard_url, start_web_server
+from hil.arm import JOINT_COUNT, URDF_PATH
+from hil.errors import ConfigError
+from hil.keys import Keys
+from hil.launcher import DEFAULT_BASE_PORT, RigLayout
+from hil.pacing import Pacing
+from hil.process import StopSignal, add_common_arguments, pin_realtime_cpus
+from hil.session import SessionConfig, open_session
+
+REFRESH_HZ = 20.0
+"""Page refreshes per second (panels and arm) by default: smooth enough for the eye."""
+
+MAX_REFRESH_HZ = 50.0
+"""Refreshes per second allowed at most."""
+
+TRACKING_EVERY = 4
+"""Trails and plots are redrawn every this many refreshes (5 Hz at 20 Hz): they are
+the largest messages to the browser."""
+
+NICENESS = 10
+"""CPU priority given up (``nice``): the rig's processes come first on a busy machine."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_common_arguments(parser)
+    group = parser.add_argument_group("dashboard")
+    group.add_argument(
+        "--base-port",
+        type=int,
+        default=DEFAULT_BASE_PORT,
+        help="the rig's first port, to connect to every process on loopback when no "
+        f"--connect is given (default {DEFAULT_BASE_PORT})",
+    )
+    group.add_argument(
+        "--port",
+        type=int,
+        default=DEFAULT_HTTP_PORT,
+        help=f"HTTP port of the page (default {DEFAULT_HTTP_PORT})",
+    )
+    group.add_argument(
+        "--host",
+        default=DEFAULT_HOST,
+        help=f"address to serve the page on (default {DEFAULT_HOST}; 0.0.0.0 for every interface)",
+    )
+    group.add_argument(
+        "--refresh-hz",
+        type=float,
+        default=REFRESH_HZ,
+        help=f"page refreshes per second (default {REFRESH_HZ:g}, at most {MAX_REFRESH_HZ:g})",
+    )
+
+
+def _lower_priority(mode: str) -> str:
+    """Give the rig the CPU first; return what was done, for the log."""
+    done = []
+    try:
+        os.nice(NICENESS)
+        done.append(f"nice +{NICENESS}")
+    except OSError as error:
+        done.append(f"nice refused ({error})")
+    if mode == Pacing.REALTIME.value:
+        # The realtime master takes the first CPU to itself (hil.process).
+        done.append(pin_realtime_cpus(master=False))
+    return ", ".join(done)
+
+
+def main(args: argparse.Namespace) -> int:
+    stop = StopSignal()
+    stop.install()
+    if not 0 < args.refresh_hz <= MAX_REFRESH_HZ:
+        print(
+            f"dashboard: refresh rate must be in (0, {MAX_REFRESH_HZ:g}] Hz, got {args.refresh_hz}",
+            file=sys.stderr,
+        )
+        return 2
+    # The controller's model gives the flange positions, so that the trails and the
+    # Cartesian error are those the run is scored with (MRMSE_C). It is the one import
+    # from another role's package, read-only and at start-up.
+    from controller.model import DynamicsModel
+    from dashboard.view import DashboardView
+
+    try:
+        keys = Keys(args.prefix)
+        connect = tuple(args.connect) or tuple(
+            RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
+        )
+        config = SessionConfig(
+            listen=tuple(args.listen), connect=connect, low_latency=not args.no_low_latency
+        )
+        priority = _lower_priority(args.mode)
+        model = DynamicsModel()
+        server = start_web_server(args.host, args.port)
+    except ConfigError as error:
+        print(f"dashboard: {error}", file=sys.stderr)
+        return 2
+    session = None
+    feed = None
+    poller = None
+    try:
+        session = open_session(config)
+        view = DashboardView(server, URDF_PATH, JOINT_COUNT)
+        feed = TelemetryFeed(session, keys)
+        poller = MasterStatusPoller(session, keys)
+        poller.start()
+        presenter = Presenter(
+            feed,
+            poller,
+            TrackingHistory(model.flange_position),
+            view,
+            JOINT_COUNT,
+            default_cycle_s=args.cycle_ms * 1e-3,
+            tracking_every=TRACKING_EVERY,
+        )
+        print(
+            f"dashboard: {dashboard_url(args.host, server.get_port())} for the rig under "
+            f"'{keys.prefix}' (connecting to {len(connect)} endpoint(s); {priority})",
+            file=sys.stderr,
+            flush=True,
+        )
+        period_s = 1.0 / args.refresh_hz
+        next_refresh = time.monotonic()
+        while not stop.is_set():
+            presenter.refresh()
+            next_refresh += period_s
+            # After a stall, start afresh rather than refresh in a burst to catch up.
+            next_refresh = max(next_refresh, time.monotonic())
+            stop.wait(max(0.0, next_refresh - time.monotonic()))
+    except ConfigError as error:
+        print(f"dashboard: {error}", file=sys.stderr)
+        return 2
+    finally:
+        if poller is not None:
+            poller.stop()
+        if feed is not None:
+            feed.close()
+        if session is not None:
+            session.close()
+        server.stop()
+    print(f"dashboard: stopped ({stop.reason or 'done'})", file=sys.stderr)
+    return 0

@@ -1,0 +1,89 @@
+"""The master's decimated telemetry as it arrives, held for the dashboard's refresh loop.
+
+The zenoh callbacks only decode and store under a lock: they never wait for the GUI,
+a browser or anything else, so the dashboard cannot slow the master's publisher down.
+The refresh loop takes what has arrived at its own pace (:meth:`TelemetryFeed.take`).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import zenoh
+
+from hil.errors import WireError
+from hil.keys import Keys
+from hil.process import DropCounter
+from hil.wire import SlaveTelemetry, Telemetry
+
+PENDING_CAPACITY = 4000
+"""Telemetry messages kept between two refreshes at most (40 s of a lockstep rig, 4 s at
+1 kHz with every 10th cycle); if the refresh loop stalls, the oldest go first."""
+
+
+@dataclass(frozen=True)
+class FeedUpdate:
+    """What arrived since the previous :meth:`TelemetryFeed.take`."""
+
+    telemetry: tuple[Telemetry, ...]
+    """New master telemetry messages, oldest first."""
+    slaves: SlaveTelemetry | None
+    """The latest slaves' states (None: none received yet)."""
+    telemetry_age_s: float | None
+    """Seconds since the latest master telemetry arrived (None: none yet)."""
+    decode_errors: int
+    """Messages refused so far because they did not decode."""
+
+
+class TelemetryFeed:
+    """Subscribes to ``{prefix}/telemetry/master`` and ``{prefix}/telemetry/slaves``."""
+
+    def __init__(
+        self, session: zenoh.Session, keys: Keys, capacity: int = PENDING_CAPACITY
+    ) -> None:
+        self.dropped = DropCounter("dashboard")
+        """Refused messages by kind (logged at the 1st, 10th, 100th…)."""
+        self._lock = threading.Lock()
+        self._pending: deque[Telemetry] = deque(maxlen=capacity)
+        self._slaves: SlaveTelemetry | None = None
+        self._last_arrival: float | None = None
+        self._subscribers = [
+            session.declare_subscriber(keys.telemetry, self._on_telemetry),
+            session.declare_subscriber(keys.slave_telemetry, self._on_slaves),
+        ]
+
+    def _on_telemetry(self, sample: zenoh.Sample) -> None:
+        try:
+            message = Telemetry.decode(sample.payload.to_bytes())
+        except (WireError, ValueError) as error:
+            with self._lock:
+                self.dropped.drop("telemetry", error)
+            return
+        with self._lock:
+            self._pending.append(message)
+            self._last_arrival = time.monotonic()
+
+    def _on_slaves(self, sample: zenoh.Sample) -> None:
+        try:
+            message = SlaveTelemetry.decode(sample.payload.to_bytes())
+        except (WireError, ValueError) as error:
+            with self._lock:
+                self.dropped.drop("slave telemetry", error)
+            return
+        with self._lock:
+            self._slaves = message
+
+    def take(self) -> FeedUpdate:
+        """The telemetry that arrived since the last call, and the latest slaves' states."""
+        with self._lock:
+            telemetry = tuple(self._pending)
+            self._pending.clear()
+            age = None if self._last_arrival is None else time.monotonic() - self._last_arrival
+            return FeedUpdate(telemetry, self._slaves, age, sum(self.dropped.values()))
+
+    def close(self) -> None:
+        for subscriber in self._subscribers:
+            subscriber.undeclare()

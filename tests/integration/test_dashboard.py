@@ -1,0 +1,191 @@
+"""The web dashboard end to end, as a user sees it: ``hil up``, then the page in a real
+headless Chromium. What is checked is read from the page's DOM (the values it shows)
+and its plot canvases; screenshots are kept in the test's directory (and copied to
+``$HIL_SCREENSHOT_DIR`` when set) for a person to look at."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from hil.launcher import ROLES, free_base_port
+from tests.integration.conftest import assert_nothing_left, bound_ports
+from tests.integration.headless_browser import HeadlessBrowser, chromium_path
+
+pytestmark = pytest.mark.integration
+
+PAGE_TIMEOUT_S = 60.0
+"""Bring-up and dashboard start-up together, on a busy 2-core machine [s]."""
+
+MOTION_WAIT_S = 2.0
+"""Time between two readings of the page [s]: the joint test trajectory moves every
+joint by degrees in that time, even in a slow lockstep rig."""
+
+
+def _require_chromium() -> None:
+    if chromium_path() is None:
+        # CI installs it (.ci/run); a developer without it is told, not failed.
+        if os.environ.get("CI"):
+            pytest.fail("chromium must be installed in CI (.ci/run installs it)")
+        pytest.skip("chromium is not installed (apt-get install chromium)")
+
+
+def _wait_for_page(url: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with urllib.request.urlopen(url, timeout=2) as answer:
+                if answer.status == 200:
+                    return
+        except OSError:
+            pass
+        time.sleep(0.3)
+    raise AssertionError(f"no page at {url} within {timeout_s} s")
+
+
+def _fields(browser: HeadlessBrowser) -> dict[str, str]:
+    """Every value the page shows, by its data-field name."""
+    return browser.evaluate(
+        "Object.fromEntries(Array.from(document.querySelectorAll('[data-field]'))"
+        ".map(e => [e.dataset.field, e.textContent]))"
+    )
+
+
+def _plot_images(browser: HeadlessBrowser) -> list[str]:
+    """A digest of what each uPlot canvas shows."""
+    images = browser.evaluate(
+        "Array.from(document.querySelectorAll('.uplot canvas')).map(c => c.toDataURL())"
+    )
+    return [hashlib.sha256(image.encode()).hexdigest() for image in images]
+
+
+def _wait_for_fields(browser: HeadlessBrowser, predicate, timeout_s: float, what: str):
+    deadline = time.monotonic() + timeout_s
+    fields: dict[str, str] = {}
+    while time.monotonic() < deadline:
+        fields = _fields(browser)
+        if predicate(fields):
+            return fields
+        time.sleep(0.3)
+    raise AssertionError(f"the page did not show {what} within {timeout_s} s: {fields}")
+
+
+def _keep(screenshot: Path) -> None:
+    target = os.environ.get("HIL_SCREENSHOT_DIR")
+    if target:
+        Path(target).mkdir(parents=True, exist_ok=True)
+        shutil.copy(screenshot, Path(target) / screenshot.name)
+
+
+def test_the_dashboard_shows_the_rig_moving_and_stops_with_it(rig):
+    _require_chromium()
+    url = f"http://127.0.0.1:{rig.dashboard_port}/"
+    rig.start("up", "--drive-host")
+    _wait_for_page(url, PAGE_TIMEOUT_S)
+    with HeadlessBrowser() as browser:
+        browser.open(url)
+        first = _wait_for_fields(
+            browser,
+            lambda f: (
+                f.get("phase") == "RUNNING"
+                and f.get("law") == "idc"
+                and f.get("drive-6-cia402-state") == "OPERATION_ENABLED"
+            ),
+            PAGE_TIMEOUT_S,
+            "a running master, its status and six enabled drives",
+        )
+        # The browser's notice that it renders WebGL in software (no GPU here) would
+        # hide part of the screenshots.
+        browser.evaluate(
+            "document.querySelectorAll('.mantine-Notification-closeButton').forEach(b => b.click())"
+        )
+        plots_before = _plot_images(browser)
+        browser.screenshot(rig.out / "dashboard_first.png")
+        time.sleep(MOTION_WAIT_S)
+        second = _wait_for_fields(
+            browser,
+            lambda f: int(f.get("cycle", "0")) > int(first["cycle"]),
+            10.0,
+            "a later cycle",
+        )
+        plots_after = _plot_images(browser)
+        _keep(browser.screenshot(rig.out / "dashboard.png"))
+        _keep(rig.out / "dashboard_first.png")
+
+    # The master panel: telemetry and the status query.
+    assert second["link"] == "live"
+    assert second["mode"] == "lockstep" and second["model"] == "nominal"
+    assert second["cycle-time-ms"] == "1.000 ms"
+    assert second["trajectory"] == "joint_test"
+    assert second["working-counter"] == "18/18"
+    assert second["decode-errors"] == "0"
+    # The arm moves: the displayed measured positions change.
+    moved = [
+        abs(float(second[f"measured-deg-{j}"]) - float(first[f"measured-deg-{j}"]))
+        for j in range(1, 7)
+    ]
+    assert max(moved) > 0.1, (first, second)
+    # Both plots were redrawn.
+    assert len(plots_before) == len(plots_after) == 2
+    assert all(b != a for b, a in zip(plots_before, plots_after, strict=True))
+    # Each drive, from the master's slave telemetry.
+    for slave in range(1, 7):
+        assert second[f"drive-{slave}-al-state"] == "OP"
+        assert second[f"drive-{slave}-cia402-state"] == "OPERATION_ENABLED"
+        assert second[f"drive-{slave}-statusword"].startswith("0x")
+        assert second[f"drive-{slave}-torque-per-mille"].endswith("‰")
+
+    rig.process.send_signal(signal.SIGINT)
+    assert rig.wait(60) == 0, rig.output()
+    assert_nothing_left(rig)  # the rig's ports and the dashboard's HTTP port
+    output = rig.output()
+    assert f"dashboard {url}" in output  # hil up's start line
+    assert "dashboard: stopped (SIGINT)" in output
+
+
+def test_up_refuses_a_taken_dashboard_port_before_starting_anything(rig):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", rig.dashboard_port))
+        taken.listen()
+        rig.start("up")
+        assert rig.wait(60) == 2
+    output = rig.output()
+    assert f"dashboard port 127.0.0.1:{rig.dashboard_port} must be free" in output, output
+    assert not (rig.out / "logs").exists()  # nothing was started
+
+
+def test_the_dashboard_alone_serves_its_page_without_a_rig_and_stops_on_sigterm(tmp_path):
+    """``hil dashboard`` before any rig is up: the page is there, and SIGTERM frees it."""
+    base_port = free_base_port(count=len(ROLES) + 3)
+    port = base_port + len(ROLES) + 2
+    log_path = tmp_path / "dashboard.log"
+    with log_path.open("w") as log:
+        process = subprocess.Popen(
+            [
+                *(sys.executable, "-m", "hil.cli", "dashboard", "--prefix", "tnorig"),
+                *("--base-port", str(base_port), "--port", str(port)),
+            ],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        try:
+            _wait_for_page(f"http://127.0.0.1:{port}/", PAGE_TIMEOUT_S)
+            process.send_signal(signal.SIGTERM)
+            assert process.wait(timeout=30) == 0
+        finally:
+            if process.poll() is None:
+                process.kill()
+                process.wait(timeout=30)
+    text = log_path.read_text()
+    assert "dashboard: stopped (SIGTERM)" in text, text
+    assert bound_ports(base_port, (port,)) == []  # its page port freed, no rig port taken
