@@ -5,7 +5,7 @@ VENV ?= .venv
 PYTHON ?= python3
 BIN := $(VENV)/bin
 
-.PHONY: install up test unit integration bench lint format clean
+.PHONY: install browser up test unit integration bench lint format clean
 
 $(BIN)/hil: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,13 +18,17 @@ install: $(BIN)/hil
 up: install
 	$(BIN)/hil up
 
-test: install
+# The dashboard's end-to-end test opens the page in Debian's headless chromium.
+browser:
+	command -v chromium >/dev/null || (apt-get update -qq && apt-get install -y -qq chromium)
+
+test: install browser
 	$(BIN)/python -m pytest -q
 
 unit: install
 	$(BIN)/python -m pytest -q -m "not integration"
 
-integration: install
+integration: install browser
 	$(BIN)/python -m pytest -q -m integration
 
 bench: install
