@@ -94,7 +94,8 @@ class RunTrace:
         """The trace so far as arrays (estimates only if every row has them)."""
 
         def stacked(rows: list[np.ndarray]) -> np.ndarray:
-            return np.array(rows, dtype=float).reshape(len(self), -1)
+            # A run that never tracked (a failed bring-up) has no rows and no width.
+            return np.array(rows, dtype=float).reshape(len(self), -1) if rows else np.zeros((0, 0))
 
         def optional(rows: list[np.ndarray]) -> np.ndarray | None:
             return stacked(rows) if rows and len(rows) == len(self) else None

@@ -3,6 +3,7 @@
 import numpy as np
 
 from controller.master import MasterConfig
+from controller.run_trace import RunTrace
 from hil.arm import JOINTS
 from hil.local_rig import local_master
 
@@ -24,3 +25,18 @@ def test_the_trace_holds_every_tracked_cycle_and_the_drives_torque_values():
     assert np.all(np.abs(error) <= step / 2 + 1e-12)
     rms = np.degrees(np.sqrt(np.mean((trace.measured_rad - trace.reference_rad) ** 2, axis=0)))
     assert np.allclose(rms, result["rms_joint_deg"])
+
+
+def test_a_run_that_never_tracked_still_gives_a_result(tmp_path):
+    from controller.experiment import ExperimentSpec, complete_result, prepare, write
+
+    prepared = prepare(ExperimentSpec(duration_s=1.0, model="nominal"), cycle_s=1e-3)
+    trace = RunTrace().arrays()
+    assert len(trace) == 0 and trace.measured_rad.shape == (0, 0)
+    base = {"law": "idc", "trajectory": "joint_test", "error": "bring-up: failed"}
+    result, truth = complete_result(
+        base, trace, prepared, prepared.model, 1e-3, lambda first, last: None
+    )
+    assert truth is None and result["mrmse_cart_mm"] is None
+    write(tmp_path, result, trace, truth, prepared, prepared.model)
+    assert (tmp_path / "result.json").exists() and not (tmp_path / "tracking.png").exists()
