@@ -191,6 +191,8 @@ def complete_result(
     truth = None
     window = truth_window(trace)
     result["truth_error"] = None
+    # The Cartesian and truth scores cover the trace, which keeps the latest cycles only.
+    result["trace_cycles"] = len(trace)
     if window is not None:
         try:
             truth = fetch_history(*window)

@@ -43,22 +43,47 @@ class TraceArrays:
         return len(self.time_s)
 
 
-class RunTrace:
-    """Grows by one row per tracked cycle."""
+DEFAULT_CAPACITY_CYCLES = 250_000
+"""Cycles a trace keeps: the most recent 250 s at 1 kHz, inside the plant's history
+(:data:`plant.history.DEFAULT_CAPACITY_CYCLES`) so that the truth of every kept row can
+still be fetched. A run that goes on longer (``hil up`` runs until Ctrl-C) keeps its
+last cycles and a bounded memory; its joint-space metrics still cover every cycle."""
 
-    def __init__(self) -> None:
-        self._plant_cycles: list[int] = []
-        self._time_s: list[float] = []
-        self._reference: list[np.ndarray] = []
-        self._reference_velocity: list[np.ndarray] = []
-        self._measured: list[np.ndarray] = []
-        self._torque: list[np.ndarray] = []
-        self._torque_actual: list[np.ndarray] = []
-        self._velocity_estimate: list[np.ndarray] = []
-        self._disturbance_estimate: list[np.ndarray] = []
+_VECTOR_FIELDS = (
+    "reference_rad",
+    "reference_velocity_rad_s",
+    "measured_rad",
+    "torque_nm",
+    "torque_actual_nm",
+    "velocity_estimate_rad_s",
+    "disturbance_estimate_rad_s2",
+)
+
+
+class RunTrace:
+    """One row per tracked cycle, in arrays allocated once; the oldest rows give way."""
+
+    def __init__(self, capacity: int = DEFAULT_CAPACITY_CYCLES) -> None:
+        if capacity < 1:
+            raise ValueError(f"capacity must be ≥ 1 cycle, got {capacity}")
+        self.capacity = capacity
+        self._count = 0
+        """Rows appended so far (kept or not)."""
+        self._plant_cycles = np.zeros(capacity, dtype=np.int64)
+        self._time_s = np.zeros(capacity)
+        self._vectors: dict[str, np.ndarray] = {}
+        """Per field of :data:`_VECTOR_FIELDS`, a (capacity, n) array, made on first use."""
+        self._estimate_rows = {"velocity_estimate_rad_s": 0, "disturbance_estimate_rad_s2": 0}
 
     def __len__(self) -> int:
-        return len(self._time_s)
+        return min(self._count, self.capacity)
+
+    def _store(self, name: str, row: int, values: np.ndarray) -> None:
+        array = self._vectors.get(name)
+        if array is None:
+            # np.empty: pages are only touched by the rows a run actually writes.
+            array = self._vectors[name] = np.empty((self.capacity, len(values)))
+        array[row] = values
 
     def append(
         self,
@@ -71,43 +96,45 @@ class RunTrace:
         torque_actual_nm: np.ndarray | None = None,
     ) -> None:
         """Record one cycle; ``estimates`` is what the law's ``estimates()`` returned."""
-        self._plant_cycles.append(plant_cycle)
-        self._time_s.append(time_s)
-        self._reference.append(np.array(reference.position_rad, dtype=float))
-        self._reference_velocity.append(np.array(reference.velocity_rad_s, dtype=float))
-        self._measured.append(np.array(measured_rad, dtype=float))
-        self._torque.append(np.array(torque_nm, dtype=float))
-        self._torque_actual.append(
-            np.full(len(self._torque[-1]), np.nan)
-            if torque_actual_nm is None
-            else np.array(torque_actual_nm, dtype=float)
+        row = self._count % self.capacity
+        self._count += 1
+        self._plant_cycles[row] = plant_cycle
+        self._time_s[row] = time_s
+        self._store("reference_rad", row, reference.position_rad)
+        self._store("reference_velocity_rad_s", row, reference.velocity_rad_s)
+        self._store("measured_rad", row, measured_rad)
+        self._store("torque_nm", row, torque_nm)
+        self._store(
+            "torque_actual_nm",
+            row,
+            np.full(len(torque_nm), np.nan) if torque_actual_nm is None else torque_actual_nm,
         )
         estimates = estimates or {}
-        for name, rows in (
-            ("velocity_rad_s", self._velocity_estimate),
-            ("disturbance_rad_s2", self._disturbance_estimate),
+        for field_name, key in (
+            ("velocity_estimate_rad_s", "velocity_rad_s"),
+            ("disturbance_estimate_rad_s2", "disturbance_rad_s2"),
         ):
-            if name in estimates:
-                rows.append(np.array(estimates[name], dtype=float))
+            if key in estimates:
+                self._store(field_name, row, estimates[key])
+                self._estimate_rows[field_name] += 1
 
     def arrays(self) -> TraceArrays:
-        """The trace so far as arrays (estimates only if every row has them)."""
+        """The kept rows, oldest first, as arrays (estimates only if every row has them)."""
+        kept = len(self)
+        order = np.arange(self._count - kept, self._count) % self.capacity
 
-        def stacked(rows: list[np.ndarray]) -> np.ndarray:
+        def rows(name: str) -> np.ndarray:
             # A run that never tracked (a failed bring-up) has no rows and no width.
-            return np.array(rows, dtype=float).reshape(len(self), -1) if rows else np.zeros((0, 0))
+            array = self._vectors.get(name)
+            return array[order] if array is not None else np.zeros((0, 0))
 
-        def optional(rows: list[np.ndarray]) -> np.ndarray | None:
-            return stacked(rows) if rows and len(rows) == len(self) else None
+        def optional(name: str) -> np.ndarray | None:
+            complete = kept > 0 and self._estimate_rows[name] == self._count
+            return rows(name) if complete else None
 
         return TraceArrays(
-            plant_cycles=np.array(self._plant_cycles, dtype=np.int64),
-            time_s=np.array(self._time_s, dtype=float),
-            reference_rad=stacked(self._reference),
-            reference_velocity_rad_s=stacked(self._reference_velocity),
-            measured_rad=stacked(self._measured),
-            torque_nm=stacked(self._torque),
-            torque_actual_nm=stacked(self._torque_actual),
-            velocity_estimate_rad_s=optional(self._velocity_estimate),
-            disturbance_estimate_rad_s2=optional(self._disturbance_estimate),
+            plant_cycles=self._plant_cycles[order],
+            time_s=self._time_s[order],
+            **{name: rows(name) for name in _VECTOR_FIELDS[:5]},
+            **{name: optional(name) for name in _VECTOR_FIELDS[5:]},
         )

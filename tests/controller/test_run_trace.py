@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from controller.law import Reference
 from controller.master import MasterConfig
 from controller.run_trace import RunTrace
 from hil.arm import JOINTS
@@ -40,3 +41,18 @@ def test_a_run_that_never_tracked_still_gives_a_result(tmp_path):
     assert truth is None and result["mrmse_cart_mm"] is None
     write(tmp_path, result, trace, truth, prepared, prepared.model)
     assert (tmp_path / "result.json").exists() and not (tmp_path / "tracking.png").exists()
+
+
+def test_a_long_run_keeps_its_latest_cycles_in_bounded_memory():
+    trace = RunTrace(capacity=5)
+    for cycle in range(8):
+        value = np.full(6, float(cycle))
+        reference = Reference(value, value, value)
+        estimates = {"velocity_rad_s": value} if cycle != 1 else None
+        trace.append(cycle, cycle * 1e-3, reference, value, value, estimates, value)
+    arrays = trace.arrays()
+    assert len(arrays) == 5 and arrays.plant_cycles.tolist() == [3, 4, 5, 6, 7]
+    assert arrays.measured_rad[:, 0].tolist() == [3.0, 4.0, 5.0, 6.0, 7.0]
+    assert np.allclose(arrays.time_s, [0.003, 0.004, 0.005, 0.006, 0.007])
+    # Cycle 1 gave no estimate: the series is incomplete, so it is left out.
+    assert arrays.velocity_estimate_rad_s is None and arrays.disturbance_estimate_rad_s2 is None
