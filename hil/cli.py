@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -492,11 +494,34 @@ def cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
+STATUS_QUERIES = 3 * 6 + 2
+"""Queries of one ``hil status``: three per slave, the master's and the plant's."""
+
+STATUS_MARGIN_S = 5.0
+"""What ``hil status`` may take beyond its queries' timeouts before it gives up [s]."""
+
+
+def _give_up(budget_s: float) -> None:
+    print(
+        f"hil status: no answer within {budget_s:.0f} s (the zenoh session did not return)",
+        file=sys.stderr,
+        flush=True,
+    )
+    os._exit(3)
+
+
 def cmd_status(args: argparse.Namespace) -> int:
     from hil.session import wait_for_links
     from hil.status import rig_status
 
     layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
+    # Each query below has its own timeout, but a zenoh session's open or close does
+    # not: once in CI one never returned. A status command must end, so it gets a
+    # budget of its worst case (links, tokens, 3 queries per slave, master, plant).
+    budget_s = (STATUS_QUERIES + 2) * args.timeout + STATUS_MARGIN_S
+    watchdog = threading.Timer(budget_s, _give_up, args=(budget_s,))
+    watchdog.daemon = True
+    watchdog.start()
     session = _client_session(layout)
     try:
         wait_for_links(session, len(layout.all_endpoints()), args.timeout)
