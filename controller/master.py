@@ -25,7 +25,13 @@ from controller.model import DynamicsModel
 from controller.pacer import LockstepPacer, RealtimePacer
 from controller.run_trace import RunTrace
 from controller.scaling import SlaveScaling, positions_rad, torques_per_mille
-from controller.trajectory import TRAJECTORIES, PointToPoint, Trajectory, move_duration
+from controller.trajectory import (
+    TRAJECTORIES,
+    HoldPose,
+    PointToPoint,
+    Trajectory,
+    move_duration,
+)
 from hil import __version__
 from hil.cia402 import (
     CONTROLWORD_QUICK_STOP,
@@ -152,7 +158,13 @@ class Master:
         stop: StopSignal | None = None,
         scheduling: str = "default",
         trajectory: Trajectory | None = None,
+        first_cycle: int = 0,
     ) -> None:
+        """``first_cycle`` numbers the run's first frame: a master serving several runs
+        goes on counting where the previous run ended, as a real master's cycle counter
+        and DC time do, so that the slaves and the plant never see time go back."""
+        if first_cycle < 0:
+            raise ConfigError(f"first cycle must be ≥ 0, got {first_cycle}")
         self.bus = bus
         self.law = law
         self.model = model
@@ -173,8 +185,9 @@ class Master:
         n = config.slave_count
         self._controlwords = [0] * n
         self._torques_nm = np.zeros(n)
-        self._cycle = 0
-        self._phase_cycle = 0
+        self._first_cycle = first_cycle
+        self._cycle = first_cycle
+        self._phase_cycle = first_cycle
         self._op_requested = 0
         """Slaves asked for OP so far (1, 2, … in order)."""
         self._run_start_cycle = 0
@@ -314,7 +327,9 @@ class Master:
         self._torques_nm = self.law.compute(ControlInput(0.0, self._hold_reference, measured))
 
     def _start_run(self, measured: np.ndarray) -> None:
-        self.bring_up_cycles = self._cycle
+        self.bring_up_cycles = self._cycle - self._first_cycle
+        if isinstance(self.trajectory, HoldPose) and self.trajectory.position_rad is None:
+            self.trajectory = HoldPose(tuple(float(v) for v in measured))
         start = self.trajectory.sample(0.0).position_rad
         if np.max(np.abs(start - measured)) > APPROACH_TOLERANCE_RAD:
             self._approach = PointToPoint(
@@ -456,6 +471,16 @@ class Master:
             slaves = tuple(SlaveStatus.from_input(self.inputs[s]) for s in sorted(self.inputs))
             self.bus.publish_slave_telemetry(SlaveTelemetry(self._cycle, slaves).encode())
 
+    @property
+    def next_cycle(self) -> int:
+        """The number the next frame would carry: where a following run starts counting."""
+        return self._cycle
+
+    def publish_idle(self) -> None:
+        """Between runs: telemetry saying IDLE, with the last states (no frame is sent)."""
+        self.phase = MasterPhase.IDLE
+        self._publish_telemetry(0, 0)
+
     def run(self) -> dict:
         """Bring the bus up, run the trajectory, disable the drives; return the result."""
         config = self.config
@@ -466,7 +491,7 @@ class Master:
                 configure_slave(self.bus, slave, config.mailbox_timeout_s)
                 for slave in self._slaves()
             ]
-            self.bus.sync_plant(0, config.mailbox_timeout_s)
+            self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
         except HilError as error:
             self.error = f"bring-up: {error}"
             return self.result(time.perf_counter() - wall_start)
@@ -477,12 +502,12 @@ class Master:
             while self.phase is not MasterPhase.STOPPED:
                 lateness = self.pacer.wait(self._cycle)
                 woke = time.perf_counter_ns()
-                if self._cycle > 0:
+                if self._cycle > self._first_cycle:
                     self._account(self.bus.receive(self._cycle - 1, self.pacer.reply_deadline()))
                     self._check_faults()
                 measured = self._measured() if self.inputs else np.zeros(config.slave_count)
                 self._last_measured = measured
-                if self._cycle > 0:
+                if self._cycle > self._first_cycle:
                     if self.phase is MasterPhase.BRINGING_UP:
                         self._step_bring_up(measured)
                     elif self.phase is MasterPhase.RUNNING:
@@ -501,10 +526,10 @@ class Master:
                 if self._cycle % config.telemetry_every == 0:
                     self._publish_telemetry(lateness, execution)
                 self._cycle += 1
-                self.stats.cycles = self._cycle
+                self.stats.cycles = self._cycle - self._first_cycle
         except HilError as error:
             self.error = self.error or str(error)
-            self.error_cycle = self.error_cycle or self._cycle
+            self.error_cycle = self.error_cycle if self.error_cycle is not None else self._cycle
         return self.result(time.perf_counter() - wall_start)
 
     # ------------------------------------------------------------------- result

@@ -2,9 +2,10 @@
 
 Waits for the slaves' and the plant's liveliness tokens, runs one
 :class:`~controller.master.Master` over zenoh and writes ``result.json`` to ``--out``.
-Serves ``{prefix}/master/cmd`` (JSON: ``{"op": "status"}``, ``{"op": "stop"}``).
-Exit status: 0 for a clean run, 1 when the run ended in an error (safety stop, lost
-peer, failed bring-up), 2 for bad options.
+Serves ``{prefix}/master/cmd`` (:mod:`controller.run_control`). With ``--serve`` it stays
+after the first run, idle, and runs what start commands ask for, until Ctrl-C or a lost
+peer. Exit status: 0 when every run was clean, 1 when a run ended in an error (safety
+stop, lost peer, failed bring-up), 2 for bad options.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from controller.experiment import (
 )
 from controller.law_registry import GAIN_PRESETS
 from controller.master import Master, MasterConfig
+from controller.run_control import RunControl
 from controller.trajectory import TRAJECTORIES
 from controller.zenoh_bus import ZenohBus
 from hil.arm import JOINT_COUNT
@@ -41,6 +43,9 @@ from hil.process import (
 )
 from hil.scenario import load_case
 
+IDLE_TELEMETRY_PERIOD_S = 0.5
+"""How often a serving master says it is idle, between runs [s]."""
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the master process."""
@@ -53,6 +58,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="run length along the trajectory [s] (default: until Ctrl-C or a stop command)",
     )
     parser.add_argument("--out", type=Path, default=None, help="directory for result.json")
+    parser.add_argument(
+        "--serve",
+        action="store_true",
+        help="after the run, stay and take start, enable and stop commands on "
+        "{prefix}/master/cmd (until Ctrl-C); with --out, each run gets a directory",
+    )
     parser.add_argument(
         "--wait-s", type=float, default=30.0, help="how long to wait for the slaves and the plant"
     )
@@ -133,33 +144,14 @@ def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
     )
 
 
-def _command_handler(master: Master, stop: StopSignal, keys, extras: dict):
+def _command_handler(control: RunControl, keys):
     def on_query(query: zenoh.Query) -> None:
         try:
             request = json.loads(query.payload.to_bytes()) if query.payload else {}
-            operation = request.get("op") if isinstance(request, dict) else None
-            if operation == "status":
-                reply = {
-                    "ok": True,
-                    "phase": master.phase.name,
-                    "cycle": master.stats.cycles,
-                    "law": master.law.name,
-                    "model": master.model.name,
-                    "case": extras.get("case"),
-                    "trajectory": master.config.trajectory,
-                    "mode": master.config.pacing.value,
-                    "cycle_s": master.config.cycle_s,
-                    "wkc_errors": master.stats.wkc_errors,
-                    "missed_cycles": master.stats.missed_cycles,
-                    "error": master.error,
-                }
-            elif operation == "stop":
-                stop.set("stop command")
-                reply = {"ok": True}
-            else:
-                reply = {"ok": False, "error": f"op must be 'status' or 'stop', got {operation!r}"}
         except (ValueError, UnicodeDecodeError) as error:
             reply = {"ok": False, "error": f"request is not JSON: {error}"}
+        else:
+            reply = control.handle(request)
         query.reply(keys.master_command, json.dumps(reply))
         query.drop()
 
@@ -182,24 +174,37 @@ def _report_law(prepared) -> None:
         print(f"master: {check['summary']}", file=sys.stderr, flush=True)
 
 
+def _master_config(args: argparse.Namespace, prepared, duration_s: float | None) -> MasterConfig:
+    return MasterConfig(
+        slave_count=JOINT_COUNT,
+        cycle_s=args.cycle_ms * 1e-3,
+        pacing=Pacing(args.mode),
+        seed=args.seed,
+        trajectory=prepared.name,
+        duration_s=duration_s,
+        telemetry_every=args.telemetry_every,
+        max_consecutive_failures=args.max_consecutive_failures or 2**31,
+    )
+
+
+def _run_directory(args: argparse.Namespace, run: int, prepared) -> Path | None:
+    """Where a run's files go: ``--out`` itself, or one directory per run when serving."""
+    if args.out is None:
+        return None
+    if not args.serve:
+        return args.out
+    return args.out / f"run-{run:03d}-{prepared.law.name}-{prepared.name}"
+
+
 def main(args: argparse.Namespace) -> int:
-    """Run one master session; write the result; return the exit status."""
+    """Run one experiment (or, with ``--serve``, runs until Ctrl-C); return the exit status."""
     stop = StopSignal()
     stop.install()
     try:
         spec = experiment_spec(args)
         cycle_s = args.cycle_ms * 1e-3
         prepared = prepare(spec, cycle_s)
-        config = MasterConfig(
-            slave_count=JOINT_COUNT,
-            cycle_s=cycle_s,
-            pacing=Pacing(args.mode),
-            seed=args.seed,
-            trajectory=prepared.name,
-            duration_s=args.duration,
-            telemetry_every=args.telemetry_every,
-            max_consecutive_failures=args.max_consecutive_failures or 2**31,
-        )
+        config = _master_config(args, prepared, args.duration)
         scheduling = "default"
         if config.pacing is Pacing.REALTIME:
             scheduling = request_realtime_priority("master", MASTER_PRIORITY)
@@ -208,16 +213,18 @@ def main(args: argparse.Namespace) -> int:
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)
         return 2
-    _report_law(prepared)
     bus = ZenohBus(session, keys, JOINT_COUNT)
-    model = prepared.model
-    master = Master(
-        bus, prepared.law, model, config, stop, scheduling, trajectory=prepared.trajectory
+    control = RunControl(
+        serving=args.serve,
+        defaults=spec,
+        prepare=lambda request: prepare(request, cycle_s),
+        process_stop=stop,
+        mode=args.mode,
+        cycle_s=cycle_s,
     )
-    queryable = session.declare_queryable(
-        keys.master_command, _command_handler(master, stop, keys, prepared.extras)
-    )
+    queryable = session.declare_queryable(keys.master_command, _command_handler(control, keys))
     token = session.liveliness().declare_token(keys.master_alive)
+    status = 0
     try:
         missing = bus.wait_for_peers(args.wait_s, stop)
         if stop.is_set():
@@ -226,30 +233,80 @@ def main(args: argparse.Namespace) -> int:
             print(f"master: not found within {args.wait_s} s: {sorted(missing)}", file=sys.stderr)
             return 1
         freeze_garbage_collector()
-        result = master.run()
-        trace = master.trace.arrays()
-        result, truth = complete_result(
-            result,
-            trace,
-            prepared,
-            model,
-            cycle_s,
-            lambda first, last: bus.plant_history(first, last, HISTORY_TIMEOUT_S),
-        )
+        next_cycle = 0
+        run = 0
+        while True:
+            run += 1
+            _report_law(prepared)
+            master = Master(
+                bus,
+                prepared.law,
+                prepared.model,
+                config,
+                control.run_stop(),
+                scheduling,
+                trajectory=prepared.trajectory,
+                first_cycle=next_cycle,
+            )
+            control.begin(master, prepared)
+            result = master.run()
+            next_cycle = master.next_cycle
+            trace = master.trace.arrays()
+            result, truth = complete_result(
+                result,
+                trace,
+                prepared,
+                prepared.model,
+                cycle_s,
+                lambda first, last: bus.plant_history(first, last, HISTORY_TIMEOUT_S),
+            )
+            directory = _run_directory(args, run, prepared)
+            if directory is not None:
+                write(directory, result, trace, truth, prepared, prepared.model)
+            control.finish(result)
+            _report_result(result)
+            if result["error"]:
+                status = 1
+            if not args.serve or stop.is_set():
+                break
+            lost = bus.lost_peers()
+            if lost:
+                print(f"master: lost {', '.join(sorted(lost))}; exiting", file=sys.stderr)
+                break
+            request = _idle(master, control, bus, stop)
+            if request is None:
+                break
+            prepared = request.prepared
+            config = _master_config(args, prepared, request.spec.duration_s)
     finally:
         token.undeclare()
         queryable.undeclare()
         bus.close()
         session.close()
-    if args.out is not None:
-        write(args.out, result, trace, truth, prepared, model)
+    return status
+
+
+def _idle(master: Master, control: RunControl, bus: ZenohBus, stop: StopSignal):
+    """Serve between runs until a start (returned), Ctrl-C or a lost peer (None)."""
+    print("master: idle; waiting for a start command", file=sys.stderr, flush=True)
+    while not stop.is_set():
+        master.publish_idle()
+        request = control.wait_for_start(IDLE_TELEMETRY_PERIOD_S)
+        if request is not None:
+            return request
+        lost = bus.lost_peers()
+        if lost:
+            print(f"master: lost {', '.join(sorted(lost))} while idle; exiting", file=sys.stderr)
+            return None
+    return None
+
+
+def _report_result(result: dict) -> None:
     summary = (
         f"master: {result['cycles']} cycles, MRMSE_J {result['mrmse_joint_deg']} deg, "
         f"MRMSE_C {result['mrmse_cart_mm']} mm, wkc errors {result['wkc_errors']}, "
         f"missed {result['missed_cycles']}"
     )
-    print(summary, file=sys.stderr)
+    print(summary, file=sys.stderr, flush=True)
     if result["error"]:
-        print(f"master: run ended in error: {result['error']}", file=sys.stderr)
-        return 1
-    return 0
+        print(f"master: run ended in error: {result['error']}", file=sys.stderr, flush=True)

@@ -144,5 +144,33 @@ def joint_test(duration_s: float | None) -> JointTestTrajectory:
     )
 
 
-TRAJECTORIES = {"joint_test": joint_test}
+@dataclass(frozen=True)
+class HoldPose:
+    """Stand still at one pose: what re-enabling the drives after a fault runs.
+
+    With ``position_rad`` None the pose is wherever the arm is when the run starts (the
+    master fills it in from the encoders), so re-enabling never moves the arm.
+    """
+
+    position_rad: tuple[float, ...] | None = None
+    """Pose to hold [rad]; None: the measured pose at the start of the run."""
+    duration_s: float | None = None
+    """How long [s]; None: until stopped."""
+    name: str = "hold"
+    """Name in results."""
+
+    def sample(self, t: float) -> Reference:
+        if self.position_rad is None:
+            raise ConfigError("hold: the pose is not known before the run starts")
+        position = np.asarray(self.position_rad, dtype=float)
+        zero = np.zeros_like(position)
+        return Reference(position, zero, zero)
+
+
+def hold(duration_s: float | None) -> HoldPose:
+    """Hold the pose the arm is in when the run starts."""
+    return HoldPose(None, duration_s)
+
+
+TRAJECTORIES = {"joint_test": joint_test, "hold": hold}
 """Trajectory names for ``--trajectory``: factories taking the duration [s] or None."""

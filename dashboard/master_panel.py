@@ -27,6 +27,7 @@ PHASE_COLORS = {
     MasterPhase.STOPPING: WARNING_COLOR,
     MasterPhase.SAFETY_STOP: FAULT_COLOR,
     MasterPhase.STOPPED: MUTED_COLOR,
+    MasterPhase.IDLE: MUTED_COLOR,
 }
 """How each phase is coloured."""
 

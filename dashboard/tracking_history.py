@@ -80,8 +80,13 @@ class TrackingHistory:
         self._samples: deque[TrackingSample] = deque(maxlen=max_samples)
 
     def add(self, message: Telemetry) -> None:
-        """Add one message; a cycle lower than the last one means a new master: start over."""
-        if self._samples and message.cycle < self._samples[-1].cycle:
+        """Add one message; a cycle lower than the last one means a new master: start over.
+
+        A message repeating the last cycle (an idle master's) adds nothing.
+        """
+        if self._samples and message.cycle <= self._samples[-1].cycle:
+            if message.cycle == self._samples[-1].cycle:
+                return
             self._samples.clear()
         reference = np.asarray(message.reference_rad, dtype=float)
         measured = np.asarray(message.measured_rad, dtype=float)

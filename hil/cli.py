@@ -15,10 +15,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -27,6 +25,7 @@ from hil.keys import Keys
 from hil.launcher import DASHBOARD_ROLE, DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
 from hil.pacing import Pacing
 from hil.process import StopSignal
+from hil.rig_request import CLIENT_MARGIN_S, client_watchdog, one_shot
 
 STATUS_PERIOD_S = 0.5
 """How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
@@ -150,7 +149,13 @@ def _client_session(layout: RigLayout, endpoint: str | None = None):
     )
 
 
-def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration: float | None):
+def _launch(
+    args: argparse.Namespace,
+    layout: RigLayout,
+    log_dir: Path,
+    duration: float | None,
+    serve: bool = False,
+):
     launcher = Launcher(layout, log_dir)
     launcher.start_peers(
         args.mode,
@@ -192,6 +197,8 @@ def _launch(args: argparse.Namespace, layout: RigLayout, log_dir: Path, duration
         master_args += ["--duration", repr(duration)]
     if getattr(args, "out", None) is not None:
         master_args += ["--out", str(args.out)]
+    if serve:
+        master_args.append("--serve")
     master = launcher.start("master", "controller", master_args)
     return launcher, master
 
@@ -265,8 +272,7 @@ def cmd_up(args: argparse.Namespace) -> int:
         f"prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; Ctrl-C stops it",
         file=sys.stderr,
     )
-    args.out = None
-    launcher, master = _launch(args, layout, log_dir, duration=None)
+    launcher, master = _launch(args, layout, log_dir, duration=None, serve=True)
     if args.dashboard:
         # Last, so that a dashboard never delays the rig's start-up; it joins as a
         # client whenever it is ready.
@@ -497,17 +503,32 @@ def cmd_identify(args: argparse.Namespace) -> int:
 STATUS_QUERIES = 3 * 6 + 2
 """Queries of one ``hil status``: three per slave, the master's and the plant's."""
 
-STATUS_MARGIN_S = 5.0
+STATUS_MARGIN_S = CLIENT_MARGIN_S
 """What ``hil status`` may take beyond its queries' timeouts before it gives up [s]."""
 
 
-def _give_up(budget_s: float) -> None:
-    print(
-        f"hil status: no answer within {budget_s:.0f} s (the zenoh session did not return)",
-        file=sys.stderr,
-        flush=True,
+def cmd_master_request(args: argparse.Namespace) -> int:
+    """``hil start``, ``hil stop``, ``hil enable``: one request to the master."""
+    request: dict = {"op": args.command}
+    if args.command == "start":
+        fields = {
+            "law": args.law,
+            "gains": args.gains,
+            "case": args.case,
+            "trajectory": args.trajectory,
+            "duration_s": args.duration,
+            "model": args.model,
+        }
+        request.update({key: value for key, value in fields.items() if value is not None})
+    layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
+    return one_shot(
+        lambda: _client_session(layout),
+        len(layout.all_endpoints()),
+        Keys(layout.prefix).master_command,
+        request,
+        args.timeout,
+        f"hil {args.command}",
     )
-    os._exit(3)
 
 
 def cmd_status(args: argparse.Namespace) -> int:
@@ -518,10 +539,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     # Each query below has its own timeout, but a zenoh session's open or close does
     # not: once in CI one never returned. A status command must end, so it gets a
     # budget of its worst case (links, tokens, 3 queries per slave, master, plant).
-    budget_s = (STATUS_QUERIES + 2) * args.timeout + STATUS_MARGIN_S
-    watchdog = threading.Timer(budget_s, _give_up, args=(budget_s,))
-    watchdog.daemon = True
-    watchdog.start()
+    client_watchdog("hil status", (STATUS_QUERIES + 2) * args.timeout + STATUS_MARGIN_S)
     session = _client_session(layout)
     try:
         wait_for_links(session, len(layout.all_endpoints()), args.timeout)
@@ -574,6 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
     up = commands.add_parser("up", help="start the whole rig until Ctrl-C")
     _add_rig_options(up, DEFAULT_BASE_PORT)
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
+    up.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="keep each run's results (result.json, trace, figures) in a directory of its own here",
+    )
     from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT
 
     up.add_argument(
@@ -645,6 +669,28 @@ def build_parser() -> argparse.ArgumentParser:
     status.add_argument("--timeout", type=float, default=2.0, help="per query [s]")
     status.add_argument("--json", action="store_true", help="print JSON")
     status.set_defaults(handler=cmd_status)
+
+    for verb, text in (
+        ("start", "ask a running rig's master for a run (refused while one is in progress)"),
+        ("stop", "end the current run of a running rig (drives disabled, brakes on)"),
+        ("enable", "fault reset and re-enable the drives of a running rig; hold the pose"),
+    ):
+        sub = commands.add_parser(verb, help=text)
+        sub.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)
+        sub.add_argument("--prefix", default="hil")
+        sub.add_argument(
+            "--timeout", type=float, default=10.0, help="for the master's answer [s] (default 10)"
+        )
+        if verb == "start":
+            sub.add_argument(
+                "--law", default=None, help="idc, ridc, dstc, nsc or package.module:Class"
+            )
+            sub.add_argument("--gains", default=None, help="gain preset: default, paper, stable")
+            sub.add_argument("--case", default=None, help="tracking case 1–4 or a scenario file")
+            sub.add_argument("--trajectory", default=None, help="joint_test or hold (no case)")
+            sub.add_argument("--duration", type=float, default=None, help="run length [s]")
+            sub.add_argument("--model", default=None, help="auto, nominal, identified or a file")
+        sub.set_defaults(handler=cmd_master_request)
 
     bench = commands.add_parser("bench", help="throughput and realtime timing figures")
     bench.add_argument("--json", default=None, help="also write the figures to this file")

@@ -175,6 +175,34 @@ class StopSignal:
         return self.event.wait(timeout)
 
 
+class LinkedStop(StopSignal):
+    """A stop signal that is also set whenever ``parent`` is: one run of a process.
+
+    Setting it stops the run only; the parent (SIGINT, SIGTERM) stops both.
+    """
+
+    POLL_S = 0.01
+    """How often :meth:`wait` looks at the parent [s]."""
+
+    def __init__(self, parent: StopSignal) -> None:
+        super().__init__()
+        self.parent = parent
+
+    def is_set(self) -> bool:
+        return self.event.is_set() or self.parent.is_set()
+
+    def wait(self, timeout: float | None = None) -> bool:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not self.is_set():
+            left = (
+                self.POLL_S if deadline is None else min(self.POLL_S, deadline - time.monotonic())
+            )
+            if left <= 0:
+                break
+            self.event.wait(left)
+        return self.is_set()
+
+
 class PeerWatch:
     """The set of live liveliness tokens under a key expression, with change callbacks."""
 

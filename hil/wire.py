@@ -580,7 +580,9 @@ class MasterPhase(IntEnum):
     SAFETY_STOP = 4
     """A fault made the master quick-stop every drive."""
     STOPPED = 5
-    """Drives disabled; the master is about to exit."""
+    """Drives disabled; the run is over (the master exits, or idles when serving)."""
+    IDLE = 6
+    """Serving between runs: drives disabled, no cyclic frames, waiting for a start."""
 
 
 @dataclass(frozen=True)

@@ -644,7 +644,7 @@ OUT_OF_RANGE = [
     ),
     (
         "phase",
-        6,
+        max(MasterPhase) + 1,
         lambda v: Telemetry(0, 0, v, 0, 0, 0, 0, 0, 0, _V, _V, _V),
     ),
     (
@@ -724,13 +724,13 @@ def test_decode_refuses_a_data_size_over_8(cls, offset: int, size: int) -> None:
     assert_says(error, "8", str(size))
 
 
-@pytest.mark.parametrize("phase", [0, 6, 255])
+@pytest.mark.parametrize("phase", [0, max(MasterPhase) + 1, 255])
 def test_decode_refuses_an_unknown_phase(phase: int) -> None:
     payload = bytearray(_sample(Telemetry).encode())
     payload[20] = phase
     with pytest.raises(FieldOutOfRangeError) as error:
         Telemetry.decode(bytes(payload))
-    assert_says(error, "[1, 2, 3, 4, 5]", str(phase))
+    assert_says(error, str([int(p) for p in MasterPhase]), str(phase))
 
 
 @pytest.mark.parametrize(
