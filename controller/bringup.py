@@ -89,3 +89,18 @@ def _state_name(value: int) -> str:
         return AlState(value).name
     except ValueError:
         return f"0x{value:02X}"
+
+
+def read_slave_state(bus: Bus, slave: int, timeout_s: float) -> dict[str, int]:
+    """What a slave's TxPDO would say of its state, read over the mailbox instead.
+
+    For when no frame flows (a master idle between runs): AL status (state and error
+    flag) and AL status code, statusword (0x6041), error code (0x603F).
+    """
+    al = bus.mailbox(slave, MailboxRequest(MailboxService.AL_STATUS, 0, 0), timeout_s)
+    return {
+        "al_state": al.index,
+        "al_status_code": al.abort_code,
+        "statusword": read_object(bus, slave, 0x6041, 0, timeout_s),
+        "error_code": read_object(bus, slave, 0x603F, 0, timeout_s),
+    }

@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import contextlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from controller.bringup import configure_slave, request_state
+from controller.bringup import configure_slave, read_slave_state, request_state
 from controller.bus import Bus
 from controller.law import ControlInput, ControlLaw, Reference
 from controller.model import DynamicsModel
@@ -324,6 +324,8 @@ class Master:
             zero = np.zeros_like(measured)
             self._hold_reference = Reference(measured.copy(), zero, zero)
             self.law.reset(self.model, self.config.cycle_s, measured)
+            # What telemetry shows as the reference while the drives are enabled.
+            self._last_reference = self._hold_reference.position_rad
         self._torques_nm = self.law.compute(ControlInput(0.0, self._hold_reference, measured))
 
     def _start_run(self, measured: np.ndarray) -> None:
@@ -366,11 +368,18 @@ class Master:
                 self._torque_actual(),
             )
         self._last_reference = reference.position_rad
-        for state in self.power_states():
-            if state is not PowerState.OPERATION_ENABLED:
-                names = [s.name if s else "unknown" for s in self.power_states()]
-                self._fail(f"a drive left Operation enabled ({names})")
-                return
+        left = [
+            f"slave {slave} {state.name if state else 'in an unknown state'}"
+            + (
+                f" (error code 0x{self.inputs[slave].error_code:04X})"
+                if slave in self.inputs
+                else ""
+            )
+            for slave, state in zip(self._slaves(), self.power_states(), strict=True)
+            if state is not PowerState.OPERATION_ENABLED
+        ]
+        if left:
+            self._fail(f"a drive left Operation enabled: {', '.join(left)}")
 
     def _step_stop(self, measured: np.ndarray) -> None:
         """Disable every drive (brakes on); leave OP once they report it."""
@@ -477,8 +486,19 @@ class Master:
         return self._cycle
 
     def publish_idle(self) -> None:
-        """Between runs: telemetry saying IDLE, with the last states (no frame is sent)."""
+        """Between runs: telemetry saying IDLE, with the slaves' states (no frame is sent).
+
+        The last replies predate the end of the run (the drives left OP after them), so
+        the states shown are read anew over the mailbox; a slave that does not answer
+        keeps its last reply's.
+        """
         self.phase = MasterPhase.IDLE
+        for slave, reply in list(self.inputs.items()):
+            try:
+                state = read_slave_state(self.bus, slave, self.config.mailbox_timeout_s)
+            except HilError:
+                continue
+            self.inputs[slave] = replace(reply, **state)
         self._publish_telemetry(0, 0)
 
     def run(self) -> dict:

@@ -4,8 +4,9 @@ Waits for the slaves' and the plant's liveliness tokens, runs one
 :class:`~controller.master.Master` over zenoh and writes ``result.json`` to ``--out``.
 Serves ``{prefix}/master/cmd`` (:mod:`controller.run_control`). With ``--serve`` it stays
 after the first run, idle, and runs what start commands ask for, until Ctrl-C or a lost
-peer. Exit status: 0 when every run was clean, 1 when a run ended in an error (safety
-stop, lost peer, failed bring-up), 2 for bad options.
+peer. Exit status: 0 for a clean run, 1 when the run ended in an error (safety stop,
+lost peer, failed bring-up), 2 for bad options; serving, 1 only for a lost peer (each
+run's error is in its result).
 """
 
 from __future__ import annotations
@@ -265,16 +266,21 @@ def main(args: argparse.Namespace) -> int:
                 write(directory, result, trace, truth, prepared, prepared.model)
             control.finish(result)
             _report_result(result)
-            if result["error"]:
-                status = 1
-            if not args.serve or stop.is_set():
+            if not args.serve:
+                status = 1 if result["error"] else 0
+                break
+            # Serving, a run's error is in its result; the master ends in error only
+            # when the rig is broken (a lost peer).
+            if stop.is_set():
                 break
             lost = bus.lost_peers()
             if lost:
                 print(f"master: lost {', '.join(sorted(lost))}; exiting", file=sys.stderr)
+                status = 1
                 break
             request = _idle(master, control, bus, stop)
             if request is None:
+                status = 0 if stop.is_set() else 1
                 break
             prepared = request.prepared
             config = _master_config(args, prepared, request.spec.duration_s)

@@ -7,6 +7,8 @@ master's status answer (once a second).
 
 from __future__ import annotations
 
+import html
+
 from dashboard.markup import (
     FAULT_COLOR,
     MUTED_COLOR,
@@ -109,6 +111,11 @@ def master_panel_html(
             FAULT_COLOR if decode_errors else None,
         ),
     ]
+    panel = fields_table(fields)
     if status.get("error"):
-        fields.append(Field("error", "error", str(status["error"]), FAULT_COLOR))
-    return fields_table(fields)
+        # Below the table, wrapped: an error names states and keys, too long for a cell.
+        panel += (
+            f'<div style="font-size:0.8em;color:{FAULT_COLOR};overflow-wrap:anywhere">'
+            f'error: <span data-field="error">{html.escape(str(status["error"]))}</span></div>'
+        )
+    return panel

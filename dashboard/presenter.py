@@ -18,6 +18,7 @@ from dashboard.drive_panel import drive_panel_html
 from dashboard.joint_panel import joint_panel_html
 from dashboard.master_panel import TELEMETRY_STALE_S, master_panel_html
 from dashboard.master_status import MasterStatusPoller
+from dashboard.results_panel import results_panel_html
 from dashboard.telemetry_feed import FeedUpdate, TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
 from dashboard.view import DashboardView
@@ -87,6 +88,7 @@ class Presenter:
             joint_panel_html(self._latest, self._joint_count),
             drive_panel_html(update.slaves, self._joint_count, self._stale_for(update)),
         )
+        self._view.show_results(results_panel_html((status or {}).get("results")))
         latest_sample = self._history.latest
         arm_moved = latest_sample is not None and (bool(update.telemetry) or self._arm_pending)
         if arm_moved:

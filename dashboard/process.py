@@ -1,10 +1,13 @@
-"""The web dashboard: a read-only view of a running rig in the browser.
+"""The web dashboard: watch and drive a running rig from the browser.
 
 Joins the rig's zenoh session as a client (it dials every process, like ``hil status``;
 nobody dials it, it declares no liveliness token), subscribes to the master's decimated
 telemetry and the slaves' states beside it, asks the master for its status once a
-second, and serves the page with viser. It never queries a drive: the bus carries
-nothing for it.
+second, and serves the page with viser. It never reads a drive's mailbox (acyclic
+traffic on the bus): what the page shows of the drives comes from the master. The
+page's controls send the CLI's requests (``hil start``, ``hil stop``, ``hil enable``,
+``hil inject``) to the queryables of the processes that serve them
+(:mod:`dashboard.commands`).
 
 So that it cannot disturb the rig: the zenoh callbacks only store messages; the page is
 refreshed from the main loop at most ``--refresh-hz`` times a second; the process runs
@@ -20,6 +23,7 @@ import os
 import sys
 import time
 
+from dashboard.commands import RigCommands
 from dashboard.master_status import MasterStatusPoller
 from dashboard.presenter import Presenter
 from dashboard.telemetry_feed import TelemetryFeed
@@ -124,7 +128,7 @@ def main(args: argparse.Namespace) -> int:
     poller = None
     try:
         session = open_session(config)
-        view = DashboardView(server, URDF_PATH, JOINT_COUNT)
+        view = DashboardView(server, URDF_PATH, JOINT_COUNT, RigCommands(session, keys))
         feed = TelemetryFeed(session, keys)
         poller = MasterStatusPoller(session, keys)
         poller.start()

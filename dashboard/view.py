@@ -13,6 +13,7 @@ value here only queues a message, so a slow or absent browser never blocks the c
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import viser
@@ -68,10 +69,35 @@ def _thinned(window: TrackingWindow) -> slice:
     return slice(None, None, step)
 
 
+class Controls(Protocol):
+    """What the page offers a user to do (see :class:`dashboard.commands.RigCommands`)."""
+
+    laws: tuple[str, ...]
+    """Laws to choose from."""
+    cases: tuple[str, ...]
+    """References to choose from, as labelled on the page."""
+    targets: tuple[str, ...]
+    """Where a fault can be injected, as labelled on the page."""
+    faults: dict[str, str]
+    """Faults to choose from, each with its parameters' default text."""
+
+    def start(self, law: str, case: str): ...
+    def stop(self): ...
+    def enable(self): ...
+    def inject(self, target: str, fault: str, parameters: str): ...
+
+
 class DashboardView:
     """Builds the page on ``server`` once; ``show_*`` change what it shows."""
 
-    def __init__(self, server: viser.ViserServer, urdf_path: Path, joint_count: int) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        urdf_path: Path,
+        joint_count: int,
+        controls: Controls | None = None,
+    ) -> None:
+        """``controls``: what the page's buttons do (None: a view without controls)."""
         self._server = server
         self._joint_count = joint_count
         server.gui.configure_theme(
@@ -101,10 +127,15 @@ class DashboardView:
         )
 
         gui = server.gui
+        self._shown: dict[str, str] = {}
+        if controls is not None:
+            self._add_controls(controls)
         with gui.add_folder("Master"):
             self._master = gui.add_html("")
         with gui.add_folder("Joints"):
             self._joints = gui.add_html("")
+        with gui.add_folder("Results"):
+            self._results = gui.add_html("")
         empty = np.zeros(1)
         # In the main panel, below the joints: a docked split would get half the
         # column's height whatever its content.
@@ -144,7 +175,48 @@ class DashboardView:
             self._drives = gui.add_html("")
         self._drive_panel.dock_left()
         self._drive_panel.set_width(SIDE_PANEL_WIDTH_PX)
-        self._shown: dict[str, str] = {}
+
+    def _add_controls(self, controls: Controls) -> None:
+        """The run and fault-injection controls, calling ``controls``' functions on click.
+
+        A click's function runs on viser's thread pool and may wait for the rig's answer;
+        its outcome (done, or refused and why) shows under the controls.
+        """
+        gui = self._server.gui
+
+        def shown(outcome) -> None:
+            self._set_html(self._outcome, "outcome", outcome.html())
+
+        with gui.add_folder("Run"):
+            law = gui.add_dropdown("law", controls.laws, initial_value=controls.laws[0])
+            case = gui.add_dropdown("reference", controls.cases, initial_value=controls.cases[0])
+            start = gui.add_button("Start", color="green", icon=viser.Icon.PLAYER_PLAY)
+            stop = gui.add_button("Stop", color="red", icon=viser.Icon.PLAYER_STOP)
+            enable = gui.add_button("Fault reset & enable", icon=viser.Icon.REFRESH)
+        with gui.add_folder("Inject a fault", expand_by_default=False):
+            target = gui.add_dropdown("target", controls.targets, initial_value=controls.targets[0])
+            fault = gui.add_dropdown(
+                "fault", tuple(controls.faults), initial_value=next(iter(controls.faults))
+            )
+            parameters = gui.add_text("parameters", controls.faults[fault.value])
+            inject = gui.add_button("Inject", color="orange", icon=viser.Icon.BOLT)
+        self._outcome = gui.add_html("")
+
+        start.on_click(lambda _: shown(controls.start(law.value, case.value)))
+        stop.on_click(lambda _: shown(controls.stop()))
+        enable.on_click(lambda _: shown(controls.enable()))
+
+        @fault.on_update
+        def _(_event) -> None:
+            parameters.value = controls.faults[fault.value]
+
+        inject.on_click(
+            lambda _: shown(controls.inject(target.value, fault.value, parameters.value))
+        )
+
+    def show_results(self, results_html: str) -> None:
+        """Replace the table of finished runs."""
+        self._set_html(self._results, "results", results_html)
 
     def has_viewers(self) -> bool:
         """Whether a browser is connected (with none, there is nothing to update)."""

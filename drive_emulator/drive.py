@@ -16,6 +16,12 @@ What happens at cycle k (see the README, "Time"):
    with torque off and the brake on.
 3. At Sync0 the encoder is latched (true position extrapolated to k·T + j_k,
    quantised to motor counts) and the new torque takes effect in the plant.
+
+Faults injected at run time (:mod:`drive_emulator.fault_injection`, ``Drive.injected``)
+act inside this same sequence: an injected jitter model replaces j_k, a lost frame is
+a frame that never came (working counter 0, the watchdog counting), encoder noise is
+added to the latched counts, a torque limit clamps as 0x6072 does, and a drive fault
+is raised in the power state machine before it steps.
 """
 
 from __future__ import annotations
@@ -26,7 +32,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drive_emulator.application_layer import ApplicationLayer
-from drive_emulator.encoder import latch_position, position_counts, velocity_counts_per_s
+from drive_emulator.encoder import (
+    INT32_MAX,
+    INT32_MIN,
+    latch_position,
+    position_counts,
+    velocity_counts_per_s,
+)
+from drive_emulator.fault_injection import InjectedFaults
 from drive_emulator.jitter import JitterModel, NoJitter
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
 from drive_emulator.power_state_machine import PowerStateMachine
@@ -135,6 +148,8 @@ class Drive:
         self._missed_sync_events = 0
         self._cycles = 0
         self._max_torque = self.joint.max_torque_per_mille
+        self.injected = InjectedFaults(config.slave, config.cycle_s, config.seed)
+        """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.od = self._build_dictionary()
 
     # ------------------------------------------------------------- cyclic exchange
@@ -146,6 +161,11 @@ class Drive:
         config = self.config
         self._cycles += 1
         offset_s = config.jitter.draw(self._rng, cycle)
+        faults = self.injected.next_cycle(cycle)
+        if faults.sync0_offset_s is not None:
+            offset_s = faults.sync0_offset_s
+        if faults.frame_lost:
+            output = None
         received = output is not None
         al = self.application_layer
         if received:
@@ -175,12 +195,16 @@ class Drive:
             latch_position(sync.position_rad, sync.velocity_rad_s, sync.age_s + offset_s),
             self.joint.counts_per_rad,
         )
+        if faults.encoder_noise_counts:
+            counts = max(INT32_MIN, min(INT32_MAX, counts + faults.encoder_noise_counts))
         if self._counts is not None:
             self._velocity_counts_s = velocity_counts_per_s(self._counts, counts, config.cycle_s)
         self._counts = counts
         standstill = (
             abs(self._velocity_counts_s) < config.standstill_rad_s * self.joint.counts_per_rad
         )
+        if faults.fault_code is not None:
+            self.power.raise_fault(faults.fault_code)
         self.power.step(controlword, standstill=standstill)
 
         if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
@@ -189,8 +213,11 @@ class Drive:
         driving = self.power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
         if driving:
             torque = self._target_torque
-            limited = abs(torque) > self._max_torque
-            self._torque_actual = max(-self._max_torque, min(self._max_torque, torque))
+            maximum = self._max_torque
+            if faults.torque_limit_per_mille is not None:
+                maximum = min(maximum, faults.torque_limit_per_mille)
+            limited = abs(torque) > maximum
+            self._torque_actual = max(-maximum, min(maximum, torque))
         else:
             self._torque_actual = 0
         statusword = self.power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)

@@ -6,11 +6,17 @@ TxPDO to the master and its torque to the plant. Malformed messages are counted 
 dropped. If the master's liveliness token disappears, or (realtime) no frame comes for
 the watchdog time, the drive leaves OP with torque off and its brake on, and waits for
 a master to bring it up again.
+
+Each hosted drive also answers fault-injection requests on ``{prefix}/inject/slave/{n}``
+(JSON, :mod:`hil.fault_request`): a valid one is applied under the node's lock from
+the next cycle on and logged; a bad one is counted, answered with the reason, and
+changes nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import threading
 import time
@@ -20,8 +26,9 @@ import zenoh
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.jitter import parse_jitter
 from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError, HilError, WireError
+from hil.errors import ConfigError, FaultRequestError, HilError, WireError
 from hil.ethercat import AlState
+from hil.fault_request import accepted_reply, parse_fault_request, refused_reply
 from hil.keys import Keys
 from hil.pacing import Pacing
 from hil.process import (
@@ -102,6 +109,12 @@ class DriveNode:
         self._queryables = [
             session.declare_queryable(
                 keys.mailbox(drive.config.slave), self._mailbox_handler(drive)
+            )
+            for drive in drives
+        ]
+        self._queryables += [
+            session.declare_queryable(
+                keys.inject_slave(drive.config.slave), self._injection_handler(drive)
             )
             for drive in drives
         ]
@@ -229,6 +242,37 @@ class DriveNode:
             with self._lock:
                 response = drive.mailbox(request)
             query.reply(self.keys.mailbox(slave), response.encode())
+            query.drop()
+
+        return on_query
+
+    def _injection_handler(self, drive: Drive):
+        slave = drive.config.slave
+        key = self.keys.inject_slave(slave)
+
+        def on_query(query: zenoh.Query) -> None:
+            try:
+                if query.payload is None:
+                    raise FaultRequestError("an injection request needs a JSON payload")
+                try:
+                    content = json.loads(query.payload.to_bytes())
+                except ValueError as error:  # UnicodeDecodeError is one too
+                    raise FaultRequestError(f"an injection request must be JSON: {error}") from None
+                request = parse_fault_request(content)
+                with self._lock:
+                    drive.injected.apply(request)
+                    cycle = self._next_cycle
+                reply = accepted_reply(request, cycle)
+                when = "at the first cycle" if cycle is None else f"at cycle {cycle}"
+                print(
+                    f"drive {slave}: inject {request.describe()} {when}",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            except (HilError, ValueError, TypeError) as error:
+                self.dropped.drop("injection request", error)
+                reply = refused_reply(f"slave {slave}: {error}")
+            query.reply(key, json.dumps(reply))
             query.drop()
 
         return on_query

@@ -11,7 +11,11 @@ Figures (JSON keys):
   batches its messages (3 processes: ``hil run --drive-host``);
 * ``realtime_full_wkc_fraction``: in a realtime run at 1 kHz, the fraction of cycles
   whose working counter was complete;
-* ``realtime_lateness_us_p50/p99/max``: the master's wake-up lateness in that run.
+* ``realtime_lateness_us_p50/p99/max``: the master's wake-up lateness in that run;
+* ``lockstep_without_dashboard_cycles_per_s``, ``lockstep_with_dashboard_cycles_per_s``:
+  medians of interleaved lockstep runs without and with the dashboard running and a
+  client reading its page (:class:`PageReader`), and ``dashboard_slowdown``, the
+  relative difference (the target: within 5 %).
 
 The realtime run never safety-stops on short working counters (so every cycle is
 measured); if it still ended in an error (a drive faulted), ``realtime_error`` says so.
@@ -20,21 +24,106 @@ measured); if it still ended in an error (a drive faulted), ``realtime_error`` s
 from __future__ import annotations
 
 import json
+import statistics
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 from controller.master import MasterConfig
-from hil.launcher import Launcher, RigLayout, free_base_port
+from hil.launcher import DASHBOARD_ROLE, ROLES, Launcher, RigLayout, free_base_port
 from hil.local_rig import local_master
 from hil.pacing import Pacing
 
 
-def _rig_run(mode: Pacing, duration_s: float, directory: Path, drive_host: bool = False) -> dict:
-    """One run of the full rig; realtime runs never safety-stop, to measure every cycle."""
-    layout = RigLayout(base_port=free_base_port(), prefix="bench")
+class PageReader:
+    """A client of the dashboard's page that reads everything it is sent, and drops it.
+
+    What a browser costs the dashboard (the same websocket messages, sent to one more
+    client) without what it costs the machine to render them: on a user's set-up the
+    browser runs elsewhere, while here a headless browser's software WebGL would take
+    the CPU the rig measures. ``received_bytes`` shows that it was being fed.
+    """
+
+    def __init__(self, port: int, timeout_s: float = 30.0) -> None:
+        import viser
+        from websockets.sync.client import connect
+
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                self._connection = connect(
+                    f"ws://127.0.0.1:{port}",
+                    subprotocols=[f"viser-v{viser.__version__}"],
+                    max_size=None,
+                    open_timeout=2.0,
+                )
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+        # viser counts a client as connected (and the dashboard sends it updates) once
+        # its first camera pose arrives, as a browser sends on opening the page.
+        self._connection.send(_camera_message())
+        self.received_bytes = 0
+        self._thread = threading.Thread(target=self._read, name="page-reader", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            for message in self._connection:
+                self.received_bytes += len(message)
+        except ConnectionClosed:
+            pass
+
+    def close(self) -> None:
+        self._connection.close()
+        self._thread.join(timeout=5.0)
+
+
+def _camera_message() -> bytes:
+    """A browser's first message: its camera pose (viser's own message class)."""
+    import msgspec.msgpack
+    from viser._messages import ViewerCameraMessage
+
+    camera = ViewerCameraMessage(
+        wxyz=(1.0, 0.0, 0.0, 0.0),
+        position=(1.0, -0.9, 0.7),
+        fov=1.0,
+        near=0.01,
+        far=100.0,
+        image_height=900,
+        image_width=1400,
+        look_at=(0.25, 0.0, 0.3),
+        up_direction=(0.0, 0.0, 1.0),
+    )
+    return msgspec.msgpack.encode(camera.as_serializable_dict())
+
+
+def _rig_run(
+    mode: Pacing,
+    duration_s: float,
+    directory: Path,
+    drive_host: bool = False,
+    dashboard: bool = False,
+) -> dict:
+    """One run of the full rig; realtime runs never safety-stop, to measure every cycle.
+
+    With ``dashboard``, the dashboard runs beside it with a :class:`PageReader` connected
+    from before the first cycle to after the last; the result gains ``page_bytes``.
+    """
+    layout = RigLayout(base_port=free_base_port(count=len(ROLES) + 3), prefix="bench")
+    reader = None
     with Launcher(layout, directory / "logs") as launcher:
         launcher.start_peers(mode.value, 0, 1.0, drive_host=drive_host)
+        if dashboard:
+            port = layout.base_port + len(ROLES) + 2
+            launcher.start(DASHBOARD_ROLE, "dashboard", ["--mode", mode.value, "--port", str(port)])
+            reader = PageReader(port)
         master = launcher.start(
             "master",
             "controller",
@@ -50,17 +139,49 @@ def _rig_run(mode: Pacing, duration_s: float, directory: Path, drive_host: bool 
             ],
         )
         master.process.wait(timeout=duration_s * 20 + 120)
+        if reader is not None:
+            reader.close()
         launcher.stop("master")
     result = json.loads((directory / "result.json").read_text())
+    if reader is not None:
+        result["page_bytes"] = reader.received_bytes
     if result["error"] and mode is Pacing.LOCKSTEP:
         raise RuntimeError(f"{mode.value} benchmark run failed: {result['error']}")
     return result
 
 
-def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0) -> dict:
-    """Run the three measurements and return the figures."""
+def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
+    """Lockstep cycles/s without and with the dashboard and a page reader, interleaved.
+
+    ``pairs`` runs of each, alternating, so that a machine busy for a while slows both
+    alike; the figures are the medians, the difference their relative change.
+    """
+    plain, watched, page_bytes = [], [], []
+    for pair in range(pairs):
+        print(
+            f"bench: dashboard cost, pair {pair + 1}/{pairs}, {duration_s} s each…", file=sys.stderr
+        )
+        plain.append(_rig_run(Pacing.LOCKSTEP, duration_s, root / f"plain-{pair}"))
+        watched.append(
+            _rig_run(Pacing.LOCKSTEP, duration_s, root / f"watched-{pair}", dashboard=True)
+        )
+        page_bytes.append(watched[-1]["page_bytes"])
+    without = statistics.median(r["timing"]["cycles_per_s"] for r in plain)
+    with_page = statistics.median(r["timing"]["cycles_per_s"] for r in watched)
+    return {
+        "lockstep_without_dashboard_cycles_per_s": round(without, 1),
+        "lockstep_with_dashboard_cycles_per_s": round(with_page, 1),
+        "dashboard_slowdown": round(1.0 - with_page / without, 4),
+        "dashboard_page_bytes_per_run": round(statistics.median(page_bytes)),
+        "dashboard_pairs": pairs,
+    }
+
+
+def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0, dashboard_pairs: int = 3) -> dict:
+    """Run the measurements and return the figures."""
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as scratch:
         root = Path(scratch)
+        dashboard = _dashboard_cost(lockstep_s, root, dashboard_pairs) if dashboard_pairs else {}
         print(f"bench: lockstep, 8 processes, {lockstep_s} s of trajectory…", file=sys.stderr)
         lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
         print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
@@ -92,4 +213,5 @@ def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0) -> dict:
         "realtime_error": realtime["error"],
         "realtime_mrmse_joint_deg": realtime["mrmse_joint_deg"],
         "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
+        **dashboard,
     }

@@ -556,7 +556,9 @@ def cmd_status(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from hil.bench import run_bench
 
-    figures = run_bench(lockstep_s=args.lockstep_s, realtime_s=args.realtime_s)
+    figures = run_bench(
+        lockstep_s=args.lockstep_s, realtime_s=args.realtime_s, dashboard_pairs=args.dashboard_pairs
+    )
     text = json.dumps(figures, indent=2)
     print(text)
     if args.json:
@@ -692,6 +694,14 @@ def build_parser() -> argparse.ArgumentParser:
             sub.add_argument("--model", default=None, help="auto, nominal, identified or a file")
         sub.set_defaults(handler=cmd_master_request)
 
+    inject = commands.add_parser(
+        "inject", help="inject a fault into a running rig's drive or plant (see hil.fault_request)"
+    )
+    from hil import inject as injection
+
+    injection.add_arguments(inject)
+    inject.set_defaults(handler=injection.main)
+
     bench = commands.add_parser("bench", help="throughput and realtime timing figures")
     bench.add_argument("--json", default=None, help="also write the figures to this file")
     bench.add_argument(
@@ -699,6 +709,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument(
         "--realtime-s", type=float, default=30.0, help="length of the realtime run [s]"
+    )
+    bench.add_argument(
+        "--dashboard-pairs",
+        type=int,
+        default=3,
+        help="interleaved lockstep runs without and with the dashboard (default 3; 0 skips)",
     )
     bench.set_defaults(handler=cmd_bench)
 

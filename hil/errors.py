@@ -33,6 +33,10 @@ class ConfigError(HilError):
     """A configuration value or scenario file is invalid."""
 
 
+class FaultRequestError(ConfigError):
+    """A fault-injection request is malformed, out of range or sent to the wrong process."""
+
+
 class BringUpError(HilError):
     """The master could not bring the bus to Operation enabled."""
 

@@ -127,6 +127,15 @@ class Keys:
         """Fault-injection queryables, one per process that applies them."""
         return f"{self.prefix}/inject/**"
 
+    def inject_slave(self, slave: int) -> str:
+        """Queryable of a slave's drive: fault injection (JSON, :mod:`hil.fault_request`)."""
+        return f"{self.prefix}/inject/slave/{slave}"
+
+    @property
+    def inject_plant(self) -> str:
+        """Queryable of the plant: fault injection (JSON, :mod:`hil.fault_request`)."""
+        return f"{self.prefix}/inject/plant"
+
 
 def trailing_number(key: str) -> int:
     """The number in a key's last chunk (a slave or joint), or raise ValueError."""

@@ -14,6 +14,16 @@ solves (M(q) + diag(Ia)) q̈ = τ − τ_f − h(q, q̇) with pinocchio's ABA on
 URDF (the two engines agree on it to machine precision, see the tests) and hands
 PyBullet τ − τ_f − Ia·q̈, the torque under which PyBullet's rigid arm accelerates as
 the arm with rotors would. Braked joints skip the correction: the brake holds them.
+
+External joint torques (a push, :meth:`ArmPlant.step`'s ``external_torques_nm``) act
+like the motors' from the cycle's start: through the armature correction, against a
+closed brake up to its holding torque, but not in the applied motor torques reported.
+
+A payload change at run time (:meth:`ArmPlant.set_payload`) changes mass, inertia and
+centre of mass alike. PyBullet's ``changeDynamics`` can set a link's mass and principal
+inertia but not its centre of mass, so the arm is reloaded from the new URDF in the
+same joint state (positions, velocities, brakes and their hold points), and
+pinocchio's model, which the armature correction uses, is rebuilt from it too.
 """
 
 from __future__ import annotations
@@ -31,7 +41,7 @@ from hil.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from hil.errors import ConfigError
 from plant.command import JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
-from plant.truth import PAYLOAD_LINK, TrueRobot
+from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload
 
 GRAVITY_M_S2 = 9.81
 """Standard gravity, along −z of the base frame [m/s²]."""
@@ -83,10 +93,21 @@ class ArmPlant:
         pybullet.setPhysicsEngineParameter(
             fixedTimeStep=self.substep_s, numSubSteps=0, physicsClientId=self._client
         )
+        self._load_body(robot.urdf)
+        self._torques = np.zeros(JOINT_COUNT)
+        self._brakes = np.ones(JOINT_COUNT, dtype=bool)
+        self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
+        self._hold = np.zeros(JOINT_COUNT)
+        self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
+        self._build_model(robot.urdf)
+        self.reset(np.zeros(JOINT_COUNT))
+
+    def _load_body(self, urdf: str) -> None:
+        """Load the arm into PyBullet from URDF text, undamped."""
         handle, path = tempfile.mkstemp(suffix=".urdf", prefix="xb4-true-")
         try:
             with os.fdopen(handle, "w") as file:
-                file.write(robot.urdf)
+                file.write(urdf)
             self._body = pybullet.loadURDF(
                 path,
                 useFixedBase=True,
@@ -111,15 +132,12 @@ class ArmPlant:
             )
         self._joints = [names[name] for name in JOINT_NAMES]
         self._payload_link = names[PAYLOAD_LINK]
-        self._torques = np.zeros(JOINT_COUNT)
-        self._brakes = np.ones(JOINT_COUNT, dtype=bool)
-        self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
-        self._hold = np.zeros(JOINT_COUNT)
-        self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
-        self._model = pinocchio.buildModelFromXML(robot.urdf)
+
+    def _build_model(self, urdf: str) -> None:
+        """Pinocchio's model of the arm with rotors, for the armature correction."""
+        self._model = pinocchio.buildModelFromXML(urdf)
         self._model.armature = self._armature.copy()  # ABA then solves (M + diag(Ia)) q̈ = τ − h
         self._data = self._model.createData()
-        self.reset(np.zeros(JOINT_COUNT))
 
     # ------------------------------------------------------------------ interface
 
@@ -143,10 +161,27 @@ class ArmPlant:
         self._brakes_closed[:] = False  # close them all afresh at the new pose
         self._set_brakes(self._brakes, positions, velocities)
 
-    def step(self, commands: Sequence[JointCommand]) -> CycleResult:
-        """Integrate one bus cycle under ``commands`` (one per joint)."""
+    def step(
+        self,
+        commands: Sequence[JointCommand],
+        external_torques_nm: Sequence[float] | None = None,
+    ) -> CycleResult:
+        """Integrate one bus cycle under ``commands`` (one per joint).
+
+        ``external_torques_nm`` [N·m], one per joint, act over the whole cycle on top of
+        the motors' (a push); they are not part of the applied torques returned.
+        """
         if len(commands) != JOINT_COUNT:
             raise ConfigError(f"step needs {JOINT_COUNT} commands, got {len(commands)}")
+        external = None
+        if external_torques_nm is not None:
+            external = np.asarray(external_torques_nm, dtype=float)
+            if external.shape != (JOINT_COUNT,) or not np.all(np.isfinite(external)):
+                raise ConfigError(
+                    f"step needs {JOINT_COUNT} finite external torques, got {external_torques_nm}"
+                )
+            if not external.any():
+                external = None
         new_torques = np.array([c.torque_nm for c in commands])
         new_brakes = np.array([c.brake_engaged for c in commands])
         offsets = np.clip([c.offset_s for c in commands], 0.0, self.cycle_s)
@@ -158,9 +193,12 @@ class ArmPlant:
         brakes = np.where(share >= 0.5, new_brakes, self._brakes)
         torques = np.where(brakes, 0.0, self._torques + share * (new_torques - self._torques))
         with_armature = self._armature.any()
-        for torque, brake in zip(torques, brakes, strict=True):
+        for motor_torque, brake in zip(torques, brakes, strict=True):
             positions, velocities = self.joint_state()
             self._set_brakes(brake, positions, velocities)
+            # A closed brake holds against a push too (up to its torque): only the motor
+            # torque is zeroed under a brake.
+            torque = motor_torque if external is None else motor_torque + external
             net = torque - friction_torque(
                 velocities,
                 self.robot.coulomb_nm,
@@ -213,6 +251,10 @@ class ArmPlant:
         update = engaging | slipping
         self._hold[update] = positions[update]
         self._brakes_closed = brakes.copy()
+        self._command_brake_motors(brakes)
+
+    def _command_brake_motors(self, brakes: np.ndarray) -> None:
+        """Closed brakes: position motors at their hold points; open: no motor at all."""
         client = self._client
         joints = np.asarray(self._joints)
         if brakes.any():
@@ -242,13 +284,27 @@ class ArmPlant:
         states = pybullet.getJointStates(self._body, self._joints, physicsClientId=self._client)
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
+    def set_payload(self, mass_kg: float, offset_m: Sequence[float]) -> None:
+        """Change the payload at run time: mass [kg], centre of mass in the flange frame [m].
+
+        The arm goes on from the state it is in; :attr:`robot` becomes the robot with
+        that payload (see the module docstring for how).
+        """
+        robot = with_payload(self.robot, mass_kg, offset_m)  # checks the bounds
+        client = self._client
+        positions, velocities = self.joint_state()
+        pybullet.removeBody(self._body, physicsClientId=client)
+        self._load_body(robot.urdf)
+        for joint, q, v in zip(self._joints, positions, velocities, strict=True):
+            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=client)
+        # A fresh body has PyBullet's default velocity motors on every joint.
+        self._command_brake_motors(self._brakes_closed)
+        self._build_model(robot.urdf)
+        self.robot = robot
+
     def set_payload_mass(self, mass_kg: float) -> None:
         """Change the payload's mass at run time [kg] (its offset stays)."""
-        if not 0.0 <= mass_kg <= 10.0:
-            raise ConfigError(f"payload must be in [0, 10] kg, got {mass_kg}")
-        pybullet.changeDynamics(
-            self._body, self._payload_link, mass=max(mass_kg, 1e-6), physicsClientId=self._client
-        )
+        self.set_payload(mass_kg, self.robot.payload_offset_m)
 
     def close(self) -> None:
         """Release the PyBullet client (idempotent)."""

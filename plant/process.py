@@ -9,6 +9,11 @@ joint is held by its brake from then on.
 The master synchronises the plant before its first frame (``sync`` on the control
 queryable): the plant labels its current state as the master's first cycle and
 publishes it, so the drives have a state to latch at that cycle's Sync0.
+
+The plant answers fault-injection requests on ``{prefix}/inject/plant`` (JSON,
+:mod:`hil.fault_request`; pushes and payload changes, :mod:`plant.fault_injection`):
+a valid one is applied under the lock from the next cycle integrated and logged; a bad
+one is counted, answered with the reason, and changes nothing.
 """
 
 from __future__ import annotations
@@ -24,7 +29,8 @@ import numpy as np
 import zenoh
 
 from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
-from hil.errors import ConfigError, HilError, WireError
+from hil.errors import ConfigError, FaultRequestError, HilError, WireError
+from hil.fault_request import accepted_reply, parse_fault_request, refused_reply
 from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
 from hil.process import (
@@ -41,6 +47,7 @@ from hil.wire import PlantCommand, PlantCommandBatch, PlantState
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
 from plant.command import HOLD, JointCommand
+from plant.fault_injection import InjectedPlantFaults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
 
 REPUBLISH_AFTER_S = 0.2
@@ -67,6 +74,10 @@ class PlantNode:
         self._last = [HOLD] * JOINT_COUNT
         self._applied = np.zeros(JOINT_COUNT)
         self.history = StateHistory(JOINT_COUNT)
+        self.injected = InjectedPlantFaults(
+            arm.cycle_s, arm.robot.payload_kg, arm.robot.payload_offset_m
+        )
+        """Pushes and payload changes injected at run time."""
         self._drive_keys = {keys.slave_alive(j + 1): j for j in range(JOINT_COUNT)}
         self._live_joints: set[int] = set()
         self._latest: bytes | None = None
@@ -77,6 +88,7 @@ class PlantNode:
             session.declare_subscriber(keys.plant_command_batches, self._on_command_batch),
         ]
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
+        self._injection = session.declare_queryable(keys.inject_plant, self._on_injection)
         self._drive_watch = PeerWatch(session, keys.slaves_alive, self._on_drive)
         self._token = session.liveliness().declare_token(keys.plant_alive)
 
@@ -137,7 +149,10 @@ class PlantNode:
                     last = self._last[joint]
                     joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
             self._last = joint_commands
-            result = self.arm.step(joint_commands)
+            faults = self.injected.next_cycle()
+            if faults.payload is not None:
+                self.arm.set_payload(faults.payload.mass_kg, faults.payload.offset_m)
+            result = self.arm.step(joint_commands, faults.external_torques_nm)
             self._applied = result.applied_torques_nm
             self._cycle += 1
             self.cycles += 1
@@ -200,6 +215,9 @@ class PlantNode:
                         "positions_rad": positions.tolist(),
                         "velocities_rad_s": velocities.tolist(),
                         "live_joints": sorted(j + 1 for j in self._live_joints),
+                        "payload_kg": self.arm.robot.payload_kg,
+                        "payload_offset_m": list(self.arm.robot.payload_offset_m),
+                        "injected": self.injected.describe(),
                         "dropped": dict(self.dropped),
                     }
             else:
@@ -208,6 +226,28 @@ class PlantNode:
             self.dropped.drop("control request", error)
             reply = {"ok": False, "error": str(error)}
         query.reply(self.keys.plant_control, json.dumps(reply))
+        query.drop()
+
+    def _on_injection(self, query: zenoh.Query) -> None:
+        try:
+            if query.payload is None:
+                raise FaultRequestError("an injection request needs a JSON payload")
+            try:
+                content = json.loads(query.payload.to_bytes())
+            except ValueError as error:  # UnicodeDecodeError is one too
+                raise FaultRequestError(f"an injection request must be JSON: {error}") from None
+            request = parse_fault_request(content)
+            with self._lock:
+                self.injected.apply(request)
+                cycle = self._cycle
+            reply = accepted_reply(request, cycle)
+            print(
+                f"plant: inject {request.describe()} at cycle {cycle}", file=sys.stderr, flush=True
+            )
+        except (HilError, ValueError, TypeError) as error:
+            self.dropped.drop("injection request", error)
+            reply = refused_reply(f"plant: {error}")
+        query.reply(self.keys.inject_plant, json.dumps(reply))
         query.drop()
 
     def _reply_history(self, query: zenoh.Query, request: dict) -> None:
@@ -244,6 +284,7 @@ class PlantNode:
     def close(self) -> None:
         self._token.undeclare()
         self._queryable.undeclare()
+        self._injection.undeclare()
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._drive_watch.close()

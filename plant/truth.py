@@ -13,6 +13,8 @@ Built from the nominal CAD model by seeded, documented changes:
   and almost none about the others breaks the triangle inequality PyBullet checks);
 * a payload on the flange: a point-like mass (a 3 cm sphere) at an offset from the
   flange frame; mass 0 is allowed (a 1 µg stand-in keeps PyBullet's link valid);
+  :func:`with_payload` gives the same robot with another payload (a payload change
+  injected at run time), everything else unchanged;
 * friction per joint from :mod:`hil.arm` (applied by the plant, not in the URDF).
 
 The controller never sees any of this; tests and reports use it as ground truth.
@@ -20,7 +22,9 @@ The controller never sees any of this; tests and reports use it as ground truth.
 
 from __future__ import annotations
 
+import dataclasses
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -103,10 +107,7 @@ def build_true_robot(
         raise ConfigError(f"inertia perturbation must be in [0, 1), got {inertia_perturbation}")
     if not 0.0 <= com_perturbation_m <= 0.05:
         raise ConfigError(f"COM perturbation must be in [0, 0.05] m, got {com_perturbation_m}")
-    if not 0.0 <= payload_kg <= 10.0:
-        raise ConfigError(f"payload must be in [0, 10] kg, got {payload_kg}")
-    if len(payload_offset_m) != 3 or any(abs(v) > 0.3 for v in payload_offset_m):
-        raise ConfigError(f"payload offset must be 3 values within ±0.3 m, got {payload_offset_m}")
+    _check_payload(payload_kg, payload_offset_m)
 
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x7275]))
     root = ET.fromstring(nominal_urdf if nominal_urdf is not None else URDF_PATH.read_text())
@@ -152,22 +153,8 @@ def build_true_robot(
             inertia_element.set(key, repr(float(value)))
         links.append(LinkInertia(name, float(mass), tuple(com), tuple(float(v) for v in values)))
 
-    mass = max(payload_kg, _MIN_MASS_KG)
-    sphere = 0.4 * mass * _SPHERE_RADIUS_M**2
     payload = ET.SubElement(root, "link", name=PAYLOAD_LINK)
-    inertial = ET.SubElement(payload, "inertial")
-    ET.SubElement(inertial, "origin", xyz=" ".join(repr(float(v)) for v in payload_offset_m))
-    ET.SubElement(inertial, "mass", value=repr(mass))
-    ET.SubElement(
-        inertial,
-        "inertia",
-        ixx=repr(sphere),
-        ixy="0",
-        ixz="0",
-        iyy=repr(sphere),
-        iyz="0",
-        izz=repr(sphere),
-    )
+    _set_payload_inertial(ET.SubElement(payload, "inertial"), payload_kg, payload_offset_m)
     joint = ET.SubElement(root, "joint", name="payload_joint", type="fixed")
     ET.SubElement(joint, "parent", link=FLANGE_FRAME)
     ET.SubElement(joint, "child", link=PAYLOAD_LINK)
@@ -187,4 +174,57 @@ def build_true_robot(
             "inertia_perturbation": inertia_perturbation,
             "com_perturbation_m": com_perturbation_m,
         },
+    )
+
+
+def with_payload(
+    robot: TrueRobot, payload_kg: float, payload_offset_m: Sequence[float]
+) -> TrueRobot:
+    """``robot`` with another payload (mass [kg], centre of mass in the flange frame [m]).
+
+    Only the payload link changes; the perturbed links, rotors and friction stay those
+    the seed drew. Same bounds as :func:`build_true_robot`.
+    """
+    offset = tuple(float(v) for v in payload_offset_m)
+    _check_payload(payload_kg, offset)
+    root = ET.fromstring(robot.urdf)
+    link = next((li for li in root.iter("link") if li.get("name") == PAYLOAD_LINK), None)
+    if link is None or link.find("inertial") is None:
+        raise ConfigError(f"the true robot's URDF has no {PAYLOAD_LINK!r} link with an inertial")
+    inertial = link.find("inertial")
+    for child in list(inertial):
+        inertial.remove(child)
+    _set_payload_inertial(inertial, payload_kg, offset)
+    return dataclasses.replace(
+        robot,
+        urdf=ET.tostring(root, encoding="unicode"),
+        payload_kg=float(payload_kg),
+        payload_offset_m=offset,
+    )
+
+
+def _check_payload(payload_kg: float, payload_offset_m: Sequence[float]) -> None:
+    if not 0.0 <= payload_kg <= 10.0:
+        raise ConfigError(f"payload must be in [0, 10] kg, got {payload_kg}")
+    if len(payload_offset_m) != 3 or not all(abs(v) <= 0.3 for v in payload_offset_m):
+        raise ConfigError(f"payload offset must be 3 values within ±0.3 m, got {payload_offset_m}")
+
+
+def _set_payload_inertial(
+    inertial: ET.Element, payload_kg: float, payload_offset_m: Sequence[float]
+) -> None:
+    """Fill a payload link's ``<inertial>``: a small solid sphere at the offset."""
+    mass = max(payload_kg, _MIN_MASS_KG)
+    sphere = 0.4 * mass * _SPHERE_RADIUS_M**2
+    ET.SubElement(inertial, "origin", xyz=" ".join(repr(float(v)) for v in payload_offset_m))
+    ET.SubElement(inertial, "mass", value=repr(mass))
+    ET.SubElement(
+        inertial,
+        "inertia",
+        ixx=repr(sphere),
+        ixy="0",
+        ixz="0",
+        iyy=repr(sphere),
+        iyz="0",
+        izz=repr(sphere),
     )

@@ -151,3 +151,17 @@ def test_drive_states_the_master_no_longer_reports_are_greyed_with_their_age() -
     html = drive_panel_html(slaves, 6, stale_for_s=12.4)
     assert fields(html)["drives-age"] == "as the master last reported them, 12 s ago"
     assert OK_COLOR not in html
+
+
+def test_the_results_panel_lists_the_newest_run_first_and_marks_errors():
+    from dashboard.results_panel import results_panel_html
+
+    assert 'data-field="results-none"' in results_panel_html([])
+    rows = [
+        {"run": 1, "law": "idc", "case": "I", "mrmse_joint_deg": 0.72, "mrmse_cart_mm": 1.5},
+        {"run": 2, "law": "nsc", "trajectory": "joint_test", "error": "lost slave 3"},
+    ]
+    text = results_panel_html(rows)
+    assert text.index("result-run-2") < text.index("result-run-1")
+    assert "case I" in text and "0.7200" in text and "1.500" in text
+    assert "joint_test (error)" in text and "—" in text

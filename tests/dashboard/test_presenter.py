@@ -29,7 +29,12 @@ class ScriptedFeed:
 
 class AnsweredStatus:
     def latest(self):
-        return {"ok": True, "law": "idc", "cycle_s": 0.002}, 0.1
+        return {
+            "ok": True,
+            "law": "idc",
+            "cycle_s": 0.002,
+            "results": [{"run": 1, "law": "nsc", "case": "I", "mrmse_joint_deg": 0.0213}],
+        }, 0.1
 
 
 class RecordingView:
@@ -39,6 +44,7 @@ class RecordingView:
         self.arm: list[np.ndarray] = []
         self.targets: list[np.ndarray] = []
         self.tracking = []
+        self.results: list[str] = []
 
     def has_viewers(self) -> bool:
         return self.viewers
@@ -52,6 +58,9 @@ class RecordingView:
 
     def show_tracking(self, window) -> None:
         self.tracking.append(window)
+
+    def show_results(self, results_html: str) -> None:
+        self.results.append(results_html)
 
 
 def presenter(feed, view) -> Presenter:
@@ -69,6 +78,8 @@ def test_the_arm_follows_the_latest_measurement_and_plots_come_every_nth_refresh
     assert [t.tolist() for t in view.targets] == [[0.0, 0.0, 0.0]] * 2  # reference at 0
     assert third.arm_moved is False
     assert len(view.panels) == 3  # the panels every refresh (age and status change)
+    # The finished runs from the master's status, as a table.
+    assert 'data-field="result-law-1"' in view.results[-1] and "0.0213" in view.results[-1]
     assert [r.tracking_shown for r in (first, second, third)] == [False, True, False]
     window = view.tracking[0]
     assert window.size == 3

@@ -6,6 +6,7 @@ and its plot canvases; screenshots are kept in the test's directory (and copied 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import signal
@@ -151,6 +152,135 @@ def test_the_dashboard_shows_the_rig_moving_and_stops_with_it(rig):
     output = rig.output()
     assert f"dashboard {url}" in output  # hil up's start line
     assert "dashboard: stopped (SIGINT)" in output
+
+
+_CLICK = """(text) => {
+  const button = Array.from(document.querySelectorAll('button'))
+    .find(b => b.textContent.trim() === text);
+  if (!button) return false;
+  button.click();
+  return true;
+}"""
+
+_CHOOSE = """([label, option]) => {
+  const name = Array.from(document.querySelectorAll('label'))
+    .find(l => l.textContent.trim() === label);
+  const input = name && document.getElementById(name.htmlFor);
+  if (!input) return 'no dropdown ' + label;
+  input.click();  // opens it; its options are in the page from then on
+  const choice = Array.from(document.querySelectorAll('[role=option]'))
+    .find(o => o.textContent.trim() === option);
+  if (!choice) return 'no option ' + option;
+  choice.click();
+  return input.id;
+}"""
+
+
+def _click(browser: HeadlessBrowser, button: str) -> None:
+    assert browser.evaluate(f"({_CLICK})({json.dumps(button)})"), f"no button {button!r}"
+
+
+def _choose(browser: HeadlessBrowser, label: str, option: str) -> None:
+    input_id = browser.evaluate(f"({_CHOOSE})({json.dumps([label, option])})")
+    assert not input_id.startswith("no "), input_id
+    value = f"document.getElementById({json.dumps(input_id)}).value"
+    deadline = time.monotonic() + 5.0
+    while browser.evaluate(value) != option:  # the page re-renders on its own time
+        assert time.monotonic() < deadline, f"{label} shows {browser.evaluate(value)!r}"
+        time.sleep(0.1)
+    browser.evaluate("document.activeElement && document.activeElement.blur()")  # close it
+
+
+def _page_says(browser: HeadlessBrowser, text: str, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if browser.evaluate(f"document.body.innerText.includes({json.dumps(text)})"):
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"the page never said {text!r}")
+
+
+def test_the_page_starts_stops_injects_a_drive_fault_and_recovers(rig):
+    """A user at the page: refused start, stop, a law switch, a drive fault, recovery."""
+    _require_chromium()
+    url = f"http://127.0.0.1:{rig.dashboard_port}/"
+    rig.start("up", "--drive-host")
+    _wait_for_page(url, PAGE_TIMEOUT_S)
+    with HeadlessBrowser() as browser:
+        browser.open(url)
+        _wait_for_fields(
+            browser,
+            lambda f: f.get("phase") == "RUNNING" and f.get("law") == "idc",
+            PAGE_TIMEOUT_S,
+            "the default run",
+        )
+        # A start while a run is in progress is refused, and the page says why.
+        _click(browser, "Start")
+        _page_says(browser, "refused: a run is in progress", 15.0)
+
+        _click(browser, "Stop")
+        _page_says(browser, "run stopped", 15.0)
+        stopped = _wait_for_fields(
+            browser,
+            lambda f: f.get("phase") == "IDLE" and "result-law-1" in f,
+            PAGE_TIMEOUT_S,
+            "the idle master and the first run's result",
+        )
+        assert stopped["result-law-1"] == "idc"
+        assert float(stopped["result-mrmse-joint-deg-1"]) > 0.0
+
+        # Another law: the master's state shows it.
+        _choose(browser, "law", "nsc")
+        _choose(browser, "reference", "Joint test (until stopped)")
+        _click(browser, "Start")
+        _wait_for_fields(
+            browser,
+            lambda f: f.get("phase") == "RUNNING" and f.get("law") == "nsc",
+            PAGE_TIMEOUT_S,
+            "NSC running",
+        )
+
+        # A drive fault on slave 3: the drive panel shows it, the master stops safely.
+        _choose(browser, "target", "slave 3")
+        _choose(browser, "fault", "drive_fault")
+        _click(browser, "Inject")
+        _page_says(browser, "injected drive_fault into slave 3", 15.0)
+        faulted = _wait_for_fields(
+            browser,
+            lambda f: (
+                f.get("drive-3-cia402-state") == "FAULT"
+                and f.get("phase") == "IDLE"
+                and "result-law-2" in f
+            ),
+            PAGE_TIMEOUT_S,
+            "drive 3 in Fault and the master idle after its safety stop",
+        )
+        assert faulted["drive-3-error-code"] == "0x2310"
+        assert faulted["result-reference-2"].endswith("(error)")
+        assert faulted["error"].startswith("a drive left Operation enabled: slave 3 ")
+        assert "0x2310" in faulted["error"]
+        _keep(browser.screenshot(rig.out / "dashboard_fault.png"))
+
+        # Fault reset and re-enable from the page: every drive enabled again, holding.
+        _click(browser, "Fault reset & enable")
+        recovered = _wait_for_fields(
+            browser,
+            lambda f: (
+                f.get("phase") == "RUNNING"
+                and f.get("trajectory") == "hold"
+                and all(
+                    f.get(f"drive-{s}-cia402-state") == "OPERATION_ENABLED" for s in range(1, 7)
+                )
+            ),
+            PAGE_TIMEOUT_S,
+            "every drive enabled again, holding the pose",
+        )
+        assert recovered["drive-3-error-code"] == "0x0000"
+        _keep(browser.screenshot(rig.out / "dashboard_recovered.png"))
+
+    rig.process.send_signal(signal.SIGINT)
+    assert rig.wait(60) == 0, rig.output()
+    assert_nothing_left(rig)
 
 
 def test_up_refuses_a_taken_dashboard_port_before_starting_anything(rig):
