@@ -109,7 +109,9 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
 
         case = load_case(spec.case)
         trajectory = case_trajectory(case, cycle_s=cycle_s)
-        extras.update(case=case.name, payload_kg=case.payload_kg)
+        extras.update(
+            case=case.name, payload_kg=case.payload_kg, payload_offset_m=list(case.payload_offset_m)
+        )
     else:
         trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
     model = load_model(spec.model)

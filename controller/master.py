@@ -42,7 +42,12 @@ from hil.cia402 import (
     power_state_from_statusword,
 )
 from hil.errors import ConfigError, HilError
-from hil.ethercat import AL_STATE_MASK, AlState
+from hil.ethercat import (
+    AL_STATE_MASK,
+    LRW_WORKING_COUNTER_READ,
+    LRW_WORKING_COUNTER_WRITE,
+    AlState,
+)
 from hil.pacing import Pacing
 from hil.process import StopSignal
 from hil.wire import (
@@ -57,6 +62,9 @@ from hil.wire import (
 
 MODE_CST = 10
 """Modes of operation: cyclic synchronous torque."""
+
+SLAVE_WORKING_COUNTER = LRW_WORKING_COUNTER_READ + LRW_WORKING_COUNTER_WRITE
+"""What each slave in SAFE-OP or OP adds to the cyclic LRW's working counter."""
 
 APPROACH_TOLERANCE_RAD = 0.02
 """A run starting farther than this from its reference first moves there smoothly."""
@@ -123,6 +131,9 @@ class BusStatistics:
     """Cycles in which some slave's reply was missing or late, or the master overran."""
     consecutive_failures: int = 0
     """Short working counters in a row, now."""
+    slave_wkc_errors: list[int] = field(default_factory=list)
+    """Per slave (slave 1 first), cycles whose reply was missing or did not add its
+    share to the working counter."""
     execution_ns: list[int] = field(default_factory=list)
     """Master execution time per cycle [ns]."""
     lateness_ns: list[int] = field(default_factory=list)
@@ -212,7 +223,7 @@ class Master:
     # ------------------------------------------------------------------ helpers
 
     def _expected_wkc(self) -> int:
-        return 3 * self.config.slave_count
+        return SLAVE_WORKING_COUNTER * self.config.slave_count
 
     def _measured(self) -> np.ndarray:
         counts = np.array(
@@ -425,6 +436,12 @@ class Master:
         for slave, reply in replies.items():
             if reply.working_counter:
                 self.inputs[slave] = reply
+        if not self.stats.slave_wkc_errors:
+            self.stats.slave_wkc_errors = [0] * self.config.slave_count
+        for index, slave in enumerate(self._slaves()):
+            reply = replies.get(slave)
+            if reply is None or reply.working_counter < SLAVE_WORKING_COUNTER:
+                self.stats.slave_wkc_errors[index] += 1
         if wkc < self._expected_wkc():
             self.stats.wkc_errors += 1
             self.stats.consecutive_failures += 1
@@ -581,6 +598,7 @@ class Master:
             "mrmse_joint_deg": float(np.max(rms)) if self._run_cycles else None,
             "rms_joint_deg": [float(v) for v in rms] if self._run_cycles else None,
             "wkc_errors": self.stats.wkc_errors,
+            "slave_wkc_errors": list(self.stats.slave_wkc_errors),
             "missed_cycles": self.stats.missed_cycles,
             "error": self.error,
             "error_cycle": self.error_cycle,

@@ -32,6 +32,7 @@ from controller.trajectory import TRAJECTORIES
 from controller.zenoh_bus import ZenohBus
 from hil.arm import JOINT_COUNT
 from hil.errors import HilError
+from hil.fault_request import PayloadRequest
 from hil.pacing import Pacing
 from hil.process import (
     MASTER_PRIORITY,
@@ -42,7 +43,11 @@ from hil.process import (
     pin_realtime_cpus,
     request_realtime_priority,
 )
+from hil.rig_request import json_request
 from hil.scenario import load_case
+
+PAYLOAD_TIMEOUT_S = 5.0
+"""How long the plant may take to load a case's payload [s]."""
 
 IDLE_TELEMETRY_PERIOD_S = 0.5
 """How often a serving master says it is idle, between runs [s]."""
@@ -250,6 +255,8 @@ def main(args: argparse.Namespace) -> int:
                 first_cycle=next_cycle,
             )
             control.begin(master, prepared)
+            if run > 1:
+                _load_case_payload(session, keys, prepared)
             result = master.run()
             next_cycle = master.next_cycle
             trace = master.trace.arrays()
@@ -290,6 +297,34 @@ def main(args: argparse.Namespace) -> int:
         bus.close()
         session.close()
     return status
+
+
+def _load_case_payload(session: zenoh.Session, keys, prepared) -> None:
+    """A case started while serving carries its payload: the plant is told before the run.
+
+    (The first run's payload is the plant's own, given at its start.) A refusal or no
+    answer is reported and the run goes on with the payload the arm has.
+    """
+    mass = prepared.extras.get("payload_kg")
+    if mass is None:
+        return
+    request = PayloadRequest(mass, tuple(prepared.extras["payload_offset_m"]))
+    try:
+        reply = json_request(session, keys.inject_plant, request.to_json(), PAYLOAD_TIMEOUT_S)
+    except HilError as error:
+        reply = {"ok": False, "error": str(error)}
+    if reply.get("ok"):
+        print(
+            f"master: payload {mass} kg on the flange for case {prepared.extras['case']}",
+            file=sys.stderr,
+            flush=True,
+        )
+    else:
+        print(
+            f"master: the plant did not take the case's payload: {reply.get('error')}",
+            file=sys.stderr,
+            flush=True,
+        )
 
 
 def _idle(master: Master, control: RunControl, bus: ZenohBus, stop: StopSignal):

@@ -181,6 +181,7 @@ class RunControl:
                 case=self._extras.get("case"),
                 trajectory=master.config.trajectory,
                 wkc_errors=master.stats.wkc_errors,
+                slave_wkc_errors=list(master.stats.slave_wkc_errors),
                 missed_cycles=master.stats.missed_cycles,
                 error=master.error,
             )

@@ -49,7 +49,27 @@ def power_state_text(statusword: int) -> tuple[str, str]:
     return state.name, WARNING_COLOR
 
 
-def _card(slave: int, status: SlaveStatus | None, stale: bool) -> str:
+def injected_html(name: str, faults: list[str] | None) -> str:
+    """The injected faults that act on a target now, one per line (none: "none")."""
+    if not faults:
+        return (
+            f'<div style="font-size:0.8em;color:{MUTED_COLOR}">injected: '
+            f'<span data-field="{html.escape(name)}">none</span></div>'
+        )
+    text = "; ".join(faults)
+    return (
+        f'<div style="font-size:0.8em;color:{WARNING_COLOR};overflow-wrap:anywhere">injected: '
+        f'<span data-field="{html.escape(name)}">{html.escape(text)}</span></div>'
+    )
+
+
+def _card(
+    slave: int,
+    status: SlaveStatus | None,
+    stale: bool,
+    wkc_errors: int | None,
+    faults: list[str] | None,
+) -> str:
     title = (
         f'<div style="font-weight:600;font-size:0.85em">Drive {slave} '
         f'<span style="color:{MUTED_COLOR};font-weight:400">· slave {slave}, J{slave}</span></div>'
@@ -57,6 +77,7 @@ def _card(slave: int, status: SlaveStatus | None, stale: bool) -> str:
     prefix = f"drive-{slave}"
     if status is None:
         body = fields_table([Field("AL", f"{prefix}-al-state", "no reply yet", MUTED_COLOR)])
+        body += injected_html(f"{prefix}-injected", faults)
         return f'<div style="{CARD_STYLE}">{title}{body}</div>'
     al_text, al_color = al_state_text(status.al_state)
     power_text, power_color = power_state_text(status.statusword)
@@ -91,22 +112,50 @@ def _card(slave: int, status: SlaveStatus | None, stale: bool) -> str:
                 f"0x{status.al_status_code:04X}",
                 FAULT_COLOR if status.al_status_code else None,
             ),
+            Field(
+                "WKC errors",
+                f"{prefix}-wkc-errors",
+                "—" if wkc_errors is None else str(wkc_errors),
+                FAULT_COLOR if wkc_errors else None,
+            ),
         ]
     )
+    body += injected_html(f"{prefix}-injected", faults)
     return f'<div style="{CARD_STYLE}">{title}{body}</div>'
 
 
 def drive_panel_html(
-    slaves: SlaveTelemetry | None, slave_count: int, stale_for_s: float | None = None
+    slaves: SlaveTelemetry | None,
+    slave_count: int,
+    stale_for_s: float | None = None,
+    wkc_errors: list[int] | None = None,
+    faults: dict[str, list[str]] | None = None,
 ) -> str:
-    """One card per slave, 1 to ``slave_count``.
+    """One card per slave, 1 to ``slave_count``, and one for the plant's injected faults.
 
     ``stale_for_s``: how long the master has not reported (None: it reports now); the
-    states are then shown greyed, under a line saying how old they are.
+    states are then shown greyed, under a line saying how old they are. ``wkc_errors``:
+    each slave's cycles with a short working counter in the current run (the master's
+    status). ``faults``: the active injected faults by target (``"slave 3"``, ``"plant"``).
     """
     by_slave = {status.slave: status for status in slaves.slaves} if slaves else {}
     stale = stale_for_s is not None and slaves is not None
-    cards = "".join(_card(slave, by_slave.get(slave), stale) for slave in range(1, slave_count + 1))
+    faults = faults or {}
+    cards = "".join(
+        _card(
+            slave,
+            by_slave.get(slave),
+            stale,
+            wkc_errors[slave - 1] if wkc_errors and len(wkc_errors) >= slave else None,
+            faults.get(f"slave {slave}"),
+        )
+        for slave in range(1, slave_count + 1)
+    )
+    plant_title = '<div style="font-weight:600;font-size:0.85em">Plant</div>'
+    cards += (
+        f'<div style="{CARD_STYLE}">{plant_title}'
+        f"{injected_html('plant-injected', faults.get('plant'))}</div>"
+    )
     note = (
         f'<div data-field="drives-age" style="color:{MUTED_COLOR};font-size:0.8em">'
         f"as the master last reported them, {stale_for_s:.0f} s ago</div>"

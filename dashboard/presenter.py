@@ -24,6 +24,9 @@ from dashboard.tracking_history import TrackingHistory
 from dashboard.view import DashboardView
 from hil.wire import Telemetry
 
+ARM_STILL_RAD = 1e-5
+"""A joint that moved less than this since the arm was last posed has not moved [rad]."""
+
 
 @dataclass(frozen=True)
 class RefreshCounts:
@@ -61,6 +64,7 @@ class Presenter:
         self._refreshes = 0
         self._tracking_pending = False
         self._arm_pending = False
+        self._shown_pose: np.ndarray | None = None
 
     @staticmethod
     def _stale_for(update: FeedUpdate) -> float | None:
@@ -86,16 +90,29 @@ class Presenter:
         self._view.show_panels(
             master_panel_html(self._latest, status, update.telemetry_age_s, update.decode_errors),
             joint_panel_html(self._latest, self._joint_count),
-            drive_panel_html(update.slaves, self._joint_count, self._stale_for(update)),
+            drive_panel_html(
+                update.slaves,
+                self._joint_count,
+                self._stale_for(update),
+                (status or {}).get("slave_wkc_errors"),
+                update.faults,
+            ),
         )
         self._view.show_results(results_panel_html((status or {}).get("results")))
         latest_sample = self._history.latest
         arm_moved = latest_sample is not None and (bool(update.telemetry) or self._arm_pending)
         if arm_moved:
-            self._view.show_arm(
-                np.asarray(self._latest.measured_rad[: self._joint_count]),
-                np.asarray(latest_sample.desired_flange_m),
+            pose = np.asarray(self._latest.measured_rad[: self._joint_count])
+            # An arm at rest (idle, holding) is not posed again: posing is the dearest
+            # part of a refresh.
+            arm_moved = (
+                self._arm_pending
+                or self._shown_pose is None
+                or bool(np.max(np.abs(pose - self._shown_pose)) > ARM_STILL_RAD)
             )
+        if arm_moved:
+            self._view.show_arm(pose, np.asarray(latest_sample.desired_flange_m))
+            self._shown_pose = pose
             self._arm_pending = False
         tracking_shown = False
         if self._tracking_pending and self._refreshes % self._tracking_every == 0:

@@ -37,14 +37,16 @@ from hil.pacing import Pacing
 from hil.process import StopSignal, add_common_arguments, pin_realtime_cpus
 from hil.session import SessionConfig, open_session
 
-REFRESH_HZ = 20.0
-"""Page refreshes per second (panels and arm) by default: smooth enough for the eye."""
+REFRESH_HZ = 10.0
+"""Page refreshes per second (panels and arm) by default: enough to read the panels and
+follow the arm, at half the CPU of 20 Hz (``hil bench`` measures what the dashboard costs
+the rig: posing the arm is the dearest part of a refresh)."""
 
 MAX_REFRESH_HZ = 50.0
 """Refreshes per second allowed at most."""
 
-TRACKING_EVERY = 4
-"""Trails and plots are redrawn every this many refreshes (5 Hz at 20 Hz): they are
+TRACKING_EVERY = 3
+"""Trails and plots are redrawn every this many refreshes (3.3 Hz at 10 Hz): they are
 the largest messages to the browser."""
 
 NICENESS = 10
@@ -84,10 +86,18 @@ def _lower_priority(mode: str) -> str:
     """Give the rig the CPU first; return what was done, for the log."""
     done = []
     try:
-        os.nice(NICENESS)
-        done.append(f"nice +{NICENESS}")
-    except OSError as error:
-        done.append(f"nice refused ({error})")
+        # SCHED_IDLE: the page gets a CPU only when no process of the rig wants one. A
+        # nice level alone still lets it keep a CPU for a time slice when a rig process
+        # wakes, and lockstep's chain of wake-ups pays for every such delay.
+        os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
+        done.append("SCHED_IDLE")
+    except (OSError, AttributeError) as error:
+        done.append(f"SCHED_IDLE refused ({error})")
+        try:
+            os.nice(NICENESS)
+            done.append(f"nice +{NICENESS}")
+        except OSError as error:
+            done.append(f"nice refused ({error})")
     if mode == Pacing.REALTIME.value:
         # The realtime master takes the first CPU to itself (hil.process).
         done.append(pin_realtime_cpus(master=False))

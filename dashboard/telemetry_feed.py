@@ -7,6 +7,7 @@ The refresh loop takes what has arrived at its own pace (:meth:`TelemetryFeed.ta
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections import deque
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import zenoh
 
 from hil.errors import WireError
+from hil.injection_service import parse_announcement
 from hil.keys import Keys
 from hil.process import DropCounter
 from hil.wire import SlaveTelemetry, Telemetry
@@ -36,10 +38,13 @@ class FeedUpdate:
     """Seconds since the latest master telemetry arrived (None: none yet)."""
     decode_errors: int
     """Messages refused so far because they did not decode."""
+    faults: dict[str, list[str]]
+    """The latest announced active injected faults, by target (``"slave 3"``, ``"plant"``)."""
 
 
 class TelemetryFeed:
-    """Subscribes to ``{prefix}/telemetry/master`` and ``{prefix}/telemetry/slaves``."""
+    """Subscribes to ``{prefix}/telemetry/master``, ``{prefix}/telemetry/slaves`` and
+    the targets' announcements of their active faults, ``{prefix}/faults/**``."""
 
     def __init__(
         self, session: zenoh.Session, keys: Keys, capacity: int = PENDING_CAPACITY
@@ -50,9 +55,11 @@ class TelemetryFeed:
         self._pending: deque[Telemetry] = deque(maxlen=capacity)
         self._slaves: SlaveTelemetry | None = None
         self._last_arrival: float | None = None
+        self._faults: dict[str, list[str]] = {}
         self._subscribers = [
             session.declare_subscriber(keys.telemetry, self._on_telemetry),
             session.declare_subscriber(keys.slave_telemetry, self._on_slaves),
+            session.declare_subscriber(keys.active_faults, self._on_faults),
         ]
 
     def _on_telemetry(self, sample: zenoh.Sample) -> None:
@@ -76,13 +83,25 @@ class TelemetryFeed:
         with self._lock:
             self._slaves = message
 
+    def _on_faults(self, sample: zenoh.Sample) -> None:
+        try:
+            target, active = parse_announcement(json.loads(sample.payload.to_bytes()))
+        except (ValueError, UnicodeDecodeError) as error:
+            with self._lock:
+                self.dropped.drop("fault announcement", error)
+            return
+        with self._lock:
+            self._faults[target] = active
+
     def take(self) -> FeedUpdate:
         """The telemetry that arrived since the last call, and the latest slaves' states."""
         with self._lock:
             telemetry = tuple(self._pending)
             self._pending.clear()
             age = None if self._last_arrival is None else time.monotonic() - self._last_arrival
-            return FeedUpdate(telemetry, self._slaves, age, sum(self.dropped.values()))
+            return FeedUpdate(
+                telemetry, self._slaves, age, sum(self.dropped.values()), dict(self._faults)
+            )
 
     def close(self) -> None:
         for subscriber in self._subscribers:

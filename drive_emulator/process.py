@@ -16,7 +16,6 @@ changes nothing.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import threading
 import time
@@ -26,9 +25,10 @@ import zenoh
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.jitter import parse_jitter
 from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError, FaultRequestError, HilError, WireError
+from hil.errors import ConfigError, HilError, WireError
 from hil.ethercat import AlState
-from hil.fault_request import accepted_reply, parse_fault_request, refused_reply
+from hil.fault_request import FaultRequest
+from hil.injection_service import InjectionService
 from hil.keys import Keys
 from hil.pacing import Pacing
 from hil.process import (
@@ -112,9 +112,14 @@ class DriveNode:
             )
             for drive in drives
         ]
-        self._queryables += [
-            session.declare_queryable(
-                keys.inject_slave(drive.config.slave), self._injection_handler(drive)
+        self._injections = [
+            InjectionService(
+                session,
+                keys,
+                drive.config.slave,
+                self._injector(drive),
+                drive.injected.describe,
+                self.dropped,
             )
             for drive in drives
         ]
@@ -202,6 +207,9 @@ class DriveNode:
                     self._run_cycle(missing, None, state)
             self._run_cycle(cycle, self._frames.pop(cycle), state)
             self._next_cycle = cycle + 1
+            for drive, injection in zip(self.drives, self._injections, strict=True):
+                if drive.injected.active or injection.announced:
+                    injection.announce_if_changed(self._next_cycle)
 
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
@@ -246,36 +254,13 @@ class DriveNode:
 
         return on_query
 
-    def _injection_handler(self, drive: Drive):
-        slave = drive.config.slave
-        key = self.keys.inject_slave(slave)
+    def _injector(self, drive: Drive):
+        def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
+            with self._lock:
+                drive.injected.apply(request)
+                return self._next_cycle, drive.injected.describe()
 
-        def on_query(query: zenoh.Query) -> None:
-            try:
-                if query.payload is None:
-                    raise FaultRequestError("an injection request needs a JSON payload")
-                try:
-                    content = json.loads(query.payload.to_bytes())
-                except ValueError as error:  # UnicodeDecodeError is one too
-                    raise FaultRequestError(f"an injection request must be JSON: {error}") from None
-                request = parse_fault_request(content)
-                with self._lock:
-                    drive.injected.apply(request)
-                    cycle = self._next_cycle
-                reply = accepted_reply(request, cycle)
-                when = "at the first cycle" if cycle is None else f"at cycle {cycle}"
-                print(
-                    f"drive {slave}: inject {request.describe()} {when}",
-                    file=sys.stderr,
-                    flush=True,
-                )
-            except (HilError, ValueError, TypeError) as error:
-                self.dropped.drop("injection request", error)
-                reply = refused_reply(f"slave {slave}: {error}")
-            query.reply(key, json.dumps(reply))
-            query.drop()
-
-        return on_query
+        return apply
 
     def _on_master(self, _key: str, alive: bool) -> None:
         if alive:
@@ -316,6 +301,8 @@ class DriveNode:
             report_safe(drive, "stopped")
         for entity in (*self._tokens, *self._queryables, *self._subscribers):
             entity.undeclare()
+        for injection in self._injections:
+            injection.close()
         self._master_watch.close()
         self._plant_watch.close()
 

@@ -23,7 +23,9 @@ measured); if it still ended in an error (a drive faulted), ``realtime_error`` s
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import statistics
 import sys
 import tempfile
@@ -74,6 +76,10 @@ class PageReader:
     def _read(self) -> None:
         from websockets.exceptions import ConnectionClosed
 
+        # Lowest priority for this thread alone (Linux schedules threads): the reader
+        # stands for a browser, which on a user's set-up runs on another machine.
+        with contextlib.suppress(OSError, AttributeError):
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))
         try:
             for message in self._connection:
                 self.received_bytes += len(message)
@@ -151,33 +157,38 @@ def _rig_run(
 
 
 def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
-    """Lockstep cycles/s without and with the dashboard and a page reader, interleaved.
+    """Lockstep cycles/s without and with the dashboard and a page reader, in pairs.
 
-    ``pairs`` runs of each, alternating, so that a machine busy for a while slows both
-    alike; the figures are the medians, the difference their relative change.
+    The two runs of a pair follow each other, in alternating order from pair to pair, so
+    that a machine busy for a while, or a drift, weighs on both alike. Figures: the
+    medians of each, and the median of the pairs' relative slowdowns.
     """
-    plain, watched, page_bytes = [], [], []
+    plain, watched, slowdowns, page_bytes = [], [], [], []
     for pair in range(pairs):
         print(
-            f"bench: dashboard cost, pair {pair + 1}/{pairs}, {duration_s} s each…", file=sys.stderr
+            f"bench: dashboard cost, pair {pair + 1}/{pairs}, {duration_s} s each…",
+            file=sys.stderr,
         )
-        plain.append(_rig_run(Pacing.LOCKSTEP, duration_s, root / f"plain-{pair}"))
-        watched.append(
-            _rig_run(Pacing.LOCKSTEP, duration_s, root / f"watched-{pair}", dashboard=True)
-        )
-        page_bytes.append(watched[-1]["page_bytes"])
-    without = statistics.median(r["timing"]["cycles_per_s"] for r in plain)
-    with_page = statistics.median(r["timing"]["cycles_per_s"] for r in watched)
+        rates = {}
+        for dashboard in (False, True) if pair % 2 == 0 else (True, False):
+            name = f"{'watched' if dashboard else 'plain'}-{pair}"
+            result = _rig_run(Pacing.LOCKSTEP, duration_s, root / name, dashboard=dashboard)
+            rates[dashboard] = result["timing"]["cycles_per_s"]
+            if dashboard:
+                page_bytes.append(result["page_bytes"])
+        plain.append(rates[False])
+        watched.append(rates[True])
+        slowdowns.append(1.0 - rates[True] / rates[False])
     return {
-        "lockstep_without_dashboard_cycles_per_s": round(without, 1),
-        "lockstep_with_dashboard_cycles_per_s": round(with_page, 1),
-        "dashboard_slowdown": round(1.0 - with_page / without, 4),
+        "lockstep_without_dashboard_cycles_per_s": round(statistics.median(plain), 1),
+        "lockstep_with_dashboard_cycles_per_s": round(statistics.median(watched), 1),
+        "dashboard_slowdown": round(statistics.median(slowdowns), 4),
+        "dashboard_slowdowns": [round(value, 4) for value in slowdowns],
         "dashboard_page_bytes_per_run": round(statistics.median(page_bytes)),
-        "dashboard_pairs": pairs,
     }
 
 
-def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0, dashboard_pairs: int = 3) -> dict:
+def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0, dashboard_pairs: int = 5) -> dict:
     """Run the measurements and return the figures."""
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as scratch:
         root = Path(scratch)

@@ -713,8 +713,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--dashboard-pairs",
         type=int,
-        default=3,
-        help="interleaved lockstep runs without and with the dashboard (default 3; 0 skips)",
+        default=5,
+        help="pairs of lockstep runs without and with the dashboard (default 5; 0 skips)",
     )
     bench.set_defaults(handler=cmd_bench)
 

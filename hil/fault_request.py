@@ -486,6 +486,11 @@ def target_key(keys: Keys, target: Target) -> str:
     return keys.inject_plant if target == PLANT else keys.inject_slave(int(target))
 
 
+def announcement_key(keys: Keys, target: Target) -> str:
+    """Where ``target`` announces its active faults (:mod:`hil.injection_service`)."""
+    return keys.active_faults_plant if target == PLANT else keys.active_faults_slave(int(target))
+
+
 def accepted_reply(request: FaultRequest, cycle: int | None) -> dict[str, Any]:
     """The reply of a process that applied ``request`` from its cycle ``cycle``."""
     return {"ok": True, "fault": request.fault, "cycle": cycle}

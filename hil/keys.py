@@ -136,6 +136,20 @@ class Keys:
         """Queryable of the plant: fault injection (JSON, :mod:`hil.fault_request`)."""
         return f"{self.prefix}/inject/plant"
 
+    def active_faults_slave(self, slave: int) -> str:
+        """A drive's active injected faults, announced when they change (JSON)."""
+        return f"{self.prefix}/faults/slave/{slave}"
+
+    @property
+    def active_faults_plant(self) -> str:
+        """The plant's active injected faults, announced when they change (JSON)."""
+        return f"{self.prefix}/faults/plant"
+
+    @property
+    def active_faults(self) -> str:
+        """Every target's announcements of its active faults."""
+        return f"{self.prefix}/faults/**"
+
 
 def trailing_number(key: str) -> int:
     """The number in a key's last chunk (a slave or joint), or raise ValueError."""

@@ -59,6 +59,8 @@ NO_PLANT_FAULTS = PlantCycleFaults(None, None)
 
 @dataclass
 class _Push:
+    request: PushRequest
+    """What was asked (for :meth:`InjectedPlantFaults.describe`)."""
     torques_nm: np.ndarray
     """External joint torques [N·m]."""
     cycles_left: int
@@ -80,6 +82,7 @@ class InjectedPlantFaults:
         self._pushes: list[_Push] = []
         self._payload_cycles_left: int | None = None
         self._payload_change: Payload | None = None
+        self._payload_duration_s: float | None = None
 
     @property
     def active(self) -> bool:
@@ -91,18 +94,18 @@ class InjectedPlantFaults:
         )
 
     def describe(self) -> list[str]:
-        """The active faults, one text each (for status and logs)."""
-        texts = [
-            f"push torques_nm={','.join(f'{t:g}' for t in p.torques_nm)} "
-            f"for {p.cycles_left} more cycles"
-            for p in self._pushes
-        ]
+        """The active faults, one text each, as requested (for status, logs, displays).
+
+        The texts change when a fault starts or ends, not as its time runs down, so that
+        a change of the list is an event.
+        """
+        texts = [push.request.describe() for push in self._pushes]
         if self.payload != self.starting_payload:
             offset = ",".join(f"{v:g}" for v in self.payload.offset_m)
             until = (
                 "until cleared"
-                if self._payload_cycles_left is None
-                else f"for {self._payload_cycles_left} more cycles"
+                if self._payload_duration_s is None
+                else (f"for {self._payload_duration_s:g} s")
             )
             texts.append(f"payload mass_kg={self.payload.mass_kg:g} offset_m={offset} {until}")
         return texts
@@ -120,12 +123,13 @@ class InjectedPlantFaults:
         elif isinstance(request, PushRequest):
             cycles = self.cycles(request.duration_s)
             assert cycles is not None  # a push's duration is required
-            self._pushes.append(_Push(np.array(request.torques_nm, dtype=float), cycles))
+            self._pushes.append(_Push(request, np.array(request.torques_nm, dtype=float), cycles))
         elif isinstance(request, PayloadRequest):
             offset = self.payload.offset_m if request.offset_m is None else request.offset_m
             self._change_payload(
                 Payload(request.mass_kg, _triple(offset)), self.cycles(request.duration_s)
             )
+            self._payload_duration_s = request.duration_s
         else:  # check_target refuses every other kind; this guards a new one forgotten here
             raise TypeError(f"no plant behaviour for {type(request).__name__}")
 

@@ -29,8 +29,9 @@ import numpy as np
 import zenoh
 
 from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
-from hil.errors import ConfigError, FaultRequestError, HilError, WireError
-from hil.fault_request import accepted_reply, parse_fault_request, refused_reply
+from hil.errors import ConfigError, HilError, WireError
+from hil.fault_request import PLANT, FaultRequest
+from hil.injection_service import InjectionService
 from hil.keys import Keys, trailing_number
 from hil.pacing import Pacing
 from hil.process import (
@@ -88,7 +89,9 @@ class PlantNode:
             session.declare_subscriber(keys.plant_command_batches, self._on_command_batch),
         ]
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
-        self._injection = session.declare_queryable(keys.inject_plant, self._on_injection)
+        self._injection = InjectionService(
+            session, keys, PLANT, self._inject, self.injected.describe, self.dropped
+        )
         self._drive_watch = PeerWatch(session, keys.slaves_alive, self._on_drive)
         self._token = session.liveliness().declare_token(keys.plant_alive)
 
@@ -157,6 +160,8 @@ class PlantNode:
             self._cycle += 1
             self.cycles += 1
             self._publish(result.positions_rad, result.velocities_rad_s)
+            if self.injected.active or self._injection.announced:
+                self._injection.announce_if_changed(self._cycle)
 
     def _publish(self, positions, velocities) -> None:
         cycle_ns = round(self.arm.cycle_s * 1e9)
@@ -228,27 +233,10 @@ class PlantNode:
         query.reply(self.keys.plant_control, json.dumps(reply))
         query.drop()
 
-    def _on_injection(self, query: zenoh.Query) -> None:
-        try:
-            if query.payload is None:
-                raise FaultRequestError("an injection request needs a JSON payload")
-            try:
-                content = json.loads(query.payload.to_bytes())
-            except ValueError as error:  # UnicodeDecodeError is one too
-                raise FaultRequestError(f"an injection request must be JSON: {error}") from None
-            request = parse_fault_request(content)
-            with self._lock:
-                self.injected.apply(request)
-                cycle = self._cycle
-            reply = accepted_reply(request, cycle)
-            print(
-                f"plant: inject {request.describe()} at cycle {cycle}", file=sys.stderr, flush=True
-            )
-        except (HilError, ValueError, TypeError) as error:
-            self.dropped.drop("injection request", error)
-            reply = refused_reply(f"plant: {error}")
-        query.reply(self.keys.inject_plant, json.dumps(reply))
-        query.drop()
+    def _inject(self, request: FaultRequest) -> tuple[int, list[str]]:
+        with self._lock:
+            self.injected.apply(request)
+            return self._cycle, self.injected.describe()
 
     def _reply_history(self, query: zenoh.Query, request: dict) -> None:
         """Reply with the true states of cycles ``first``..``last`` as ``.npy`` bytes.
@@ -284,7 +272,7 @@ class PlantNode:
     def close(self) -> None:
         self._token.undeclare()
         self._queryable.undeclare()
-        self._injection.undeclare()
+        self._injection.close()
         for subscriber in self._subscribers:
             subscriber.undeclare()
         self._drive_watch.close()

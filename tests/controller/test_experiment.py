@@ -33,7 +33,11 @@ def test_the_law_comes_from_the_command_line_then_the_case_then_the_default(tmp_
 def test_a_case_gives_its_name_payload_and_a_reference_that_starts_at_rest():
     prepared = prepare(ExperimentSpec(law="ridc", case="III"), cycle_s=1e-3)
     assert prepared.law.name == "ridc"
-    assert prepared.extras == {"case": "III", "payload_kg": 1.2}
+    assert prepared.extras == {
+        "case": "III",
+        "payload_kg": 1.2,
+        "payload_offset_m": [0.0, 0.0, 0.03],
+    }
     assert prepared.trajectory.duration_s == pytest.approx(12.0)
     start = prepared.trajectory.sample(0.0)
     assert not start.velocity_rad_s.any() and not start.acceleration_rad_s2.any()

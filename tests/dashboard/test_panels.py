@@ -165,3 +165,16 @@ def test_the_results_panel_lists_the_newest_run_first_and_marks_errors():
     assert text.index("result-run-2") < text.index("result-run-1")
     assert "case I" in text and "0.7200" in text and "1.500" in text
     assert "joint_test (error)" in text and "—" in text
+
+
+def test_a_drive_card_shows_its_wkc_errors_and_injected_faults_and_the_plant_has_a_card():
+    slaves = SlaveTelemetry(5, tuple(SlaveStatus(s, 8, 0, 0x1237, 0, 0, 0, 0) for s in range(1, 7)))
+    faults = {"slave 2": ["jitter model=gaussian:std=100us until cleared"], "plant": []}
+    text = drive_panel_html(slaves, 6, None, [0, 4, 0, 0, 0, 0], faults)
+    shown = dict(re.findall(r'data-field="([^"]+)"[^>]*>([^<]*)<', text))
+    assert shown["drive-2-wkc-errors"] == "4" and shown["drive-1-wkc-errors"] == "0"
+    assert shown["drive-2-injected"] == "jitter model=gaussian:std=100us until cleared"
+    assert shown["drive-1-injected"] == "none" and shown["plant-injected"] == "none"
+    # Before the master's status has answered, the counts are unknown, not zero.
+    before = dict(re.findall(r'data-field="([^"]+)"[^>]*>([^<]*)<', drive_panel_html(slaves, 6)))
+    assert before["drive-1-wkc-errors"] == "—"

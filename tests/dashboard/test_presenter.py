@@ -24,7 +24,7 @@ class ScriptedFeed:
 
     def take(self) -> FeedUpdate:
         batch = tuple(self.batches.pop(0)) if self.batches else ()
-        return FeedUpdate(batch, None, 0.01 if batch else None, 0)
+        return FeedUpdate(batch, None, 0.01 if batch else None, 0, {})
 
 
 class AnsweredStatus:
@@ -99,3 +99,12 @@ def test_without_a_browser_nothing_is_sent_but_the_history_is_kept() -> None:
     assert counts.arm_moved and view.arm[-1][0] == 0.2  # posed at once, without new data
     shown.refresh()
     assert view.tracking and view.tracking[-1].size == 2
+
+
+def test_an_arm_at_rest_is_not_posed_again() -> None:
+    feed = ScriptedFeed([[telemetry(10, 0.1)], [telemetry(20, 0.1)], [telemetry(30, 0.2)]])
+    view = RecordingView(viewers=True)
+    shown = presenter(feed, view)
+    moved = [shown.refresh().arm_moved for _ in range(3)]
+    assert moved == [True, False, True]
+    assert [a[0] for a in view.arm] == [0.1, 0.2]

@@ -3,6 +3,7 @@ kept until taken, bad ones are counted and dropped, and the queue is bounded."""
 
 from __future__ import annotations
 
+import json
 import time
 import uuid
 
@@ -88,5 +89,29 @@ def test_a_refresh_loop_that_stalls_keeps_only_the_newest(rig_keys_and_session) 
             session.put(keys.telemetry, telemetry(cycle).encode())
         wait_until(lambda: feed._pending and feed._pending[-1].cycle == 190, "the last message")
         assert [m.cycle for m in feed.take().telemetry] == [150, 160, 170, 180, 190]
+    finally:
+        feed.close()
+
+
+def test_fault_announcements_are_kept_by_target_and_bad_ones_dropped(rig_keys_and_session):
+    keys, session = rig_keys_and_session
+    feed = TelemetryFeed(session, keys)
+    try:
+        active = ["frame_loss probability=0.2 for 0.5 s"]
+        session.put(
+            keys.active_faults_slave(3),
+            json.dumps({"target": "slave 3", "cycle": 7, "active": active}),
+        )
+        session.put(keys.active_faults_plant, b"not json")
+        session.put(keys.active_faults_plant, json.dumps({"target": "plant", "active": "push"}))
+
+        def announced():
+            update = feed.take()
+            return update if update.faults and update.decode_errors == 2 else None
+
+        update = wait_until(announced, "the announcement and two refusals")
+        assert update.faults == {"slave 3": active}
+        session.put(keys.active_faults_slave(3), json.dumps({"target": "slave 3", "active": []}))
+        wait_until(lambda: feed.take().faults == {"slave 3": []}, "the fault's end")
     finally:
         feed.close()

@@ -276,7 +276,31 @@ def test_the_page_starts_stops_injects_a_drive_fault_and_recovers(rig):
             "every drive enabled again, holding the pose",
         )
         assert recovered["drive-3-error-code"] == "0x0000"
+
+        # Jitter on slave 2 from the page: its card says what acts, and its Sync0
+        # offsets move; a clear ends it.
+        _choose(browser, "target", "slave 2")
+        _choose(browser, "fault", "jitter")
+        _click(browser, "Inject")
+        jittered = _wait_for_fields(
+            browser,
+            lambda f: (
+                f.get("drive-2-injected", "").startswith("jitter model=gaussian:std=100us")
+                and f.get("drive-2-sync0-offset-us") not in (None, "0.0 µs")
+            ),
+            PAGE_TIMEOUT_S,
+            "slave 2's injected jitter and its Sync0 offsets",
+        )
+        assert jittered["drive-1-injected"] == "none"
         _keep(browser.screenshot(rig.out / "dashboard_recovered.png"))
+        _choose(browser, "fault", "clear")
+        _click(browser, "Inject")
+        _wait_for_fields(
+            browser,
+            lambda f: f.get("drive-2-injected") == "none",
+            PAGE_TIMEOUT_S,
+            "slave 2 without injected faults",
+        )
 
     rig.process.send_signal(signal.SIGINT)
     assert rig.wait(60) == 0, rig.output()
