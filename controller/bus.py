@@ -12,6 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hil.fault_request import FaultRequest, Target
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame
 
 
@@ -52,6 +53,18 @@ class Bus(Protocol):
 
     def publish_slave_telemetry(self, payload: bytes) -> None:
         """Publish the slaves' states (:class:`~hil.wire.SlaveTelemetry`), decimated alike."""
+        ...
+
+    def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
+        """Have ``target`` (a slave or the plant) apply ``request`` from its next cycle.
+
+        Returns the target's reply (``{"ok": …}``, :mod:`hil.fault_request`); raises
+        RigTimeoutError if it does not answer. Called between cycles, like the mailbox.
+        """
+        ...
+
+    def publish_event(self, payload: bytes) -> None:
+        """Publish one event of the run (JSON, for the recorder and displays)."""
         ...
 
     def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:

@@ -22,8 +22,10 @@ from controller.law_registry import GAIN_PRESETS, load_law
 from controller.model import DynamicsModel
 from controller.report import flange_positions, tracking_report, truth_window
 from controller.run_trace import TraceArrays
+from controller.stop_report import stop_report
 from controller.trajectory import TRAJECTORIES, Trajectory
 from hil.errors import ConfigError, HilError
+from hil.fault_timeline import TimedFault
 
 HISTORY_TIMEOUT_S = 10.0
 """How long to wait for the plant's history after a run [s]."""
@@ -57,6 +59,8 @@ class ExperimentSpec:
     """The controller's model: one of :data:`MODEL_CHOICES` or a model file's path."""
     excitation: str | None = None
     """An excitation file (:mod:`controller.excitation_file`) to follow instead."""
+    faults: tuple[TimedFault, ...] = ()
+    """Faults on the run's timeline beyond the case's own (``--fault``)."""
 
     def __post_init__(self) -> None:
         if self.gains not in GAIN_PRESETS:
@@ -88,12 +92,15 @@ class Prepared:
     """The trajectory's name in results."""
     extras: dict
     """Keys the result gains from the spec (case, payload_kg, …)."""
+    faults: tuple[TimedFault, ...] = ()
+    """The run's fault timeline: the case's, then the spec's."""
 
 
 def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     """Build the law and the trajectory; reject an infeasible reference up front."""
     law = load_law(spec.law, spec.gains)
     extras: dict = {"case": None, "payload_kg": None}
+    case_faults: tuple[TimedFault, ...] = ()
     if spec.excitation:
         from controller.excitation_file import load_excitation
 
@@ -112,12 +119,15 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
         extras.update(
             case=case.name, payload_kg=case.payload_kg, payload_offset_m=list(case.payload_offset_m)
         )
+        case_faults = case.faults
     else:
         trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
     model = load_model(spec.model)
     if model.name != "nominal":
         extras["model_file"] = str(model_path(spec.model))
-    return Prepared(law, model, trajectory, trajectory.name, extras)
+    faults = (*case_faults, *spec.faults)
+    extras["faults"] = [fault.describe() for fault in faults]
+    return Prepared(law, model, trajectory, trajectory.name, extras, faults)
 
 
 def model_path(choice: str) -> Path:
@@ -202,9 +212,24 @@ def complete_result(
             result["truth_error"] = str(error)
     cartesian = getattr(prepared.trajectory, "cartesian_position", None)
     result.update(tracking_report(trace, model, cycle_s, cartesian, truth))
+    result["stop"] = _stop(result, cycle_s, fetch_history)
     if prepared.extras.get("repeatability_stops"):
         result.update(_repeatability(trace, prepared.trajectory, model, truth))
     return result, truth
+
+
+def _stop(result: dict, cycle_s: float, fetch_history) -> dict | None:
+    """The stop's figures (:mod:`controller.stop_report`); None if the run never stopped
+    the drives (a failed bring-up), with the reason if the plant could not say."""
+    first, last = result.get("stop_cycle"), result.get("last_cycle")
+    if first is None or last is None:
+        return None
+    try:
+        # The plant's state after the last frame is that of cycle last + 1.
+        rows = fetch_history(first, last + 1)
+    except HilError as error:
+        return {"error": str(error)}
+    return stop_report(rows, first, cycle_s)
 
 
 def error_series(

@@ -13,7 +13,9 @@ in-process (:class:`~hil.local_rig.LocalBus`).
 from __future__ import annotations
 
 import contextlib
+import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -48,6 +50,7 @@ from hil.ethercat import (
     LRW_WORKING_COUNTER_WRITE,
     AlState,
 )
+from hil.fault_timeline import FaultTimeline, TimedFault
 from hil.pacing import Pacing
 from hil.process import StopSignal
 from hil.wire import (
@@ -65,6 +68,12 @@ MODE_CST = 10
 
 SLAVE_WORKING_COUNTER = LRW_WORKING_COUNTER_READ + LRW_WORKING_COUNTER_WRITE
 """What each slave in SAFE-OP or OP adds to the cyclic LRW's working counter."""
+
+STANDSTILL_RAD_PER_CYCLE = 2e-6
+"""An encoder that moved at most this in a cycle stands still [rad] (2 to 3 counts)."""
+
+STANDSTILL_CYCLES = 50
+"""Cycles of standstill after a stop before the master leaves OP."""
 
 APPROACH_TOLERANCE_RAD = 0.02
 """A run starting farther than this from its reference first moves there smoothly."""
@@ -170,10 +179,13 @@ class Master:
         scheduling: str = "default",
         trajectory: Trajectory | None = None,
         first_cycle: int = 0,
+        faults: Sequence[TimedFault] = (),
     ) -> None:
         """``first_cycle`` numbers the run's first frame: a master serving several runs
         goes on counting where the previous run ended, as a real master's cycle counter
-        and DC time do, so that the slaves and the plant never see time go back."""
+        and DC time do, so that the slaves and the plant never see time go back.
+        ``faults``: the run's fault timeline (:mod:`hil.fault_timeline`), injected as the
+        tracked run time reaches each."""
         if first_cycle < 0:
             raise ConfigError(f"first cycle must be ≥ 0, got {first_cycle}")
         self.bus = bus
@@ -219,6 +231,16 @@ class Master:
         self._last_reference = np.zeros(n)
         self._last_measured = np.zeros(n)
         self._loop_start: float | None = None
+        self._timeline = FaultTimeline(faults)
+        self.stop_cycle: int | None = None
+        """Cycle whose frame first commanded the stop (shutdown or quick stop)."""
+        self.standstill_cycle: int | None = None
+        """First cycle of the stop from which the encoders stood still."""
+        self._previous_measured: np.ndarray | None = None
+        self._still_cycles = 0
+        self.events: list[dict] = []
+        """What happened at which cycle (phases, injections, the safety stop), in order;
+        each is also published (:meth:`controller.bus.Bus.publish_event`)."""
 
     # ------------------------------------------------------------------ helpers
 
@@ -260,17 +282,40 @@ class Master:
             for s in self._slaves()
         ]
 
+    def _event(self, kind: str, text: str) -> None:
+        """Remember and publish one event of this cycle."""
+        event = {
+            "cycle": self._cycle,
+            "time_s": round(self._tracked_time_s(), 9),
+            "source": "master",
+            "kind": kind,
+            "text": text,
+        }
+        self.events.append(event)
+        self.bus.publish_event(json.dumps(event).encode())
+
+    def _tracked_time_s(self) -> float:
+        """Time along the tracked trajectory in this cycle [s]; 0 before the run."""
+        if self.phase is MasterPhase.BRINGING_UP and not self._run_cycles:
+            return 0.0
+        approach = self._approach.duration_s if self._approach else 0.0
+        return (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s - approach
+
     def _fail(self, message: str) -> None:
         """Enter the safety stop (once), remembering why."""
         if self.error is None:
             self.error = message
             self.error_cycle = self._cycle
+            self._event("error", message)
         if self.phase not in (MasterPhase.SAFETY_STOP, MasterPhase.STOPPED):
             self._enter(MasterPhase.SAFETY_STOP)
 
     def _enter(self, phase: MasterPhase) -> None:
         self.phase = phase
         self._phase_cycle = self._cycle
+        if phase in (MasterPhase.STOPPING, MasterPhase.SAFETY_STOP) and self.stop_cycle is None:
+            self.stop_cycle = self._cycle
+        self._event("phase", phase.name)
 
     def _cycles_in_phase(self) -> int:
         return self._cycle - self._phase_cycle
@@ -365,6 +410,8 @@ class Master:
         self._torques_nm = self.law.compute(ControlInput(t, reference, measured))
         approach = self._approach.duration_s if self._approach else 0.0
         if t >= approach:
+            for fault in self._timeline.due(t - approach):
+                self._inject(fault)
             self._squared_error += (measured - reference.position_rad) ** 2
             self._run_cycles += 1
             self._run_time_s = t - approach
@@ -392,6 +439,18 @@ class Master:
         if left:
             self._fail(f"a drive left Operation enabled: {', '.join(left)}")
 
+    def _inject(self, fault: TimedFault) -> None:
+        """Send a timed fault to its target now, before this cycle's frame (so it acts
+        from this cycle on); the outcome is an event."""
+        try:
+            reply = self.bus.inject(fault.target, fault.request, self.config.mailbox_timeout_s)
+        except HilError as error:
+            reply = {"ok": False, "error": str(error)}
+        if reply.get("ok"):
+            self._event("injection", fault.describe())
+        else:
+            self._event("injection_refused", f"{fault.describe()}: {reply.get('error')}")
+
     def _step_stop(self, measured: np.ndarray) -> None:
         """Disable every drive (brakes on); leave OP once they report it."""
         quick = self.phase is MasterPhase.SAFETY_STOP
@@ -410,7 +469,12 @@ class Master:
             for slave, state in zip(self._slaves(), self.power_states(), strict=True)
             if slave not in lost  # a vanished drive is made safe by its own watchdog
         )
-        if done or self._cycles_in_phase() > self.config.stop_timeout_cycles:
+        timed_out = self._cycles_in_phase() > self.config.stop_timeout_cycles
+        if done and not timed_out and not self._standing_still(measured):
+            # Drives disabled, brakes on: the bus runs on, as a real master's does, until
+            # the encoders say the arm stands still (and the plant has simulated it).
+            return
+        if done or timed_out:
             for slave in self._slaves():
                 if slave in self.inputs and slave not in lost:
                     # A slave that cannot answer is already safe by its own watchdog.
@@ -419,6 +483,19 @@ class Master:
                             self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s
                         )
             self._enter(MasterPhase.STOPPED)
+
+    def _standing_still(self, measured: np.ndarray) -> bool:
+        """Whether no encoder moved more than a count or two for a while (counts cycles)."""
+        if self._previous_measured is not None and np.all(
+            np.abs(measured - self._previous_measured) <= STANDSTILL_RAD_PER_CYCLE
+        ):
+            self._still_cycles += 1
+        else:
+            self._still_cycles = 0
+        self._previous_measured = measured.copy()
+        if self._still_cycles >= STANDSTILL_CYCLES and self.standstill_cycle is None:
+            self.standstill_cycle = self._cycle - STANDSTILL_CYCLES
+        return self._still_cycles >= STANDSTILL_CYCLES
 
     def _lost_slaves(self) -> set[int]:
         lost = set()
@@ -453,7 +530,12 @@ class Master:
     def _check_faults(self) -> None:
         lost = self.bus.lost_peers()
         if lost:
-            self._fail(f"lost {', '.join(sorted(lost))}")
+            last_replies = "".join(
+                f"; slave {slave}'s last reply: cycle {self.inputs[slave].cycle}"
+                for slave in sorted(self._lost_slaves())
+                if slave in self.inputs
+            )
+            self._fail(f"lost {', '.join(sorted(lost))}{last_replies}")
         elif (
             self.phase is MasterPhase.RUNNING
             and self.stats.consecutive_failures >= self.config.max_consecutive_failures
@@ -602,6 +684,10 @@ class Master:
             "missed_cycles": self.stats.missed_cycles,
             "error": self.error,
             "error_cycle": self.error_cycle,
+            "events": list(self.events),
+            "stop_cycle": self.stop_cycle,
+            "standstill_cycle": self.standstill_cycle,
+            "last_cycle": self._cycle - 1,
             "timing": {
                 "wall_s": wall_s,
                 "loop_s": loop_s,

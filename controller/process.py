@@ -33,6 +33,7 @@ from controller.zenoh_bus import ZenohBus
 from hil.arm import JOINT_COUNT
 from hil.errors import HilError
 from hil.fault_request import PayloadRequest
+from hil.fault_timeline import parse_timed_fault
 from hil.pacing import Pacing
 from hil.process import (
     MASTER_PRIORITY,
@@ -110,6 +111,15 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         help="run the repeatability test with N stops instead of tracking",
     )
     parser.add_argument(
+        "--fault",
+        dest="faults",
+        action="append",
+        default=[],
+        metavar="'AT_S slave N|plant FAULT [key=value ...]'",
+        help="a fault on the run's timeline, e.g. '2.0 slave 3 frame_loss probability=0.2 "
+        "duration_s=0.5' (repeatable; after the case's own [[faults]])",
+    )
+    parser.add_argument(
         "--excitation",
         default=None,
         metavar="FILE",
@@ -147,6 +157,7 @@ def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
         duration_s=args.duration,
         model=args.model,
         excitation=args.excitation,
+        faults=tuple(parse_timed_fault(text) for text in args.faults),
     )
 
 
@@ -253,6 +264,7 @@ def main(args: argparse.Namespace) -> int:
                 scheduling,
                 trajectory=prepared.trajectory,
                 first_cycle=next_cycle,
+                faults=prepared.faults,
             )
             control.begin(master, prepared)
             if run > 1:

@@ -11,8 +11,10 @@ import zenoh
 
 from hil.arm import JOINT_COUNT
 from hil.errors import RigTimeoutError, WireError
+from hil.fault_request import FaultRequest, Target, target_key
 from hil.keys import Keys, trailing_number
 from hil.process import DropCounter, PeerWatch
+from hil.rig_request import json_request
 from hil.wire import InputBatch, InputFrame, MailboxRequest, MailboxResponse, OutputFrame
 from plant.history import HistoryUnavailableError, decode_window
 
@@ -42,6 +44,7 @@ class ZenohBus:
         self._last_frame: bytes | None = None
         self._frame_publisher = session.declare_publisher(keys.output_frame, express=True)
         self._telemetry_publisher = session.declare_publisher(keys.telemetry, express=True)
+        self._event_publisher = session.declare_publisher(keys.events)
         self._slave_telemetry_publisher = session.declare_publisher(
             keys.slave_telemetry, express=True
         )
@@ -162,6 +165,14 @@ class ZenohBus:
     def publish_slave_telemetry(self, payload: bytes) -> None:
         self._slave_telemetry_publisher.put(payload)
 
+    def publish_event(self, payload: bytes) -> None:
+        self._event_publisher.put(payload)
+
+    def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
+        return json_request(
+            self.session, target_key(self.keys, target), request.to_json(), timeout_s
+        )
+
     # ---------------------------------------------------------------- acyclic
 
     def mailbox(self, slave: int, request: MailboxRequest, timeout_s: float) -> MailboxResponse:
@@ -218,3 +229,4 @@ class ZenohBus:
         self._watch.close()
         for subscriber in self._subscribers:
             subscriber.undeclare()
+        self._event_publisher.undeclare()

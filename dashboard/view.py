@@ -19,6 +19,7 @@ import numpy as np
 import viser
 from viser.extras import ViserUrdf
 
+from dashboard.arm_pose import joint_frames_from_urdf
 from dashboard.tracking_history import TrackingWindow
 
 DESIRED_PATH_COLOR = (34, 139, 230)
@@ -53,6 +54,24 @@ CARTESIAN_PLOT_HEIGHT_PX = 150
 
 PLOT_POINTS = 500
 """Samples sent per plot series at most (every n-th kept): enough for a 360 px plot."""
+
+
+def _direct_joint_frames(arm: ViserUrdf):
+    """The arm's joint frames and their scene handles, to pose it without yourdfpy's
+    scene graph (:mod:`dashboard.arm_pose`); None where viser's helper must do it.
+
+    Reads attributes of viser's URDF helper that are not its public API: a viser that
+    changed them falls back to ``update_cfg``, slower but the same pose.
+    """
+    try:
+        urdf = arm._urdf
+        joints = list(arm._joint_map_values)
+        handles = list(arm._joint_frames)
+        if len(joints) != len(handles) or getattr(arm, "_scale", 1.0) != 1.0:
+            return None
+        return joint_frames_from_urdf(joints, list(urdf.actuated_joint_names)), handles
+    except (AttributeError, ValueError):
+        return None
 
 
 def _segments(path_m: np.ndarray) -> np.ndarray:
@@ -107,6 +126,7 @@ class DashboardView:
         server.initial_camera.look_at = CAMERA_TARGET_M
         server.scene.add_grid("/floor", width=1.6, height=1.6, cell_size=0.1)
         self._arm = ViserUrdf(server, urdf_path, root_node_name="/arm")
+        self._joint_frames = _direct_joint_frames(self._arm)
         self._desired_trail = server.scene.add_line_segments(
             "/trails/desired",
             _segments(np.zeros((0, 3))),
@@ -237,7 +257,15 @@ class DashboardView:
     def show_arm(self, position_rad: np.ndarray, target_m: np.ndarray) -> None:
         """Pose the arm at these joint positions [rad]; mark the desired flange position [m]."""
         with self._server.atomic():
-            self._arm.update_cfg(np.asarray(position_rad, dtype=float))
+            if self._joint_frames is None:
+                self._arm.update_cfg(np.asarray(position_rad, dtype=float))
+            else:
+                frames, handles = self._joint_frames
+                for (wxyz, position), handle in zip(
+                    frames.frames(position_rad), handles, strict=True
+                ):
+                    handle.wxyz = wxyz
+                    handle.position = position
             self._target.position = tuple(float(v) for v in target_m)
             self._target.visible = True
 

@@ -7,14 +7,17 @@ hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table a
 hil repeatability --out DIR experiment 2: stops at one target, their spread
 hil identify [--out FILE]   identify the dynamics through the rig; write the model file
 hil status                  list the live processes and their states
+hil log FILE                summary of a recording (--record), --csv DIR exports it
 hil bench [--json FILE]     throughput and timing figures
 hil master|drive|plant ...  start one process on its own (the rig can span hosts)
+hil record --out FILE       record a running rig to an MCAP file
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import tempfile
 import time
@@ -22,10 +25,17 @@ from pathlib import Path
 
 from hil.errors import ConfigError, HilError
 from hil.keys import Keys
-from hil.launcher import DASHBOARD_ROLE, DEFAULT_BASE_PORT, Launcher, RigLayout, free_base_port
+from hil.launcher import (
+    DASHBOARD_ROLE,
+    DEFAULT_BASE_PORT,
+    RECORDER_ROLE,
+    Launcher,
+    RigLayout,
+    free_base_port,
+)
 from hil.pacing import Pacing
 from hil.process import StopSignal
-from hil.rig_request import CLIENT_MARGIN_S, client_watchdog, one_shot
+from hil.rig_request import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
 
 STATUS_PERIOD_S = 0.5
 """How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
@@ -149,6 +159,41 @@ def _client_session(layout: RigLayout, endpoint: str | None = None):
     )
 
 
+def _recording_config(args: argparse.Namespace, serve: bool) -> str:
+    """What ``--record`` puts in the file's ``rig`` metadata: the run's configuration."""
+    case = getattr(args, "case", None)
+    return json.dumps(
+        {
+            "command": "hil up" if serve else "hil run",
+            "command_line": shlex.join(sys.argv),
+            "mode": args.mode,
+            "seed": args.seed,
+            "cycle_ms": args.cycle_ms,
+            "law": args.law,
+            "gains": args.gains,
+            "case": None if case is None else str(case),
+            "trajectory": args.trajectory,
+            "duration_s": getattr(args, "duration", None),
+            "model": args.model,
+            "jitter": args.jitter,
+            "payload_kg": args.payload_kg,
+            "drive_host": args.drive_host,
+            "faults": list(getattr(args, "faults", []) or []),
+        }
+    )
+
+
+def _start_recorder(launcher: Launcher, args: argparse.Namespace, serve: bool) -> None:
+    """``--record FILE``: the recorder, subscribed before the master starts (or none at all)."""
+    try:
+        launcher.start_recorder(
+            args.record, args.mode, args.seed, args.cycle_ms, _recording_config(args, serve)
+        )
+    except HilError:
+        launcher.stop()
+        raise
+
+
 def _launch(
     args: argparse.Namespace,
     layout: RigLayout,
@@ -170,6 +215,8 @@ def _launch(
         drive_args=["--jitter", args.jitter],
         drive_host=args.drive_host,
     )
+    if getattr(args, "record", None) is not None:
+        _start_recorder(launcher, args, serve)
     master_args = [
         "--mode",
         args.mode,
@@ -193,6 +240,8 @@ def _launch(
         master_args += ["--repeatability", str(args.repeatability)]
     if args.excitation is not None:
         master_args += ["--excitation", str(args.excitation)]
+    for fault in getattr(args, "faults", []):
+        master_args += ["--fault", fault]
     if duration is not None:
         master_args += ["--duration", repr(duration)]
     if getattr(args, "out", None) is not None:
@@ -201,6 +250,33 @@ def _launch(
         master_args.append("--serve")
     master = launcher.start("master", "controller", master_args)
     return launcher, master
+
+
+def _report_recorder_exit(exits: list[tuple[str, int]], reported: bool) -> bool:
+    """A recorder that died (not one that ended with the master): say so, once; the run goes
+    on (the recording stops there, readable)."""
+    codes = [code for role, code in exits if role == RECORDER_ROLE and code != 0]
+    if codes and not reported:
+        print(
+            f"\nhil: the recorder exited with {codes[0]}; the run goes on without it "
+            "(its file ends there; see recorder.log)",
+            file=sys.stderr,
+        )
+        return True
+    return reported
+
+
+def _recording_status(launcher: Launcher) -> int:
+    """1 if a recorder was launched and did not finish its file (killed, or it failed)."""
+    for child in launcher.children:
+        if child.role == RECORDER_ROLE and child.process.returncode != 0:
+            print(
+                f"hil: the recording is incomplete (the recorder exited with "
+                f"{child.process.returncode}; hil log reads what it holds)",
+                file=sys.stderr,
+            )
+            return 1
+    return 0
 
 
 def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, live: bool) -> int:
@@ -212,11 +288,13 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
     status = 0
     last_line = time.monotonic()
     dashboard_reported = False
+    recorder_reported = False
     try:
         while master.process.poll() is None:
             exits = launcher.unexpected_exits()
-            dead = [(role, code) for role, code in exits if role != DASHBOARD_ROLE]
-            if not dashboard_reported and len(dead) < len(exits):
+            recorder_reported = _report_recorder_exit(exits, recorder_reported)
+            dead = [(r, c) for r, c in exits if r not in (DASHBOARD_ROLE, RECORDER_ROLE)]
+            if not dashboard_reported and any(r == DASHBOARD_ROLE for r, _ in exits):
                 # Only a view: the rig goes on without it.
                 print(
                     "\nhil: the dashboard exited; the rig goes on without it "
@@ -250,7 +328,8 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
     for role, code in launcher.unexpected_exits():
         if role != "master" and code != 0:
             status = status or 1
-    return status
+    recording = _recording_status(launcher)
+    return status or recording
 
 
 def cmd_up(args: argparse.Namespace) -> int:
@@ -447,6 +526,73 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return status
 
 
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from hil.campaign import (
+        JITTER_STD_US,
+        LOSS_PERCENT,
+        campaign_figure,
+        campaign_row,
+        campaign_runs,
+        campaign_table,
+        parse_levels,
+    )
+
+    stop = StopSignal()
+    stop.install()
+    laws = [law.strip() for law in args.laws.split(",") if law.strip()]
+    jitters = (
+        parse_levels(args.jitter_us, "--jitter-us", 5000.0) if args.jitter_us else JITTER_STD_US
+    )
+    losses = (
+        parse_levels(args.loss_percent, "--loss-percent", 100.0)
+        if args.loss_percent
+        else LOSS_PERCENT
+    )
+    if not laws:
+        raise ConfigError(f"need at least one law, got {args.laws!r}")
+    runs = campaign_runs(laws, jitters, losses)
+    for law in laws:  # every law checked before the first run
+        _resolve(_experiment_args(args, args.out, case=args.case, law=law, seed=args.seed), False)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows: list[dict] = []
+    status = 0
+    started = time.monotonic()
+    for index, run in enumerate(runs):
+        what = f"{run.law.upper()}, jitter σ {run.jitter_std_us:g} µs, loss {run.loss_percent:g} %"
+        _series_progress(index, len(runs), what, started)
+        run_args = _experiment_args(
+            args,
+            args.out / run.name,
+            case=args.case,
+            law=run.law,
+            seed=args.seed,
+            duration=args.duration,
+            jitter=run.jitter_model,
+            faults=run.faults,
+        )
+        _resolve(run_args, build=False)
+        run_status, result = _run_once(run_args, stop)
+        # A safety stop is a finding of the campaign, not a failure of the command.
+        status = status or (run_status if result is None else 0)
+        rows.append(campaign_row(run, result))
+        if result is not None:
+            print(f"hil:   {_summary(result)}", file=sys.stderr, flush=True)
+        if stop.is_set():
+            print("hil: campaign interrupted; writing what was run", file=sys.stderr)
+            break
+    (args.out / "campaign.json").write_text(json.dumps(rows, indent=2) + "\n")
+    table = campaign_table(rows)
+    (args.out / "table.md").write_text(table)
+    campaign_figure(args.out / "campaign.png", rows)
+    print(table)
+    print(
+        f"hil: {len(rows)}/{len(runs)} runs in {time.monotonic() - started:.0f} s; "
+        f"{args.out / 'table.md'}, {args.out / 'campaign.png'}",
+        file=sys.stderr,
+    )
+    return status
+
+
 def cmd_repeatability(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
@@ -521,14 +667,15 @@ def cmd_master_request(args: argparse.Namespace) -> int:
         }
         request.update({key: value for key, value in fields.items() if value is not None})
     layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
-    return one_shot(
-        lambda: _client_session(layout),
-        len(layout.all_endpoints()),
-        Keys(layout.prefix).master_command,
-        request,
-        args.timeout,
+    keys = Keys(layout.prefix)
+    shot = OneShot(
         f"hil {args.command}",
+        keys.master_alive,
+        f"master under '{layout.prefix}' on base port {layout.base_port}",
+        keys.master_command,
+        request,
     )
+    return one_shot(lambda: _client_session(layout), shot, args.timeout)
 
 
 def cmd_status(args: argparse.Namespace) -> int:
@@ -585,6 +732,17 @@ def _add_drive_processes_option(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(drive_host=True)
 
 
+def _add_record_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--record",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="record every message of the rig to this MCAP file (read it with hil log); "
+        "opt-in, as it costs some throughput",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="hil", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -594,6 +752,7 @@ def build_parser() -> argparse.ArgumentParser:
     up = commands.add_parser("up", help="start the whole rig until Ctrl-C")
     _add_rig_options(up, DEFAULT_BASE_PORT)
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
+    _add_record_option(up)
     up.add_argument(
         "--out",
         type=Path,
@@ -630,6 +789,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run length [s] (default: the case's or the test's own; 10 s of joint_test)",
     )
     run.add_argument("--out", type=Path, required=True, help="directory for result.json and logs")
+    _add_record_option(run)
     run.set_defaults(handler=cmd_run)
 
     reproduce = commands.add_parser(
@@ -643,6 +803,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_drive_processes_option(reproduce)
     reproduce.set_defaults(handler=cmd_reproduce)
+
+    campaign = commands.add_parser(
+        "campaign", help="sweep a fault's size for each law: a table and a figure of the error"
+    )
+    campaign.add_argument("kind", choices=["jitter"], help="jitter: Sync0 jitter and frame loss")
+    _add_rig_options(campaign, None)
+    campaign.add_argument("--out", type=Path, required=True, help="directory for the results")
+    campaign.add_argument(
+        "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
+    )
+    campaign.add_argument(
+        "--jitter-us", default=None, help="jitter σ levels [µs] (default 0,50,100,200,500)"
+    )
+    campaign.add_argument(
+        "--loss-percent", default=None, help="frame-loss levels [%%] (default 0,1,5,10)"
+    )
+    campaign.add_argument(
+        "--duration", type=float, default=None, help="cut each run after this long [s]"
+    )
+    _add_drive_processes_option(campaign)
+    campaign.set_defaults(handler=cmd_campaign, case="1")
 
     repeatability = commands.add_parser(
         "repeatability", help="experiment 2: stop at one target N times, measure the spread"
@@ -702,6 +883,12 @@ def build_parser() -> argparse.ArgumentParser:
     injection.add_arguments(inject)
     inject.set_defaults(handler=injection.main)
 
+    log = commands.add_parser("log", help="summary of a recording; --csv exports it")
+    from hil import log as log_command
+
+    log_command.add_arguments(log)
+    log.set_defaults(handler=log_command.main)
+
     bench = commands.add_parser("bench", help="throughput and realtime timing figures")
     bench.add_argument("--json", default=None, help="also write the figures to this file")
     bench.add_argument(
@@ -723,6 +910,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("master", "controller", "the EtherCAT master and controller alone"),
         ("drive", "drive_emulator", "drive slave(s) alone"),
         ("plant", "plant", "the PyBullet arm alone"),
+        ("record", "recorder", "a recorder of a running rig (MCAP)"),
     ):
         sub = commands.add_parser(name, help=f"start {text}")
         __import__(f"{module}.process", fromlist=["add_arguments"]).add_arguments(sub)

@@ -22,15 +22,13 @@ rig (the reason is printed), 2 bad input, 3 nobody answered.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
 from collections.abc import Sequence
 
 import zenoh
 
 from hil.arm import JOINT_COUNT
-from hil.errors import FaultRequestError, HilError, RigTimeoutError
+from hil.errors import FaultRequestError, HilError
 from hil.fault_request import (
     PLANT,
     FaultRequest,
@@ -43,20 +41,11 @@ from hil.fault_request import (
 from hil.keys import Keys
 from hil.launcher import DEFAULT_BASE_PORT, RigLayout
 from hil.rig_request import (
-    CLIENT_MARGIN_S,
     EXIT_BAD_INPUT,
-    EXIT_NO_ANSWER,
-    EXIT_OK,
-    EXIT_REFUSED,
-    client_watchdog,
+    OneShot,
     json_request,
+    one_shot,
 )
-
-TOKEN_POLL_S = 0.05
-"""How often the target's liveliness token is looked for while links come up [s]."""
-
-LIVELINESS_QUERY_S = 0.25
-"""How long one liveliness query waits for answers [s]."""
 
 
 def send_fault_request(
@@ -70,24 +59,6 @@ def send_fault_request(
     """
     check_target(request, target)
     return json_request(session, target_key(keys, target), request.to_json(), timeout_s)
-
-
-def wait_for_target(session: zenoh.Session, keys: Keys, target: Target, timeout_s: float) -> bool:
-    """Wait until ``target``'s liveliness token is seen (False after ``timeout_s`` [s]).
-
-    A fresh client session learns of each process only once its link is up; a query
-    sent before would find no queryable and come back empty. Each process declares its
-    token after its queryables, so seeing the token means the query can be answered.
-    """
-    key = keys.plant_alive if target == PLANT else keys.slave_alive(int(target))
-    deadline = time.monotonic() + timeout_s
-    while True:
-        for reply in session.liveliness().get(key, timeout=LIVELINESS_QUERY_S):
-            if reply.ok is not None:
-                return True
-        if time.monotonic() >= deadline:
-            return False
-        time.sleep(TOKEN_POLL_S)
 
 
 def parse_value(text: str) -> object:
@@ -108,25 +79,29 @@ def parse_value(text: str) -> object:
     return text
 
 
-def parse_words(target_word: str, words: Sequence[str]) -> tuple[Target, FaultRequest]:
-    """``slave 3 frame_loss probability=0.2`` or ``plant push …`` → target and request.
-
-    ``target_word`` is ``slave`` or ``plant``; ``words`` are the rest of the command
-    line. Raises FaultRequestError with what was expected and what came.
-    """
+def take_target(words: Sequence[str]) -> tuple[Target, list[str]]:
+    """The target the first words name (``slave 3`` or ``plant``) and the words after it."""
     words = list(words)
-    target: Target
+    target_word = words.pop(0) if words else ""
     if target_word == "slave":
         if not words:
             raise FaultRequestError(f"'slave' needs a slave number 1..{JOINT_COUNT}")
         number = words.pop(0)
         if not number.isdigit() or not 1 <= int(number) <= JOINT_COUNT:
             raise FaultRequestError(f"slave must be a number 1..{JOINT_COUNT}, got {number!r}")
-        target = int(number)
-    elif target_word == PLANT:
-        target = PLANT
-    else:
-        raise FaultRequestError(f"target must be 'slave N' or 'plant', got {target_word!r}")
+        return int(number), words
+    if target_word == PLANT:
+        return PLANT, words
+    raise FaultRequestError(f"target must be 'slave N' or 'plant', got {target_word!r}")
+
+
+def parse_words(target_word: str, words: Sequence[str]) -> tuple[Target, FaultRequest]:
+    """``slave 3 frame_loss probability=0.2`` or ``plant push …`` → target and request.
+
+    ``target_word`` is ``slave`` or ``plant``; ``words`` are the rest of the command
+    line. Raises FaultRequestError with what was expected and what came.
+    """
+    target, words = take_target([target_word, *words])
     if not words:
         raise FaultRequestError(f"{describe_target(target)}: which fault? (after the target)")
     fault, *assignments = words
@@ -176,29 +151,18 @@ def main(args: argparse.Namespace) -> int:
     except HilError as error:
         print(f"{command}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    # Opening or closing a zenoh session has no timeout of its own: a budget bounds all.
-    watchdog = client_watchdog(command, 2 * args.timeout + CLIENT_MARGIN_S)
-    session = open_session(SessionConfig(connect=tuple(layout.all_endpoints())))
-    try:
-        if not wait_for_target(session, keys, target, args.timeout):
-            print(
-                f"{command}: no {describe_target(target)} under '{layout.prefix}' on base port "
-                f"{layout.base_port} within {args.timeout:g} s",
-                file=sys.stderr,
-            )
-            return EXIT_NO_ANSWER
-        reply = send_fault_request(session, keys, target, request, args.timeout)
-    except RigTimeoutError as error:
-        print(f"{command}: {error}", file=sys.stderr)
-        return EXIT_NO_ANSWER
-    finally:
-        session.close()
-        watchdog.cancel()
-    print(json.dumps(reply))
-    if not reply.get("ok"):
-        print(f"{command}: refused: {reply.get('error')}", file=sys.stderr)
-        return EXIT_REFUSED
-    return EXIT_OK
+    shot = OneShot(
+        command,
+        keys.plant_alive if target == PLANT else keys.slave_alive(int(target)),
+        f"{describe_target(target)} under '{layout.prefix}' on base port {layout.base_port}",
+        target_key(keys, target),
+        request.to_json(),
+    )
+    return one_shot(
+        lambda: open_session(SessionConfig(connect=tuple(layout.all_endpoints()))),
+        shot,
+        args.timeout,
+    )
 
 
 if __name__ == "__main__":

@@ -84,6 +84,12 @@ class Keys:
         return f"{self.prefix}/master/alive"
 
     @property
+    def recorder_alive(self) -> str:
+        """Liveliness token of a recorder, declared once it is subscribed to every key (a
+        launcher waits for it before starting the master; the rig's processes ignore it)."""
+        return f"{self.prefix}/recorder/alive"
+
+    @property
     def all_alive(self) -> str:
         """Every liveliness token of the rig."""
         return f"{self.prefix}/**/alive/**"
@@ -118,6 +124,11 @@ class Keys:
         return f"{self.prefix}/telemetry/slaves"
 
     @property
+    def all_telemetry(self) -> str:
+        """Everything the master publishes for displays and the recorder."""
+        return f"{self.prefix}/telemetry/**"
+
+    @property
     def master_command(self) -> str:
         """Queryable of the master: status and run control (JSON)."""
         return f"{self.prefix}/master/cmd"
@@ -144,6 +155,11 @@ class Keys:
     def active_faults_plant(self) -> str:
         """The plant's active injected faults, announced when they change (JSON)."""
         return f"{self.prefix}/faults/plant"
+
+    @property
+    def events(self) -> str:
+        """Master → recorder and displays: what happened at which cycle (JSON, one per event)."""
+        return f"{self.prefix}/events"
 
     @property
     def active_faults(self) -> str:

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError
+from hil.errors import ConfigError, RigTimeoutError
 from hil.session import loopback_endpoint
 
 ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
@@ -32,6 +32,17 @@ DASHBOARD_ROLE = "dashboard"
 """The web dashboard: launched beside the rig, but not one of :data:`ROLES`. It only
 dials the others (they never dial it), listens on nothing and declares no liveliness
 token, so the rig's processes, ports and start-up do not change with it."""
+
+RECORDER_ROLE = "recorder"
+"""The recorder (``recorder/``): launched beside the rig like the dashboard, before the
+master, which it does not hold up (nobody waits for it once started, and a recorder
+that dies never stops a run). It dials every process, listens on
+:attr:`RigLayout.recorder_endpoint` so that the launcher can see its token, and is
+stopped last, so that it records the others stopping."""
+
+RECORDER_READY_S = 30.0
+"""How long the launcher waits for the recorder's token before giving up [s] (the
+recorder itself waits up to 10 s for the plant's and drives' tokens)."""
 
 DEFAULT_BASE_PORT = 7460
 """Port of the master; the plant and the drives take the next seven, a dashboard and a
@@ -108,6 +119,11 @@ class RigLayout:
         """Endpoint for a dashboard or a recorder joining the rig."""
         return loopback_endpoint(self.base_port + len(ROLES))
 
+    @property
+    def recorder_endpoint(self) -> str:
+        """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
+        return loopback_endpoint(self.base_port + len(ROLES) + 1)
+
     def all_endpoints(self) -> list[str]:
         """Every process's endpoint."""
         return [self.endpoint(role) for role in ROLES]
@@ -119,9 +135,11 @@ class RigLayout:
         it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
         other at once was seen to leave some pairs unconnected for good.
         """
-        if role == DASHBOARD_ROLE:
+        if role in (DASHBOARD_ROLE, RECORDER_ROLE):
             # A late joiner like ``hil status``: it dials every process of the rig.
             arguments = ["--prefix", self.prefix]
+            if role == RECORDER_ROLE:
+                arguments += ["--listen", self.recorder_endpoint]
             for other in ROLES:
                 arguments += ["--connect", self.endpoint(other)]
             return arguments
@@ -202,6 +220,50 @@ class Launcher:
                 f"drive{slave}", "drive_emulator", [*common, "--slave", str(slave), *drive_args]
             )
 
+    def start_recorder(
+        self,
+        path: Path,
+        mode: str,
+        seed: int,
+        cycle_ms: float,
+        config_json: str,
+        timeout_s: float = RECORDER_READY_S,
+    ) -> Child:
+        """Start the recorder into ``path`` and wait until its token says it is subscribed.
+
+        Raises RigTimeoutError if it exits or does not declare its token within
+        ``timeout_s`` (it is then stopped; see its log).
+        """
+        from hil.keys import Keys
+        from hil.process import PeerWatch
+        from hil.session import SessionConfig, open_session
+
+        child = self.start(
+            RECORDER_ROLE,
+            "recorder",
+            [
+                *("--mode", mode, "--seed", str(seed), "--cycle-ms", repr(cycle_ms)),
+                *("--out", str(path), "--config-json", config_json),
+            ],
+        )
+        key = Keys(self.layout.prefix).recorder_alive
+        session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,)))
+        try:
+            watch = PeerWatch(session, key)
+            deadline = time.monotonic() + timeout_s
+            while watch.wait_for({key}, min(0.2, max(0.0, deadline - time.monotonic()))):
+                if child.process.poll() is not None or time.monotonic() >= deadline:
+                    self.stop(RECORDER_ROLE)
+                    where = f"see {child.log_path}" if child.log_path else "see its output"
+                    raise RigTimeoutError(
+                        f"the recorder did not start within {timeout_s:g} s "
+                        f"(exit code {child.process.returncode}; {where})"
+                    )
+            watch.close()
+        finally:
+            session.close()
+        return child
+
     def unexpected_exits(self) -> list[tuple[str, int]]:
         """Children that exited without being asked to, with their exit codes."""
         return [
@@ -211,8 +273,17 @@ class Launcher:
         ]
 
     def stop(self, role: str | None = None, grace_s: float = STOP_GRACE_S) -> None:
-        """SIGINT every child (or one role), then SIGKILL whatever is left after ``grace_s``."""
-        targets = [c for c in self.children if role is None or c.role == role]
+        """SIGINT every child (or one role), then SIGKILL whatever is left after ``grace_s``.
+
+        Every child: the recorder after the others, so that its file holds their end.
+        """
+        if role is not None:
+            self._stop_children([c for c in self.children if c.role == role], grace_s)
+            return
+        self._stop_children([c for c in self.children if c.role != RECORDER_ROLE], grace_s)
+        self._stop_children([c for c in self.children if c.role == RECORDER_ROLE], grace_s)
+
+    def _stop_children(self, targets: list[Child], grace_s: float) -> None:
         for child in targets:
             child.expected_exit = True
             if child.process.poll() is None:

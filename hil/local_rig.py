@@ -9,6 +9,8 @@ and a fast, exact stand-in for unit tests of the master.
 
 from __future__ import annotations
 
+import json
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -22,8 +24,20 @@ from controller.trajectory import Trajectory
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.jitter import JitterModel, NoJitter
 from hil.arm import HOME_POSE_DEG, JOINT_COUNT
+from hil.errors import HilError
+from hil.fault_request import (
+    PLANT,
+    FaultRequest,
+    Target,
+    accepted_reply,
+    check_target,
+    parse_fault_request,
+    refused_reply,
+)
+from hil.fault_timeline import TimedFault
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from plant.arm import ArmPlant, JointCommand
+from plant.fault_injection import InjectedPlantFaults
 from plant.history import StateHistory
 from plant.truth import build_true_robot
 
@@ -39,6 +53,12 @@ class LocalBus:
         self._replies: dict[int, dict[int, InputFrame]] = {}
         self.history = StateHistory(len(drives))
         self.history.record(0, self._positions, self._velocities, np.zeros(len(drives)))
+        self.plant_faults = InjectedPlantFaults(
+            arm.cycle_s, arm.robot.payload_kg, arm.robot.payload_offset_m
+        )
+        """What the plant process's injection service would hold."""
+        self.events: list[dict] = []
+        """The master's events, as published (decoded)."""
 
     def send(self, frame: OutputFrame) -> None:
         frame = OutputFrame.decode(frame.encode())
@@ -53,7 +73,10 @@ class LocalBus:
             commands.append(
                 JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
             )
-        result = self.arm.step(commands)
+        faults = self.plant_faults.next_cycle()
+        if faults.payload is not None:
+            self.arm.set_payload(faults.payload.mass_kg, faults.payload.offset_m)
+        result = self.arm.step(commands, faults.external_torques_nm)
         self._positions, self._velocities = result.positions_rad, result.velocities_rad_s
         self.history.record(
             frame.cycle + 1, self._positions, self._velocities, result.applied_torques_nm
@@ -82,6 +105,21 @@ class LocalBus:
     def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
         return self.history.window(first, last)
 
+    def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
+        request = parse_fault_request(json.loads(json.dumps(request.to_json())))
+        try:
+            check_target(request, target)
+            if target == PLANT:
+                self.plant_faults.apply(request)
+            else:
+                self.drives[int(target) - 1].injected.apply(request)
+        except HilError as error:
+            return refused_reply(str(error))
+        return accepted_reply(request, None)
+
+    def publish_event(self, payload: bytes) -> None:
+        self.events.append(json.loads(payload))
+
 
 def local_master(
     config: MasterConfig,
@@ -91,6 +129,7 @@ def local_master(
     substeps: int = 4,
     trajectory: Trajectory | None = None,
     model: DynamicsModel | None = None,
+    faults: Sequence[TimedFault] = (),
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home)."""
     drives = [
@@ -112,7 +151,10 @@ def local_master(
     arm.reset(np.radians(HOME_POSE_DEG))
     bus = LocalBus(drives, arm)
     model = model or DynamicsModel()
-    return Master(bus, law or ComputedTorque(), model, config, trajectory=trajectory), bus
+    master = Master(
+        bus, law or ComputedTorque(), model, config, trajectory=trajectory, faults=faults
+    )
+    return master, bus
 
 
 def local_experiment(
@@ -136,6 +178,7 @@ def local_experiment(
         payload_kg=payload_kg,
         trajectory=prepared.trajectory,
         model=prepared.model,
+        faults=prepared.faults,
     )
     try:
         result = master.run()

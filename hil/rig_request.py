@@ -11,7 +11,9 @@ import json
 import os
 import sys
 import threading
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import zenoh
 
@@ -46,36 +48,70 @@ def json_request(session: zenoh.Session, key: str, request: dict, timeout_s: flo
     raise RigTimeoutError(f"no answer on {key} within {timeout_s:g} s")
 
 
-def one_shot(
-    open_client: Callable[[], zenoh.Session],
-    links: int,
-    key: str,
-    request: dict,
-    timeout_s: float,
-    command: str,
-) -> int:
-    """Open a client session, send one request, print the reply; the exit status.
+TOKEN_POLL_S = 0.05
+"""How often a one-shot client looks for its target's liveliness token [s]."""
 
-    A zenoh session's open or close has no timeout of its own, so the whole exchange
-    gets a budget, after which the command says so and exits with :data:`EXIT_NO_ANSWER`.
+LIVELINESS_QUERY_S = 0.25
+"""How long one liveliness query waits for answers [s]."""
+
+
+def wait_for_token(session: zenoh.Session, token_key: str, timeout_s: float) -> bool:
+    """Wait until the liveliness token ``token_key`` is seen (False after ``timeout_s``).
+
+    A fresh client session learns of each process only once its link is up; a query
+    sent before would find no queryable and come back empty. Every process declares its
+    token after its queryables, so seeing the token means the query can be answered.
     """
-    from hil.session import wait_for_links
+    deadline = time.monotonic() + timeout_s
+    while True:
+        for reply in session.liveliness().get(token_key, timeout=LIVELINESS_QUERY_S):
+            if reply.ok is not None:
+                return True
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(TOKEN_POLL_S)
 
-    watchdog = client_watchdog(command, 2 * timeout_s + CLIENT_MARGIN_S)
+
+@dataclass(frozen=True)
+class OneShot:
+    """One request of a command-line client to one process of a rig."""
+
+    command: str
+    """The command, for messages (``hil inject``)."""
+    token_key: str
+    """The liveliness token of the process that answers."""
+    target: str
+    """That process, for messages (``slave 3``, ``the master``)."""
+    key: str
+    """Its queryable."""
+    request: dict
+    """The JSON request."""
+
+
+def one_shot(open_client: Callable[[], zenoh.Session], shot: OneShot, timeout_s: float) -> int:
+    """Open a client session, wait for the target, send the request, print the reply.
+
+    Returns the exit status (:data:`EXIT_OK`, :data:`EXIT_REFUSED`,
+    :data:`EXIT_NO_ANSWER`). A zenoh session's open or close has no timeout of its own,
+    so the whole exchange gets a budget, after which the command says so and exits.
+    """
+    watchdog = client_watchdog(shot.command, 2 * timeout_s + CLIENT_MARGIN_S)
     session = open_client()
     try:
-        wait_for_links(session, links, timeout_s)
-        reply = json_request(session, key, request, timeout_s)
+        if not wait_for_token(session, shot.token_key, timeout_s):
+            print(f"{shot.command}: no {shot.target} within {timeout_s:g} s", file=sys.stderr)
+            return EXIT_NO_ANSWER
+        reply = json_request(session, shot.key, shot.request, timeout_s)
     except RigTimeoutError as error:
-        print(f"{command}: {error}", file=sys.stderr)
+        print(f"{shot.command}: {error}", file=sys.stderr)
         return EXIT_NO_ANSWER
     finally:
         session.close()
         watchdog.cancel()
-    if not reply.get("ok"):
-        print(f"{command}: refused: {reply.get('error')}", file=sys.stderr)
-        return EXIT_REFUSED
     print(json.dumps(reply))
+    if not reply.get("ok"):
+        print(f"{shot.command}: refused: {reply.get('error')}", file=sys.stderr)
+        return EXIT_REFUSED
     return EXIT_OK
 
 

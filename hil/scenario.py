@@ -75,6 +75,9 @@ class Case:
     (idc, ridc, dstc, nsc) or ``package.module:Class``; None: the command's default."""
     gains: str | None = None
     """Gain preset of a built-in law (default, paper, stable); None: the default."""
+    faults: tuple = ()
+    """Faults on the run's timeline (:class:`hil.fault_timeline.TimedFault`), from the
+    file's ``[[faults]]`` tables."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -212,6 +215,13 @@ def case_from_table(table: dict[str, Any], source: str, default_name: str) -> Ca
         values["payload_offset_m"] = tuple(
             float(value) if _is_number(value) else value for value in offset
         )
+    if "faults" in values:
+        from hil.fault_timeline import timed_fault_from_table
+
+        entries = values["faults"]
+        if not isinstance(entries, list):
+            raise ConfigError(f"{source}: faults: expected [[faults]] tables, got {entries!r}")
+        values["faults"] = tuple(timed_fault_from_table(entry, source) for entry in entries)
     # TOML writes 10 for 10.0: accept integers where a number is meant.
     for key in ("payload_kg", "speed", "loop_s", "ramp_s"):
         if key in values and _is_number(values[key]):

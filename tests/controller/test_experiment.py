@@ -37,6 +37,7 @@ def test_a_case_gives_its_name_payload_and_a_reference_that_starts_at_rest():
         "case": "III",
         "payload_kg": 1.2,
         "payload_offset_m": [0.0, 0.0, 0.03],
+        "faults": [],
     }
     assert prepared.trajectory.duration_s == pytest.approx(12.0)
     start = prepared.trajectory.sample(0.0)

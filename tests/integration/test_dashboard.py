@@ -5,6 +5,7 @@ and its plot canvases; screenshots are kept in the test's directory (and copied 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -88,13 +89,20 @@ def _keep(screenshot: Path) -> None:
         shutil.copy(screenshot, Path(target) / screenshot.name)
 
 
-def test_the_dashboard_shows_the_rig_moving_and_stops_with_it(rig):
+@contextlib.contextmanager
+def _page_of_a_running_rig(rig):
+    """``hil up`` with its dashboard, and the page open in a headless browser."""
     _require_chromium()
     url = f"http://127.0.0.1:{rig.dashboard_port}/"
     rig.start("up", "--drive-host")
     _wait_for_page(url, PAGE_TIMEOUT_S)
     with HeadlessBrowser() as browser:
         browser.open(url)
+        yield browser, url
+
+
+def test_the_dashboard_shows_the_rig_moving_and_stops_with_it(rig):
+    with _page_of_a_running_rig(rig) as (browser, url):
         first = _wait_for_fields(
             browser,
             lambda f: (
@@ -202,12 +210,7 @@ def _page_says(browser: HeadlessBrowser, text: str, timeout_s: float) -> None:
 
 def test_the_page_starts_stops_injects_a_drive_fault_and_recovers(rig):
     """A user at the page: refused start, stop, a law switch, a drive fault, recovery."""
-    _require_chromium()
-    url = f"http://127.0.0.1:{rig.dashboard_port}/"
-    rig.start("up", "--drive-host")
-    _wait_for_page(url, PAGE_TIMEOUT_S)
-    with HeadlessBrowser() as browser:
-        browser.open(url)
+    with _page_of_a_running_rig(rig) as (browser, _url):
         _wait_for_fields(
             browser,
             lambda f: f.get("phase") == "RUNNING" and f.get("law") == "idc",

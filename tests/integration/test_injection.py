@@ -39,10 +39,10 @@ def test_a_drive_fault_injected_mid_run_stops_it_and_bad_requests_change_nothing
     layout = RigLayout(base_port=rig.base_port, prefix=rig.prefix)
     session = open_session(SessionConfig(connect=tuple(layout.all_endpoints())))
     try:
-        from hil.inject import wait_for_target
+        from hil.rig_request import wait_for_token
 
         keys = Keys(rig.prefix)
-        assert wait_for_target(session, keys, 3, timeout_s=10)
+        assert wait_for_token(session, keys.slave_alive(3), timeout_s=10)
         reply = json_request(session, keys.inject_slave(3), {"fault": "explode"}, 5.0)
     finally:
         session.close()
@@ -64,6 +64,6 @@ def test_a_drive_fault_injected_mid_run_stops_it_and_bad_requests_change_nothing
     assert_nothing_left(rig)
 
     output = rig.output()
-    assert f"drive 3: inject drive_fault error_code=0x5530 at cycle {answer['cycle']}" in output
+    assert f"slave 3: inject drive_fault error_code=0x5530 at cycle {answer['cycle']}" in output
     # The first request drive 3 refused was the raw one: the malformed one never came.
     assert "drive 3: dropped 1 bad injection request(s), latest: unknown fault 'explode'" in output

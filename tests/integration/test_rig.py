@@ -4,6 +4,7 @@ and pinocchio. Each test uses its own ports and key prefix."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -16,6 +17,9 @@ from hil.local_rig import local_experiment
 from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
 
 pytestmark = pytest.mark.integration
+
+STANDSTILL_WITHIN_S = 0.5
+"""After a safety stop every joint's true speed is below 1e-3 rad/s within this [s]."""
 
 TRACKING_BOUND_DEG = 2.5
 """MRMSE_J bound of the computed-torque controller on the nominal model, 2 s of the
@@ -90,6 +94,12 @@ def test_a_drive_killed_mid_run_stops_the_run_and_every_process(rig):
     result = rig.result()
     assert result["error"] is not None and "ecat/alive/3" in result["error"]
     assert result["cycles"] < 30000
+    # The quick stop comes in the cycle the loss is seen, a few cycles after the drive's
+    # last reply, and the arm is at rest soon after.
+    last_reply = int(re.search(r"slave 3's last reply: cycle (\d+)", result["error"])[1])
+    assert last_reply < result["error_cycle"] == result["stop_cycle"]
+    assert result["stop"]["time_to_standstill_s"] is not None
+    assert result["stop"]["time_to_standstill_s"] < STANDSTILL_WITHIN_S
     assert_nothing_left(rig)
 
 
@@ -124,6 +134,7 @@ def test_malformed_messages_on_every_key_are_dropped_and_change_nothing(rig, tmp
     assert fuzzed["error"] is None
     output = rig.output()
     assert "dropped" in output  # the processes counted what they refused
+    assert "plant: dropped" in output and "bad injection request" in output
     clean = local_experiment(MasterConfig(duration_s=2.0, seed=3))
     assert without_timing(fuzzed) == without_timing(clean)
     assert rig_processes(rig.prefix) == []

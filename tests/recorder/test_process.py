@@ -1,0 +1,138 @@
+"""The recorder process against a stand-in rig over real zenoh on loopback: it declares its
+token once subscribed, records what comes, stops by itself when the master's token goes,
+and on SIGTERM; bad options are refused."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+import uuid
+
+import pytest
+
+from hil.keys import Keys
+from hil.launcher import free_base_port
+from hil.log import summarize
+from hil.process import PeerWatch
+from hil.session import SessionConfig, loopback_endpoint, open_session
+from tests.recording_samples import master_event, output_frame
+
+READY_TIMEOUT_S = 30.0
+EXIT_TIMEOUT_S = 30.0
+
+
+@pytest.fixture
+def stand_in_rig():
+    """A session that listens like a rig process and holds the plant's and drives' tokens."""
+    port = free_base_port(count=1)
+    keys = Keys(f"t{uuid.uuid4().hex[:10]}")
+    session = open_session(SessionConfig(listen=(loopback_endpoint(port),)))
+    tokens = [session.liveliness().declare_token(keys.plant_alive)]
+    tokens += [session.liveliness().declare_token(keys.slave_alive(s)) for s in range(1, 7)]
+    yield session, keys, loopback_endpoint(port)
+    for token in tokens:
+        token.undeclare()
+    session.close()
+
+
+def start_recorder(keys: Keys, endpoint: str, path, *extra: str) -> subprocess.Popen:
+    command = [sys.executable, "-m", "recorder", "--prefix", keys.prefix, "--connect", endpoint]
+    command += ["--seed", "11", "--out", str(path), *extra]
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def wait_ready(session, keys: Keys, recorder: subprocess.Popen) -> None:
+    watch = PeerWatch(session, keys.recorder_alive)
+    try:
+        deadline = time.monotonic() + READY_TIMEOUT_S
+        while watch.wait_for({keys.recorder_alive}, 0.2):
+            assert recorder.poll() is None, recorder.stdout.read()
+            assert time.monotonic() < deadline, "the recorder's token never came"
+    finally:
+        watch.close()
+
+
+def test_it_records_the_rig_and_stops_when_the_master_s_token_goes(stand_in_rig, tmp_path):
+    session, keys, endpoint = stand_in_rig
+    path = tmp_path / "run.mcap"
+    config = json.dumps({"law": "nsc", "case": "2"})
+    recorder = start_recorder(keys, endpoint, path, "--config-json", config)
+    try:
+        wait_ready(session, keys, recorder)
+        master = session.liveliness().declare_token(keys.master_alive)
+        time.sleep(0.2)
+        for cycle in range(100):
+            if cycle != 50:
+                session.put(keys.output_frame, output_frame(cycle))
+        session.put(keys.output_frame, b"not a frame")
+        session.put(keys.events, master_event(99, "phase", "STOPPED"))
+        session.put(keys.active_faults_plant, b'{"target": "plant", "cycle": 3, "active": []}')
+        time.sleep(0.3)
+        master.undeclare()
+        output, _ = recorder.communicate(timeout=EXIT_TIMEOUT_S)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+    assert recorder.returncode == 0, output
+    assert "the master's token disappeared" in output
+    summary = summarize(path)
+    assert summary.clean_end, summary.text()
+    assert summary.configuration["prefix"] == keys.prefix
+    assert summary.configuration["seed"] == 11 and summary.configuration["mode"] == "lockstep"
+    assert summary.configuration["config"] == {"law": "nsc", "case": "2"}
+    assert "-m recorder" in summary.configuration["command_line"]
+    channels = {c.topic: c for c in summary.channels}
+    frames = channels["ecat/out"]
+    assert (frames.messages, frames.malformed, frames.gaps, frames.missing_cycles) == (100, 1, 1, 1)
+    kinds = [(e.source, e.kind, e.text.split()[0]) for e in summary.events]
+    assert ("recorder", "token_appeared", "plant/alive") in kinds
+    assert ("recorder", "token_appeared", "master/alive") in kinds
+    assert ("master", "phase", "STOPPED") in kinds
+    assert ("plant", "faults", "no") in kinds
+    gone = next(e for e in summary.events if e.kind == "token_disappeared")
+    assert gone.text.startswith("master/alive disappeared") and gone.cycle == 99
+    assert summary.errors == ()
+
+
+def test_sigterm_stops_it_cleanly(stand_in_rig, tmp_path):
+    session, keys, endpoint = stand_in_rig
+    path = tmp_path / "run.mcap"
+    recorder = start_recorder(keys, endpoint, path)
+    try:
+        wait_ready(session, keys, recorder)
+        for cycle in range(10):
+            session.put(keys.output_frame, output_frame(cycle))
+        time.sleep(0.3)
+        recorder.send_signal(signal.SIGTERM)
+        output, _ = recorder.communicate(timeout=EXIT_TIMEOUT_S)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+    assert recorder.returncode == 0, output
+    summary = summarize(path)
+    assert summary.clean_end and summary.recording["stop_reason"] == "SIGTERM"
+    assert summary.cycles == 10
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--config-json", "[1, 2]", "must be a JSON object"),
+        ("--config-json", "{bad", "must be a JSON object"),
+        ("--queue-size", "0", "at least 1"),
+        ("--prefix", "bad prefix", "key prefix"),
+    ],
+)
+def test_bad_options_are_refused_before_anything_is_written(tmp_path, option, value, message):
+    path = tmp_path / "run.mcap"
+    completed = subprocess.run(
+        [sys.executable, "-m", "recorder", "--out", str(path), option, value],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert completed.returncode == 2 and message in completed.stderr
+    assert not path.exists()
