@@ -36,7 +36,7 @@ token, so the rig's processes, ports and start-up do not change with it."""
 RECORDER_ROLE = "recorder"
 """The recorder (``recorder/``): launched beside the rig like the dashboard, before the
 master, which it does not hold up (nobody waits for it once started, and a recorder
-that dies never stops a run). It dials every process, listens on
+that dies never stops a run). It dials the rig's processes, listens on
 :attr:`RigLayout.recorder_endpoint` so that the launcher can see its token, and is
 stopped last, so that it records the others stopping."""
 
@@ -45,8 +45,8 @@ RECORDER_READY_S = 30.0
 recorder itself waits up to 10 s for the plant's and drives' tokens)."""
 
 DEFAULT_BASE_PORT = 7460
-"""Port of the master; the plant and the drives take the next seven, a dashboard and a
-client the two after. Not 7447, the port of a zenoh router a user may already run."""
+"""Port of the master; the plant and the drives take the next seven, the launcher's client
+and a recorder the two after. Not 7447, the port of a zenoh router a user may already run."""
 
 STOP_GRACE_S = 10.0
 """How long a process may take to stop after SIGINT before it is killed."""
@@ -116,13 +116,22 @@ class RigLayout:
 
     @property
     def dashboard_endpoint(self) -> str:
-        """Endpoint for a dashboard or a recorder joining the rig."""
+        """Endpoint for a client joining the rig (the launcher's status line listens here; a
+        recorder has :attr:`recorder_endpoint`)."""
         return loopback_endpoint(self.base_port + len(ROLES))
 
     @property
     def recorder_endpoint(self) -> str:
         """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
         return loopback_endpoint(self.base_port + len(ROLES) + 1)
+
+    def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
+        """A recorder's zenoh options: it listens on its own port (for its launcher) and,
+        like a late joiner, dials ``roles``; none of them dials it."""
+        arguments = ["--prefix", self.prefix, "--listen", self.recorder_endpoint]
+        for role in roles:
+            arguments += ["--connect", self.endpoint(role)]
+        return arguments
 
     def all_endpoints(self) -> list[str]:
         """Every process's endpoint."""
@@ -135,11 +144,11 @@ class RigLayout:
         it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
         other at once was seen to leave some pairs unconnected for good.
         """
-        if role in (DASHBOARD_ROLE, RECORDER_ROLE):
+        if role == RECORDER_ROLE:
+            return self.recorder_arguments(ROLES)
+        if role == DASHBOARD_ROLE:
             # A late joiner like ``hil status``: it dials every process of the rig.
             arguments = ["--prefix", self.prefix]
-            if role == RECORDER_ROLE:
-                arguments += ["--listen", self.recorder_endpoint]
             for other in ROLES:
                 arguments += ["--connect", self.endpoint(other)]
             return arguments
@@ -174,9 +183,17 @@ class Launcher:
     children: list[Child] = field(default_factory=list)
     """Everything started so far."""
 
-    def start(self, role: str, module: str, arguments: Sequence[str]) -> Child:
-        """Start ``python -m module`` as ``role`` with the rig's zenoh options."""
-        command = [sys.executable, "-m", module, *self.layout.zenoh_arguments(role), *arguments]
+    def start(
+        self,
+        role: str,
+        module: str,
+        arguments: Sequence[str],
+        zenoh_arguments: Sequence[str] | None = None,
+    ) -> Child:
+        """Start ``python -m module`` as ``role`` with the rig's zenoh options (or those given)."""
+        if zenoh_arguments is None:
+            zenoh_arguments = self.layout.zenoh_arguments(role)
+        command = [sys.executable, "-m", module, *zenoh_arguments, *arguments]
         log_path = None
         stderr = None
         if self.log_dir is not None:
@@ -238,6 +255,9 @@ class Launcher:
         from hil.process import PeerWatch
         from hil.session import SessionConfig, open_session
 
+        # The master and the processes started so far: a drive host leaves five drives'
+        # ports unused, and the recorder dials a missing one every 20 ms.
+        roles = ["master", *(c.role for c in self.children if c.role in ROLES)]
         child = self.start(
             RECORDER_ROLE,
             "recorder",
@@ -245,6 +265,7 @@ class Launcher:
                 *("--mode", mode, "--seed", str(seed), "--cycle-ms", repr(cycle_ms)),
                 *("--out", str(path), "--config-json", config_json),
             ],
+            self.layout.recorder_arguments(roles),
         )
         key = Keys(self.layout.prefix).recorder_alive
         session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,)))
@@ -252,13 +273,16 @@ class Launcher:
             watch = PeerWatch(session, key)
             deadline = time.monotonic() + timeout_s
             while watch.wait_for({key}, min(0.2, max(0.0, deadline - time.monotonic()))):
-                if child.process.poll() is not None or time.monotonic() >= deadline:
+                exited = child.process.poll() is not None
+                if exited or time.monotonic() >= deadline:
                     self.stop(RECORDER_ROLE)
                     where = f"see {child.log_path}" if child.log_path else "see its output"
-                    raise RigTimeoutError(
-                        f"the recorder did not start within {timeout_s:g} s "
-                        f"(exit code {child.process.returncode}; {where})"
+                    what = (
+                        f"exited with {child.process.returncode} before it was ready"
+                        if exited
+                        else f"did not declare its token within {timeout_s:g} s"
                     )
+                    raise RigTimeoutError(f"the recorder {what} ({where})")
             watch.close()
         finally:
             session.close()

@@ -31,7 +31,7 @@ from hil.arm import JOINT_COUNT
 from hil.errors import ConfigError
 from hil.keys import Keys
 from hil.launcher import DEFAULT_BASE_PORT, RigLayout
-from hil.process import PeerWatch, StopSignal, add_common_arguments, freeze_garbage_collector
+from hil.process import PeerWatch, StopSignal, add_common_arguments
 from hil.session import SessionConfig, open_session
 from hil.wire import WIRE_VERSION
 from recorder.log_writer import LogWriter
@@ -163,7 +163,6 @@ def _callback(queue: MessageQueue):
 
 
 def main(args: argparse.Namespace) -> int:
-    import os; os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0)) if os.environ.get('REC_IDLE') else None  # EXPERIMENT
     stop = StopSignal()
     stop.install()
     try:
@@ -209,7 +208,6 @@ def main(args: argparse.Namespace) -> int:
         expected = {keys.plant_alive, *(keys.slave_alive(s) for s in range(1, JOINT_COUNT + 1))}
         missing = watch.wait_for(expected, args.wait_for_rig_s, stop)
         token = session.liveliness().declare_token(keys.recorder_alive)
-        freeze_garbage_collector()
         print(
             f"recorder: recording the rig under '{keys.prefix}' to {args.out} (connecting to "
             f"{len(connect)} endpoint(s)"

@@ -8,7 +8,10 @@ import sys
 import textwrap
 import time
 
-from hil.launcher import RECORDER_ROLE, ROLES, Child, Launcher, RigLayout
+import pytest
+
+from hil.errors import RigTimeoutError
+from hil.launcher import RECORDER_ROLE, ROLES, Child, Launcher, RigLayout, free_base_port
 
 STOPPING_S = 0.3
 """How long a stand-in process takes to stop after SIGINT [s]."""
@@ -68,3 +71,20 @@ def test_stopping_everything_stops_the_recorder_after_the_others(tmp_path):
     # The others were stopped together, not one after the other.
     starts = [stamp(tmp_path, r, "interrupted") for r in roles if r != RECORDER_ROLE]
     assert max(starts) - min(starts) < STOPPING_S
+
+
+def test_a_launched_recorder_dials_only_the_master_and_the_processes_started():
+    layout = RigLayout(base_port=20000, prefix="lab")
+    arguments = layout.recorder_arguments(["master", "plant", "drive1"])
+    dialled = [arguments[i + 1] for i, word in enumerate(arguments) if word == "--connect"]
+    assert dialled == [layout.endpoint(r) for r in ("master", "plant", "drive1")]
+    assert arguments[2:4] == ["--listen", layout.recorder_endpoint]
+
+
+def test_a_recorder_that_cannot_start_is_reported_with_its_exit_code(tmp_path):
+    launcher = Launcher(RigLayout(base_port=free_base_port()), tmp_path / "logs")
+    with pytest.raises(RigTimeoutError, match=r"exited with 2 before it was ready.*recorder\.log"):
+        # A directory cannot be the file: the recorder refuses it at once.
+        launcher.start_recorder(tmp_path, "lockstep", 0, 1.0, "{}", timeout_s=30)
+    assert "recorder:" in (tmp_path / "logs" / "recorder.log").read_text()
+    assert all(child.process.poll() is not None for child in launcher.children)
