@@ -179,7 +179,8 @@ class Drive:
                 self.communication_lost()
 
         if al.processes_outputs:
-            in_time = -config.output_lead_s + config.bus_latency_s <= offset_s
+            latency_s = config.bus_latency_s + faults.added_latency_s
+            in_time = -config.output_lead_s + latency_s <= offset_s
             if received and in_time:
                 self._controlword = output.controlword
                 self._target_torque = output.target_torque_per_mille
@@ -195,6 +196,8 @@ class Drive:
             latch_position(sync.position_rad, sync.velocity_rad_s, sync.age_s + offset_s),
             self.joint.counts_per_rad,
         )
+        if faults.encoder_step_counts > 1:
+            counts = (counts // faults.encoder_step_counts) * faults.encoder_step_counts
         if faults.encoder_noise_counts:
             counts = max(INT32_MIN, min(INT32_MAX, counts + faults.encoder_noise_counts))
         if self._counts is not None:

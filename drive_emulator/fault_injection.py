@@ -9,6 +9,9 @@ what they do to that cycle (:meth:`InjectedFaults.next_cycle`):
 * ``frame_loss``: the cycle's frame is lost, first for ``burst_cycles`` cycles, then
   with ``probability`` each cycle; the drive runs the cycle as if the frame never came;
 * ``encoder_noise``: whole counts drawn from N(0, std²) are added to the latched position;
+* ``encoder_glitch``: ``counts`` added to the next cycle's latched position, once;
+* ``encoder_resolution``: the latched position rounded down to whole steps;
+* ``latency``: the frame's transit grows; past the output lead it misses Sync0;
 * ``torque_limit``: the torque is clamped to the lower of this and 0x6072;
 * ``drive_fault``: the power state machine's fault is raised once, with the code;
 * ``clear``: everything above is removed, including a drive fault not yet raised.
@@ -32,10 +35,13 @@ from drive_emulator.jitter import JitterModel, parse_jitter
 from hil.fault_request import (
     ClearRequest,
     DriveFaultRequest,
+    EncoderGlitchRequest,
     EncoderNoiseRequest,
+    EncoderResolutionRequest,
     FaultRequest,
     FrameLossRequest,
     JitterRequest,
+    LatencyRequest,
     TorqueLimitRequest,
     check_target,
 )
@@ -58,6 +64,10 @@ class CycleFaults:
     """Torque limit on top of 0x6072 [‰ of rated]; None: none."""
     fault_code: int | None
     """Error code of a drive fault to raise this cycle; None: none."""
+    added_latency_s: float = 0.0
+    """Extra master → slave transit of this cycle's frame [s]."""
+    encoder_step_counts: int = 1
+    """The latched position is rounded down to whole multiples of this [counts]."""
 
 
 NO_FAULTS = CycleFaults(None, False, 0, None, None)
@@ -89,17 +99,20 @@ class InjectedFaults:
         self._rng = np.random.default_rng(np.random.SeedSequence([seed, INJECTION_STREAM, slave]))
         self._active: dict[str, _Active] = {}
         self._fault_code: int | None = None
+        self._glitch_counts = 0
 
     @property
     def active(self) -> bool:
         """Whether any injected fault still acts."""
-        return bool(self._active) or self._fault_code is not None
+        return bool(self._active) or self._fault_code is not None or self._glitch_counts != 0
 
     def describe(self) -> list[str]:
         """The active faults, one text each (for status and logs)."""
         texts = [entry.request.describe() for entry in self._active.values()]
         if self._fault_code is not None:
             texts.append(f"drive_fault error_code=0x{self._fault_code:04X} (next cycle)")
+        if self._glitch_counts:
+            texts.append(f"encoder_glitch counts={self._glitch_counts} (next cycle)")
         return texts
 
     def cycles(self, duration_s: float | None) -> int | None:
@@ -112,6 +125,9 @@ class InjectedFaults:
         if isinstance(request, ClearRequest):
             self._active.clear()
             self._fault_code = None
+            self._glitch_counts = 0
+        elif isinstance(request, EncoderGlitchRequest):
+            self._glitch_counts = request.counts
         elif isinstance(request, DriveFaultRequest):
             self._fault_code = request.error_code
         elif isinstance(request, FrameLossRequest):
@@ -126,7 +142,10 @@ class InjectedFaults:
             self._active[request.fault] = _Active(
                 request, self.cycles(request.duration_s), jitter=parse_jitter(request.model)
             )
-        elif isinstance(request, (EncoderNoiseRequest, TorqueLimitRequest)):
+        elif isinstance(
+            request,
+            (EncoderNoiseRequest, TorqueLimitRequest, LatencyRequest, EncoderResolutionRequest),
+        ):
             self._active[request.fault] = _Active(request, self.cycles(request.duration_s))
         else:  # check_target refuses every other kind; this guards a new one forgotten here
             raise TypeError(f"no drive behaviour for {type(request).__name__}")
@@ -156,10 +175,16 @@ class InjectedFaults:
         torque = self._active.get(TorqueLimitRequest.fault)
         if torque is not None:
             limit = torque.request.per_mille  # type: ignore[union-attr]
+        latency = self._active.get(LatencyRequest.fault)
+        added_latency_s = latency.request.latency_us * 1e-6 if latency is not None else 0.0  # type: ignore[union-attr]
+        resolution = self._active.get(EncoderResolutionRequest.fault)
+        step = resolution.request.counts_per_step if resolution is not None else 1  # type: ignore[union-attr]
+        noise += self._glitch_counts
+        self._glitch_counts = 0
         code, self._fault_code = self._fault_code, None
         for name, entry in list(self._active.items()):
             if entry.cycles_left is not None:
                 entry.cycles_left -= 1
                 if entry.cycles_left <= 0:
                     del self._active[name]
-        return CycleFaults(offset_s, lost, noise, limit, code)
+        return CycleFaults(offset_s, lost, noise, limit, code, added_latency_s, step)

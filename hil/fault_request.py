@@ -24,6 +24,11 @@ fault              target  parameters
 ``frame_loss``     slave   ``probability`` in [0, 1] per cycle, ``burst_cycles`` ≥ 0
                            (the next N cycles lost for sure); either or both
 ``encoder_noise``  slave   ``std_counts`` ≥ 0: Gaussian noise on the position [counts]
+``encoder_glitch`` slave   ``counts`` ≠ 0: one wrong reading, the next cycle (an event)
+``encoder_resolution`` slave ``counts_per_step`` ≥ 1: a coarser encoder (position rounded
+                           down to whole steps)
+``latency``        slave   ``latency_us`` in [0, 10000]: added frame transit; beyond the
+                           output lead (0.5 ms) every set-point misses its Sync0
 ``torque_limit``   slave   ``per_mille`` in 1 .. the joint's max torque (0x6072's bound)
 ``drive_fault``    slave   ``error_code`` 0x0001..0xFFFF (default 0x2310): a CiA 402 Fault
 ``push``           plant   ``torques_nm``: 6 external joint torques [N·m]; ``duration_s``
@@ -74,6 +79,15 @@ MAX_ENCODER_NOISE_COUNTS = float(ENCODER_COUNTS_PER_MOTOR_REV)
 MAX_TORQUE_LIMIT_PER_MILLE = max(joint.max_torque_per_mille for joint in JOINTS)
 """Largest torque limit of any joint [‰ of rated]; each joint's own bound is checked
 by :func:`check_target`."""
+
+MAX_LATENCY_US = 10_000.0
+"""Largest added frame latency [µs]: ten cycles at 1 kHz."""
+
+MAX_GLITCH_COUNTS = ENCODER_COUNTS_PER_MOTOR_REV * 100
+"""Largest encoder glitch [counts]: a hundred motor revolutions."""
+
+MAX_RESOLUTION_STEP_COUNTS = ENCODER_COUNTS_PER_MOTOR_REV
+"""Coarsest encoder step [counts]: one per motor revolution."""
 
 DEFAULT_DRIVE_FAULT_CODE = 0x2310
 """Error code (0x603F) of an injected drive fault unless one is given: CiA 402's
@@ -266,6 +280,67 @@ class EncoderNoiseRequest(_Request):
 
 
 @dataclass(frozen=True)
+class LatencyRequest(_Request):
+    """Extra transit time of the frames to a drive: beyond the output lead, set-points
+    arrive after Sync0 and are missed."""
+
+    fault: ClassVar[str] = "latency"
+    targets: ClassVar[frozenset[str]] = _SLAVE
+
+    latency_us: float
+    """Added master → slave transit [µs], in [0, :data:`MAX_LATENCY_US`]."""
+    duration_s: float | None = None
+    """How long [s]; None: until cleared."""
+
+    def __post_init__(self) -> None:
+        value = _number(self.fault, "latency_us", self.latency_us)
+        _in_range(self.fault, "latency_us", value, 0.0, MAX_LATENCY_US, " µs")
+        object.__setattr__(self, "latency_us", value)
+        object.__setattr__(self, "duration_s", _duration(self.fault, self.duration_s))
+
+
+@dataclass(frozen=True)
+class EncoderGlitchRequest(_Request):
+    """One wrong encoder reading: ``counts`` added to the next cycle's latched position."""
+
+    fault: ClassVar[str] = "encoder_glitch"
+    targets: ClassVar[frozenset[str]] = _SLAVE
+    event: ClassVar[bool] = True
+
+    counts: int
+    """The glitch [counts], nonzero, within ±:data:`MAX_GLITCH_COUNTS`."""
+    duration_s: None = None
+    """Always None: one cycle."""
+
+    def __post_init__(self) -> None:
+        value = _whole(self.fault, "counts", self.counts)
+        if value == 0 or abs(value) > MAX_GLITCH_COUNTS:
+            raise _fail(
+                self.fault, f"counts must be nonzero within ±{MAX_GLITCH_COUNTS}, got {value}"
+            )
+        _no_duration(self.fault, self.duration_s, "a glitch is one cycle")
+
+
+@dataclass(frozen=True)
+class EncoderResolutionRequest(_Request):
+    """A coarser encoder: the latched position rounded down to whole steps of counts."""
+
+    fault: ClassVar[str] = "encoder_resolution"
+    targets: ClassVar[frozenset[str]] = _SLAVE
+
+    counts_per_step: int
+    """Counts of the drive's encoder per step of the coarser one, 2 ..
+    :data:`MAX_RESOLUTION_STEP_COUNTS` (1: the drive's own)."""
+    duration_s: float | None = None
+    """How long [s]; None: until cleared."""
+
+    def __post_init__(self) -> None:
+        value = _whole(self.fault, "counts_per_step", self.counts_per_step)
+        _in_range(self.fault, "counts_per_step", value, 1, MAX_RESOLUTION_STEP_COUNTS, " counts")
+        object.__setattr__(self, "duration_s", _duration(self.fault, self.duration_s))
+
+
+@dataclass(frozen=True)
 class TorqueLimitRequest(_Request):
     """A lower torque limit on a drive, clamping like its max torque (0x6072) does."""
 
@@ -391,6 +466,9 @@ FaultRequest = (
     JitterRequest
     | FrameLossRequest
     | EncoderNoiseRequest
+    | EncoderGlitchRequest
+    | EncoderResolutionRequest
+    | LatencyRequest
     | TorqueLimitRequest
     | DriveFaultRequest
     | ClearRequest
@@ -405,6 +483,9 @@ REQUEST_CLASSES: dict[str, type] = {
         JitterRequest,
         FrameLossRequest,
         EncoderNoiseRequest,
+        EncoderGlitchRequest,
+        EncoderResolutionRequest,
+        LatencyRequest,
         TorqueLimitRequest,
         DriveFaultRequest,
         ClearRequest,

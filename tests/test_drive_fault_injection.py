@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from drive_emulator.drive import WATCHDOG_ERROR_CODE, DriveConfig
+from drive_emulator.drive import WATCHDOG_ERROR_CODE, DriveConfig, SyncInput
 from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
 from drive_emulator.jitter import GaussianJitter
 from hil.arm import JOINTS
@@ -18,9 +18,12 @@ from hil.ethercat import AL_STATUS_ERROR_FLAG, AL_STATUS_SYNC_MANAGER_WATCHDOG, 
 from hil.fault_request import (
     ClearRequest,
     DriveFaultRequest,
+    EncoderGlitchRequest,
     EncoderNoiseRequest,
+    EncoderResolutionRequest,
     FrameLossRequest,
     JitterRequest,
+    LatencyRequest,
     PayloadRequest,
     PushRequest,
     TorqueLimitRequest,
@@ -136,6 +139,38 @@ def test_encoder_noise_adds_seeded_whole_counts() -> None:
     assert not np.array_equal(positions(4), noisy)
     assert abs(noisy.mean()) < 10  # the arm is at rest at 0 counts
     assert 45 < noisy.std() < 55
+
+
+def test_an_encoder_glitch_is_one_wrong_reading():
+    bench = running(2)
+    bench.drive.injected.apply(EncoderGlitchRequest(-7000))
+    positions = [i.position_counts for i in run(bench, 3)]
+    assert positions == [-7000, 0, 0]  # the arm is at rest at 0 counts
+    assert not bench.drive.injected.active
+
+
+def test_a_coarser_encoder_rounds_the_position_down_to_its_steps():
+    position = SyncInput(0.01, 0.0, 0.0)
+    bench = running(2)
+    exact = run(bench, 1, sync=position)[0].position_counts
+    bench.drive.injected.apply(EncoderResolutionRequest(1000, duration_s=2e-3))
+    coarse = [i.position_counts for i in run(bench, 3, sync=position)]
+    assert coarse[:2] == [exact // 1000 * 1000] * 2 and coarse[2] == exact
+    assert exact % 1000 != 0
+
+
+def test_added_latency_past_the_output_lead_makes_every_set_point_miss_its_sync0():
+    bench = running(2)
+    bench.drive.injected.apply(LatencyRequest(400.0))  # 405 µs < 500 µs lead: in time
+    before = run(bench, 3, torque=100)
+    assert [i.torque_per_mille for i in before] == [100] * 3
+    bench.drive.injected.apply(LatencyRequest(600.0))  # replaces it: too late now
+    late = run(bench, 4, torque=300)
+    # The last set-point in time stays; every cycle counts a missed SM event.
+    assert [i.torque_per_mille for i in late] == [100] * 4
+    assert late[-1].missed_sync_events - before[-1].missed_sync_events == 4
+    bench.drive.injected.apply(ClearRequest())
+    assert run(bench, 1, torque=300)[0].torque_per_mille == 300
 
 
 # ----------------------------------------------------------------- torque limit
