@@ -32,7 +32,7 @@ from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT, dashboard_url,
 from hil.arm import JOINT_COUNT, URDF_PATH
 from hil.errors import ConfigError
 from hil.keys import Keys
-from hil.launcher import DEFAULT_BASE_PORT, RigLayout
+from hil.launcher import add_base_port_argument, client_endpoints
 from hil.pacing import Pacing
 from hil.process import StopSignal, add_common_arguments, pin_realtime_cpus
 from hil.session import SessionConfig, open_session
@@ -56,13 +56,7 @@ NICENESS = 10
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common_arguments(parser)
     group = parser.add_argument_group("dashboard")
-    group.add_argument(
-        "--base-port",
-        type=int,
-        default=DEFAULT_BASE_PORT,
-        help="the rig's first port, to connect to every process on loopback when no "
-        f"--connect is given (default {DEFAULT_BASE_PORT})",
-    )
+    add_base_port_argument(group)
     group.add_argument(
         "--port",
         type=int,
@@ -121,9 +115,7 @@ def main(args: argparse.Namespace) -> int:
 
     try:
         keys = Keys(args.prefix)
-        connect = tuple(args.connect) or tuple(
-            RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
-        )
+        connect = client_endpoints(args)
         config = SessionConfig(
             listen=tuple(args.listen), connect=connect, low_latency=not args.no_low_latency
         )

@@ -68,6 +68,25 @@ def _ephemeral_range() -> tuple[int, int]:
         return 32768, 60999
 
 
+def add_base_port_argument(group) -> None:
+    """``--base-port`` of a client process (dashboard, recorder) joining a local rig."""
+    group.add_argument(
+        "--base-port",
+        type=int,
+        default=DEFAULT_BASE_PORT,
+        help="the rig's first port, to connect to every process on loopback when no "
+        f"--connect is given (default {DEFAULT_BASE_PORT})",
+    )
+
+
+def client_endpoints(args) -> tuple[str, ...]:
+    """Where a client process dials: its ``--connect`` endpoints, or every process of
+    the local rig at ``--base-port``."""
+    return tuple(args.connect) or tuple(
+        RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
+    )
+
+
 def free_base_port(count: int = len(ROLES) + 2, attempts: int = 200) -> int:
     """A base port with ``count`` consecutive free loopback ports, below the ephemeral range.
 

@@ -30,7 +30,7 @@ from hil import __version__ as hil_version
 from hil.arm import JOINT_COUNT
 from hil.errors import ConfigError
 from hil.keys import Keys
-from hil.launcher import DEFAULT_BASE_PORT, RigLayout
+from hil.launcher import add_base_port_argument, client_endpoints
 from hil.process import PeerWatch, StopSignal, add_common_arguments
 from hil.session import SessionConfig, open_session
 from hil.wire import WIRE_VERSION
@@ -78,13 +78,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common_arguments(parser)
     group = parser.add_argument_group("recorder")
     group.add_argument("--out", type=Path, required=True, help="MCAP file to write")
-    group.add_argument(
-        "--base-port",
-        type=int,
-        default=DEFAULT_BASE_PORT,
-        help="the rig's first port, to connect to every process on loopback when no "
-        f"--connect is given (default {DEFAULT_BASE_PORT})",
-    )
+    add_base_port_argument(group)
     group.add_argument(
         "--config-json",
         default="{}",
@@ -174,9 +168,7 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError(f"--queue-size must be at least 1, got {args.queue_size}")
         if args.wait_for_rig_s < 0:
             raise ConfigError(f"--wait-for-rig-s must be ≥ 0, got {args.wait_for_rig_s}")
-        connect = tuple(args.connect) or tuple(
-            RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
-        )
+        connect = client_endpoints(args)
         session_config = SessionConfig(
             listen=tuple(args.listen),
             connect=connect,
