@@ -25,6 +25,7 @@ from controller.bus import Bus
 from controller.law import ControlInput, ControlLaw, Reference
 from controller.model import DynamicsModel
 from controller.pacer import LockstepPacer, RealtimePacer
+from controller.recent_values import RecentValues
 from controller.run_trace import RunTrace
 from controller.scaling import SlaveScaling, positions_rad, torques_per_mille
 from controller.trajectory import (
@@ -143,16 +144,17 @@ class BusStatistics:
     slave_wkc_errors: list[int] = field(default_factory=list)
     """Per slave (slave 1 first), cycles whose reply was missing or did not add its
     share to the working counter."""
-    execution_ns: list[int] = field(default_factory=list)
-    """Master execution time per cycle [ns]."""
-    lateness_ns: list[int] = field(default_factory=list)
-    """Master wake-up lateness per cycle [ns]."""
+    execution_ns: RecentValues = field(default_factory=RecentValues)
+    """Master execution time per cycle [ns], the latest cycles'."""
+    lateness_ns: RecentValues = field(default_factory=RecentValues)
+    """Master wake-up lateness per cycle [ns], the latest cycles'."""
 
 
-def _percentiles_us(values: list[int]) -> dict[str, float]:
-    if not values:
+def _percentiles_us(values: RecentValues) -> dict[str, float]:
+    """p50, p99 and max [µs] of the latest values [ns]."""
+    if not len(values):
         return {"p50": 0.0, "p99": 0.0, "max": 0.0}
-    array = np.asarray(values, dtype=float) / 1e3
+    array = values.values().astype(float) / 1e3
     return {
         "p50": float(np.percentile(array, 50)),
         "p99": float(np.percentile(array, 99)),
