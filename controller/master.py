@@ -196,7 +196,7 @@ class Master:
         self.config = config
         self.stop = stop or StopSignal()
         self.phase = MasterPhase.BRINGING_UP
-        self.stats = BusStatistics()
+        self.stats = BusStatistics(slave_wkc_errors=[0] * config.slave_count)
         self.scalings: list[SlaveScaling] = []
         self.inputs: dict[int, InputFrame] = {}
         self.error: str | None = None
@@ -515,8 +515,6 @@ class Master:
         for slave, reply in replies.items():
             if reply.working_counter:
                 self.inputs[slave] = reply
-        if not self.stats.slave_wkc_errors:
-            self.stats.slave_wkc_errors = [0] * self.config.slave_count
         for index, slave in enumerate(self._slaves()):
             reply = replies.get(slave)
             if reply is None or reply.working_counter < SLAVE_WORKING_COUNTER:

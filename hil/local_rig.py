@@ -37,7 +37,7 @@ from hil.fault_request import (
 from hil.fault_timeline import TimedFault
 from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from plant.arm import ArmPlant, JointCommand
-from plant.fault_injection import InjectedPlantFaults
+from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
 from plant.truth import build_true_robot
 
@@ -73,10 +73,7 @@ class LocalBus:
             commands.append(
                 JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
             )
-        faults = self.plant_faults.next_cycle()
-        if faults.payload is not None:
-            self.arm.set_payload(faults.payload.mass_kg, faults.payload.offset_m)
-        result = self.arm.step(commands, faults.external_torques_nm)
+        result = step_with_faults(self.arm, self.plant_faults, commands)
         self._positions, self._velocities = result.positions_rad, result.velocities_rad_s
         self.history.record(
             frame.cycle + 1, self._positions, self._velocities, result.applied_torques_nm

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -31,6 +32,9 @@ from hil.fault_request import (
     PushRequest,
     check_target,
 )
+
+if TYPE_CHECKING:  # the arm imports PyBullet, which prints a banner on import
+    from plant.arm import ArmPlant, CycleResult, JointCommand
 
 
 @dataclass(frozen=True)
@@ -157,6 +161,17 @@ class InjectedPlantFaults:
                 # The payload's time is over: the starting one is back from the next cycle.
                 self._change_payload(self.starting_payload, None)
         return PlantCycleFaults(torques, change)
+
+
+def step_with_faults(
+    arm: ArmPlant, faults: InjectedPlantFaults, commands: Sequence[JointCommand]
+) -> CycleResult:
+    """Integrate one cycle of ``arm`` with what the injected faults do to it: the plant
+    process and the in-process rig (:mod:`hil.local_rig`) alike."""
+    cycle = faults.next_cycle()
+    if cycle.payload is not None:
+        arm.set_payload(cycle.payload.mass_kg, cycle.payload.offset_m)
+    return arm.step(commands, cycle.external_torques_nm)
 
 
 def _triple(values: Sequence[float]) -> tuple[float, float, float]:

@@ -48,7 +48,7 @@ from hil.wire import PlantCommand, PlantCommandBatch, PlantState
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
 from plant.command import HOLD, JointCommand
-from plant.fault_injection import InjectedPlantFaults
+from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
 
 REPUBLISH_AFTER_S = 0.2
@@ -152,10 +152,7 @@ class PlantNode:
                     last = self._last[joint]
                     joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
             self._last = joint_commands
-            faults = self.injected.next_cycle()
-            if faults.payload is not None:
-                self.arm.set_payload(faults.payload.mass_kg, faults.payload.offset_m)
-            result = self.arm.step(joint_commands, faults.external_torques_nm)
+            result = step_with_faults(self.arm, self.injected, joint_commands)
             self._applied = result.applied_torques_nm
             self._cycle += 1
             self.cycles += 1
