@@ -53,7 +53,7 @@ from hil.ethercat import (
 )
 from hil.fault_timeline import FaultTimeline, TimedFault
 from hil.pacing import Pacing
-from hil.process import StopSignal
+from hil.stop_signal import StopSignal
 from hil.wire import (
     InputFrame,
     MasterPhase,

@@ -245,6 +245,7 @@ def main(args: argparse.Namespace) -> int:
     try:
         missing = bus.wait_for_peers(args.wait_s, stop)
         if stop.is_set():
+            print(f"master: stopped ({stop.reason}) before the rig was up", file=sys.stderr)
             return 1
         if missing:
             print(f"master: not found within {args.wait_s} s: {sorted(missing)}", file=sys.stderr)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from controller.experiment import ExperimentSpec, Prepared
 from controller.master import Master
 from hil.errors import ConfigError, HilError
-from hil.process import LinkedStop, StopSignal
+from hil.stop_signal import LinkedStop, StopSignal
 from hil.wire import MasterPhase
 
 RESULTS_KEPT = 100

@@ -2,7 +2,11 @@
 
 import sys
 
-from dashboard import process
-from hil.process import run_process
+from hil.stop_signal import hold_stop_signals
+
+hold_stop_signals()  # before the heavy imports: a stop asked for meanwhile is kept
+
+from dashboard import process  # noqa: E402
+from hil.process import run_process  # noqa: E402
 
 sys.exit(run_process("python -m dashboard", process.__doc__, process.add_arguments, process.main))

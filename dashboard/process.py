@@ -34,8 +34,9 @@ from hil.errors import ConfigError
 from hil.keys import Keys
 from hil.launcher import add_base_port_argument, client_endpoints
 from hil.pacing import Pacing
-from hil.process import StopSignal, add_common_arguments, pin_realtime_cpus
+from hil.process import add_common_arguments, pin_realtime_cpus
 from hil.session import SessionConfig, open_session
+from hil.stop_signal import StopSignal
 
 REFRESH_HZ = 10.0
 """Page refreshes per second (panels and arm) by default: enough to read the panels and

@@ -34,8 +34,8 @@ from hil.launcher import (
     free_base_port,
 )
 from hil.pacing import Pacing
-from hil.process import StopSignal
 from hil.rig_request import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
+from hil.stop_signal import StopSignal
 
 STATUS_PERIOD_S = 0.5
 """How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
@@ -267,16 +267,11 @@ def _report_recorder_exit(exits: list[tuple[str, int]], reported: bool) -> bool:
 
 
 def _recording_status(launcher: Launcher) -> int:
-    """1 if a recorder was launched and did not finish its file (killed, or it failed)."""
-    for child in launcher.children:
-        if child.role == RECORDER_ROLE and child.process.returncode != 0:
-            print(
-                f"hil: the recording is incomplete (the recorder exited with "
-                f"{child.process.returncode}; hil log reads what it holds)",
-                file=sys.stderr,
-            )
-            return 1
-    return 0
+    """1 if a recorder was launched and its file is not complete (killed, or it failed)."""
+    problems = launcher.recording_problems()
+    for problem in problems:
+        print(f"hil: the recording is incomplete: {problem}", file=sys.stderr)
+    return 1 if problems else 0
 
 
 def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, live: bool) -> int:

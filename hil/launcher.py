@@ -24,6 +24,7 @@ from pathlib import Path
 from hil.arm import JOINT_COUNT
 from hil.errors import ConfigError, RigTimeoutError
 from hil.session import loopback_endpoint
+from hil.stop_signal import STOP_SIGNALS
 
 ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
 """The rig's processes, in port order: base port + index."""
@@ -51,13 +52,22 @@ and a recorder the two after. Not 7447, the port of a zenoh router a user may al
 STOP_GRACE_S = 10.0
 """How long a process may take to stop after SIGINT before it is killed."""
 
+RECORDER_SELF_STOP_S = 3.0
+"""How long a launched recorder is given to stop by itself once the master has stopped
+before it is signalled [s]: it ends 0.3 s after the master's token goes, then writes the
+queue's rest and the footer (about 0.5 s measured on a loaded 2-core machine)."""
+
 _PR_SET_PDEATHSIG = 1
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child
-    """Linux: deliver SIGTERM to this child when the launcher dies."""
+def _prepare_child() -> None:  # pragma: no cover - runs in the child
+    """Before the child's exec: SIGTERM to it when the launcher dies (Linux), and the stop
+    signals blocked, as the mask survives exec, until the child's Python has its handlers
+    in place (:func:`hil.stop_signal.hold_stop_signals`): a stop signal sent as it starts
+    waits for them instead of killing it with a traceback."""
     with contextlib.suppress(OSError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
 
 
 def _ephemeral_range() -> tuple[int, int]:
@@ -189,6 +199,16 @@ class Child:
     """Where its standard error goes (None: inherited)."""
     expected_exit: bool = False
     """Set when the launcher asked it to stop."""
+    recording: Path | None = None
+    """The file a recorder writes (None for every other process)."""
+
+
+def _wait_for_exit(children: Sequence[Child], timeout_s: float) -> None:
+    """Wait until every one of ``children`` has exited, or ``timeout_s`` has passed."""
+    deadline = time.monotonic() + timeout_s
+    for child in children:
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            child.process.wait(timeout=max(0.0, deadline - time.monotonic()))
 
 
 @dataclass
@@ -226,7 +246,7 @@ class Launcher:
             stdout=stderr if stderr is not None else None,
             stderr=subprocess.STDOUT if stderr is not None else None,
             env=environment,
-            preexec_fn=_die_with_parent,
+            preexec_fn=_prepare_child,
             start_new_session=True,  # a terminal's Ctrl-C reaches the launcher only
         )
         if stderr is not None:
@@ -286,6 +306,7 @@ class Launcher:
             ],
             self.layout.recorder_arguments(roles),
         )
+        child.recording = path
         key = Keys(self.layout.prefix).recorder_alive
         session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,)))
         try:
@@ -318,13 +339,43 @@ class Launcher:
     def stop(self, role: str | None = None, grace_s: float = STOP_GRACE_S) -> None:
         """SIGINT every child (or one role), then SIGKILL whatever is left after ``grace_s``.
 
-        Every child: the recorder after the others, so that its file holds their end.
+        Every child: the recorder after the others, so that its file holds their end. A
+        recorder stops by itself once the master's token is gone; when a master was
+        launched it is given :data:`RECORDER_SELF_STOP_S` to do so before it is signalled,
+        so that the launcher's stop does not cross its own.
         """
         if role is not None:
             self._stop_children([c for c in self.children if c.role == role], grace_s)
             return
         self._stop_children([c for c in self.children if c.role != RECORDER_ROLE], grace_s)
-        self._stop_children([c for c in self.children if c.role == RECORDER_ROLE], grace_s)
+        recorders = [c for c in self.children if c.role == RECORDER_ROLE]
+        if any(c.role == "master" for c in self.children):
+            _wait_for_exit(recorders, RECORDER_SELF_STOP_S)
+        self._stop_children(recorders, grace_s)
+
+    def recording_problems(self) -> list[str]:
+        """Why each launched recording is not complete (none: every one is finished).
+
+        Judged by the file's own end (:func:`hil.log_file.finished_recording`), not by the
+        recorder's exit status alone: a recorder that finished its file may still be
+        killed on its way out, and one that exited 0 may have stopped on an error.
+        """
+        from hil.log_file import finished_recording
+
+        problems = []
+        for child in self.children:
+            if child.recording is None:
+                continue
+            code = child.process.poll()
+            reason = finished_recording(child.recording)
+            if reason is None:
+                problems.append(
+                    f"{child.recording} has no clean end (the recorder exited with {code}; "
+                    "hil log reads what it holds)"
+                )
+            elif reason.startswith("error"):
+                problems.append(f"{child.recording}: the recorder stopped on {reason}")
+        return problems
 
     def _stop_children(self, targets: list[Child], grace_s: float) -> None:
         for child in targets:

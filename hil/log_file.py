@@ -362,9 +362,13 @@ _OPCODE_CHANNEL = 0x04
 _OPCODE_MESSAGE = 0x05
 _OPCODE_CHUNK = 0x06
 _OPCODE_METADATA = 0x0C
+_OPCODE_METADATA_INDEX = 0x0D
 _OPCODE_DATA_END = 0x0F
 
 _RECORD_HEAD = struct.Struct("<BQ")
+_FOOTER_BODY_BYTES = 20
+_FOOTER_RECORD = struct.Struct("<BQQQI")
+"""Opcode, length, summary start, summary offset start, summary CRC."""
 _MESSAGE_HEAD = struct.Struct("<HIQQ")
 
 MAX_RECORD_BYTES = 1 << 30
@@ -478,14 +482,7 @@ class LogReader:
         self.schemas[schema_id] = reader.text()
 
     def _metadata(self, body: bytes) -> None:
-        reader = _Fields(body)
-        name = reader.text()
-        map_bytes = reader.unsigned(4)
-        end = reader.position + map_bytes
-        entries: dict[str, str] = {}
-        while reader.position < end:
-            key = reader.text()
-            entries[key] = reader.text()
+        name, entries = _metadata_record(body)
         self.metadata[name] = entries
 
     def _chunk(self, body: bytes) -> Iterator[LogMessage]:
@@ -505,6 +502,77 @@ class LogReader:
                 channel = self.channels.get(record.channel_id)
                 if channel is not None:
                     yield LogMessage(channel, record.log_time, record.publish_time, record.data)
+
+
+def finished_recording(path: Path) -> str | None:
+    """The recorder's stop reason if ``path`` is a finished recording, else None.
+
+    Finished means what the recorder writes last, in this order, is all there: the
+    ``recording`` metadata (:data:`RECORDING_METADATA`), the summary, the footer and the
+    closing magic. Reads only the end of the file (the footer points at the summary, the
+    summary at the metadata), so it costs the same for a recording of hours. This, not
+    the recorder's exit status, says whether a recording is complete: a recorder that
+    finished its file can still be killed on its way out.
+    """
+    try:
+        with path.open("rb") as stream:
+            size = stream.seek(0, io.SEEK_END)
+            tail = _FOOTER_RECORD.size + len(MCAP_MAGIC)
+            if size < len(MCAP_MAGIC) + tail:
+                return None
+            stream.seek(size - tail)
+            opcode, length, summary_start, _, _ = _FOOTER_RECORD.unpack(
+                stream.read(_FOOTER_RECORD.size)
+            )
+            if opcode != _OPCODE_FOOTER or length != _FOOTER_BODY_BYTES:
+                return None
+            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                return None
+            summary_end = size - tail
+            if not len(MCAP_MAGIC) <= summary_start < summary_end:
+                return None
+            stream.seek(summary_start)
+            summary = stream.read(summary_end - summary_start)
+            for offset in _metadata_offsets(summary):
+                stream.seek(offset)
+                head = stream.read(_RECORD_HEAD.size)
+                if len(head) < _RECORD_HEAD.size:
+                    return None
+                record_opcode, record_length = _RECORD_HEAD.unpack(head)
+                if record_opcode != _OPCODE_METADATA or record_length > MAX_RECORD_BYTES:
+                    return None
+                name, entries = _metadata_record(stream.read(record_length))
+                if name == RECORDING_METADATA:
+                    return entries.get("stop_reason", "")
+    except (OSError, ValueError, struct.error, UnicodeDecodeError):
+        return None
+    return None
+
+
+def _metadata_record(body: bytes) -> tuple[str, dict[str, str]]:
+    """The name and entries of a metadata record's body."""
+    reader = _Fields(body)
+    name = reader.text()
+    map_bytes = reader.unsigned(4)
+    end = reader.position + map_bytes
+    entries: dict[str, str] = {}
+    while reader.position < end:
+        key = reader.text()
+        entries[key] = reader.text()
+    return name, entries
+
+
+def _metadata_offsets(summary: bytes) -> Iterator[int]:
+    """Where the summary section's metadata index records say the metadata records are."""
+    position = 0
+    while position + _RECORD_HEAD.size <= len(summary):
+        opcode, length = _RECORD_HEAD.unpack_from(summary, position)
+        body = summary[position + _RECORD_HEAD.size : position + _RECORD_HEAD.size + length]
+        if len(body) < length:
+            return
+        if opcode == _OPCODE_METADATA_INDEX:
+            yield int.from_bytes(body[:8], "little")
+        position += _RECORD_HEAD.size + length
 
 
 class _Fields:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import gc
 import os
-import signal
 import sys
 import threading
 import time
@@ -22,6 +21,7 @@ import zenoh
 from hil.keys import Keys
 from hil.pacing import Pacing
 from hil.session import SessionConfig, open_session
+from hil.stop_signal import StopSignal, ignore_stop_signals
 
 DEFAULT_CYCLE_S = 1e-3
 """Default bus cycle T [s]."""
@@ -114,10 +114,20 @@ def freeze_garbage_collector() -> None:
 
 
 def run_process(prog: str, description: str | None, add_arguments, main) -> int:
-    """``python -m <package>``: parse the process's options and run it."""
+    """``python -m <package>``: parse the process's options and run it.
+
+    Once ``main`` has returned, SIGINT and SIGTERM are ignored: the process has done its
+    work and only the interpreter's exit is left, during which Python puts the default
+    handlers back. A launcher's stop signal that crossed a process's own stop (the
+    recorder ending with the master's token, the master at the end of its run) would
+    otherwise kill it there and turn its exit status into −2 or −15.
+    """
     parser = argparse.ArgumentParser(prog=prog, description=description)
     add_arguments(parser)
-    return main(parser.parse_args())
+    try:
+        return main(parser.parse_args())
+    finally:
+        ignore_stop_signals()
 
 
 def session_config(args: argparse.Namespace) -> SessionConfig:
@@ -145,62 +155,6 @@ class DropCounter(Counter):
                 file=sys.stderr,
                 flush=True,
             )
-
-
-class StopSignal:
-    """Set by SIGINT or SIGTERM (or by code); every blocking loop polls it."""
-
-    def __init__(self) -> None:
-        self.event = threading.Event()
-        self.reason = ""
-
-    def install(self) -> None:
-        """Route SIGINT and SIGTERM here (main thread only)."""
-        for number in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(number, self._on_signal)
-
-    def _on_signal(self, number, _frame) -> None:
-        self.set(signal.Signals(number).name)
-
-    def set(self, reason: str) -> None:
-        """Ask the process to stop, saying why (the first reason wins)."""
-        if not self.event.is_set():
-            self.reason = reason
-            self.event.set()
-
-    def is_set(self) -> bool:
-        return self.event.is_set()
-
-    def wait(self, timeout: float | None = None) -> bool:
-        return self.event.wait(timeout)
-
-
-class LinkedStop(StopSignal):
-    """A stop signal that is also set whenever ``parent`` is: one run of a process.
-
-    Setting it stops the run only; the parent (SIGINT, SIGTERM) stops both.
-    """
-
-    POLL_S = 0.01
-    """How often :meth:`wait` looks at the parent [s]."""
-
-    def __init__(self, parent: StopSignal) -> None:
-        super().__init__()
-        self.parent = parent
-
-    def is_set(self) -> bool:
-        return self.event.is_set() or self.parent.is_set()
-
-    def wait(self, timeout: float | None = None) -> bool:
-        deadline = None if timeout is None else time.monotonic() + timeout
-        while not self.is_set():
-            left = (
-                self.POLL_S if deadline is None else min(self.POLL_S, deadline - time.monotonic())
-            )
-            if left <= 0:
-                break
-            self.event.wait(left)
-        return self.is_set()
 
 
 class PeerWatch:

@@ -31,8 +31,9 @@ from hil.arm import JOINT_COUNT
 from hil.errors import ConfigError
 from hil.keys import Keys
 from hil.launcher import add_base_port_argument, client_endpoints
-from hil.process import PeerWatch, StopSignal, add_common_arguments
+from hil.process import PeerWatch, add_common_arguments
 from hil.session import SessionConfig, open_session
+from hil.stop_signal import StopSignal
 from hil.wire import WIRE_VERSION
 from recorder.log_writer import LogWriter
 from recorder.message_queue import DEFAULT_CAPACITY, MessageQueue, Received, TokenChange

@@ -12,6 +12,7 @@ import pytest
 
 from hil.errors import RigTimeoutError
 from hil.launcher import RECORDER_ROLE, ROLES, Child, Launcher, RigLayout, free_base_port
+from tests.recording_samples import sample_recording
 
 STOPPING_S = 0.3
 """How long a stand-in process takes to stop after SIGINT [s]."""
@@ -88,3 +89,28 @@ def test_a_recorder_that_cannot_start_is_reported_with_its_exit_code(tmp_path):
         launcher.start_recorder(tmp_path, "lockstep", 0, 1.0, "{}", timeout_s=30)
     assert "recorder:" in (tmp_path / "logs" / "recorder.log").read_text()
     assert all(child.process.poll() is not None for child in launcher.children)
+
+
+def exited(code: int) -> subprocess.Popen:
+    process = subprocess.Popen([sys.executable, "-c", f"import os; os._exit({code & 0xFF})"])
+    process.wait()
+    process.returncode = code  # as a signal's death reads: −2 for SIGINT
+    return process
+
+
+def test_a_finished_recording_is_complete_whatever_its_recorder_s_exit_status(tmp_path):
+    path = tmp_path / "run.mcap"
+    sample_recording(path)
+    launcher = Launcher(RigLayout(base_port=20000))
+    launcher.children = [Child(RECORDER_ROLE, exited(-2), None, recording=path)]
+    assert launcher.recording_problems() == []
+
+
+def test_a_recording_without_its_end_is_incomplete_even_after_exit_0(tmp_path):
+    path = tmp_path / "run.mcap"
+    sample_recording(path)
+    path.write_bytes(path.read_bytes()[:-100])
+    launcher = Launcher(RigLayout(base_port=20000))
+    launcher.children = [Child(RECORDER_ROLE, exited(0), None, recording=path)]
+    (problem,) = launcher.recording_problems()
+    assert "run.mcap has no clean end (the recorder exited with 0" in problem

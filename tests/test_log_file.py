@@ -15,6 +15,7 @@ from hil.log_file import (
     LogReader,
     NotMcapError,
     decode_wire,
+    finished_recording,
     is_json_topic,
     json_cycle,
     schema_text,
@@ -172,3 +173,30 @@ def test_a_chunked_compressed_file_from_another_writer_is_read(tmp_path):
     assert reader.ending.clean
     assert [m.data for m in messages] == [output_frame(c) for c in range(50)]
     assert messages[0].channel.schema_name == "OutputFrame"
+
+
+def test_a_finished_recording_is_known_by_its_end_alone(tmp_path):
+    path = tmp_path / "run.mcap"
+    sample_recording(path, cycles=20)
+    assert finished_recording(path) == "test over"
+
+
+def test_a_recording_cut_anywhere_or_missing_is_not_finished(tmp_path):
+    path = tmp_path / "run.mcap"
+    sample_recording(path, cycles=20)
+    data = path.read_bytes()
+    cut_path = tmp_path / "cut.mcap"
+    for size in [*range(0, len(data), 7), len(data) - 1]:
+        cut_path.write_bytes(data[:size])
+        assert finished_recording(cut_path) is None, size
+    assert finished_recording(tmp_path / "absent.mcap") is None
+
+
+def test_a_file_with_a_footer_but_no_recording_metadata_is_not_finished(tmp_path):
+    path = tmp_path / "other.mcap"
+    with path.open("wb") as stream:
+        writer = Writer(stream)
+        writer.start()
+        writer.add_metadata("rig", {"seed": "1"})
+        writer.finish()
+    assert finished_recording(path) is None

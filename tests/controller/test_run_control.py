@@ -11,7 +11,7 @@ from controller.run_control import RunControl
 from controller.trajectory import HoldPose
 from hil.cia402 import PowerState
 from hil.local_rig import local_master
-from hil.process import LinkedStop, StopSignal
+from hil.stop_signal import LinkedStop, StopSignal
 from hil.wire import MasterPhase
 
 CYCLE_S = 1e-3

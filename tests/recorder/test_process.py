@@ -14,14 +14,23 @@ import uuid
 import pytest
 
 from hil.keys import Keys
-from hil.launcher import free_base_port
+from hil.launcher import RECORDER_ROLE, Child, Launcher, RigLayout, free_base_port
 from hil.log import summarize
+from hil.log_file import finished_recording
 from hil.process import PeerWatch
 from hil.session import SessionConfig, loopback_endpoint, open_session
 from tests.recording_samples import master_event, output_frame
 
 READY_TIMEOUT_S = 30.0
 EXIT_TIMEOUT_S = 30.0
+
+RACE_ATTEMPTS = 12
+"""Recorders stopped while their own stop is under way, per signal."""
+
+SIGNAL_PERIOD_S = 0.002
+"""While a recorder is stopping, a stop signal every this long [s]."""
+
+MASTER_GONE = "the master's token disappeared: the run is over"
 
 
 @pytest.fixture
@@ -115,6 +124,83 @@ def test_sigterm_stops_it_cleanly(stand_in_rig, tmp_path):
     summary = summarize(path)
     assert summary.clean_end and summary.recording["stop_reason"] == "SIGTERM"
     assert summary.cycles == 10
+
+
+def stop_by_itself(
+    session,
+    keys: Keys,
+    endpoint: str,
+    path,
+    signal_after_s: float | None,
+    number: signal.Signals = signal.SIGINT,
+):
+    """Start a recorder, let it see the master's token come and go, and from
+    ``signal_after_s`` after the token went (None: never) send it signal ``number`` every
+    :data:`SIGNAL_PERIOD_S` until it exits. Returns its exit status, how long it took to
+    exit after the token went [s], and its output."""
+    recorder = start_recorder(keys, endpoint, path)
+    try:
+        wait_ready(session, keys, recorder)
+        master = session.liveliness().declare_token(keys.master_alive)
+        session.put(keys.output_frame, output_frame(1))
+        time.sleep(0.2)
+        master.undeclare()
+        gone = time.monotonic()
+        deadline = gone + EXIT_TIMEOUT_S
+        if signal_after_s is not None:
+            time.sleep(signal_after_s)
+            while recorder.poll() is None and time.monotonic() < deadline:
+                recorder.send_signal(number)
+                time.sleep(SIGNAL_PERIOD_S)
+        output, _ = recorder.communicate(timeout=max(0.0, deadline - time.monotonic()))
+        return recorder.returncode, time.monotonic() - gone, output
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+
+
+def test_stop_signals_crossing_its_own_stop_leave_a_finished_file_and_exit_0(
+    stand_in_rig, tmp_path
+):
+    """The launcher's stop signal and the recorder's own stop (the master's token went),
+    in every order: signals from a point anywhere in the recorder's own shutdown until it
+    has exited, so that every phase of it is hit, the interpreter's exit included."""
+    session, keys, endpoint = stand_in_rig
+    code, took_s, output = stop_by_itself(session, keys, endpoint, tmp_path / "0.mcap", None)
+    assert code == 0 and finished_recording(tmp_path / "0.mcap") == MASTER_GONE, output
+    for attempt in range(RACE_ATTEMPTS):
+        path = tmp_path / f"{attempt + 1}.mcap"
+        after_s = took_s * attempt / (RACE_ATTEMPTS - 1)
+        number = (signal.SIGINT, signal.SIGTERM)[attempt % 2]
+        code, _, output = stop_by_itself(session, keys, endpoint, path, after_s, number)
+        assert code == 0, f"signalled {after_s:.3f} s after the token went: {output}"
+        reason = finished_recording(path)
+        assert reason in (MASTER_GONE, "SIGINT", "SIGTERM"), (after_s, reason, output)
+
+
+def test_the_launcher_waits_for_a_recorder_that_stops_by_itself(stand_in_rig, tmp_path):
+    session, keys, endpoint = stand_in_rig
+    path = tmp_path / "run.mcap"
+    launcher = Launcher(RigLayout(base_port=free_base_port(), prefix=keys.prefix))
+    recorder = start_recorder(keys, endpoint, path)
+    launcher.children = [Child(RECORDER_ROLE, recorder, None, recording=path)]
+    master = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    launcher.children.append(Child("master", master, None))
+    try:
+        wait_ready(session, keys, recorder)
+        token = session.liveliness().declare_token(keys.master_alive)
+        time.sleep(0.2)
+        token.undeclare()
+        launcher.stop()
+    finally:
+        for child in launcher.children:
+            if child.process.poll() is None:
+                child.process.kill()
+    assert recorder.returncode == 0
+    # It was not signalled: it stopped for its own reason.
+    assert finished_recording(path) == MASTER_GONE
+    assert launcher.recording_problems() == []
 
 
 @pytest.mark.parametrize(
