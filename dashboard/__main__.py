@@ -2,11 +2,11 @@
 
 import sys
 
-from hil.stop_signal import hold_stop_signals
+from contract.stop_signal import hold_stop_signals
 
 hold_stop_signals()  # before the heavy imports: a stop asked for meanwhile is kept
 
+from contract.process import run_process  # noqa: E402
 from dashboard import process  # noqa: E402
-from hil.process import run_process  # noqa: E402
 
 sys.exit(run_process("python -m dashboard", process.__doc__, process.add_arguments, process.main))

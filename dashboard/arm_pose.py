@@ -138,3 +138,58 @@ def joint_frames_from_urdf(urdf_joints, actuated_names: Sequence[str]) -> JointF
         else:
             raise ValueError(f"joint {joint.name} is {joint.type}")
     return JointFrames(joints)
+
+
+def rotate(rotation: Quaternion, vector: Sequence[float]) -> tuple[float, float, float]:
+    """``vector`` turned by the unit quaternion ``rotation``."""
+    w, x, y, z = rotation
+    vx, vy, vz = vector
+    # v + 2 r × (r × v + w v), r = (x, y, z): the rotation without a matrix.
+    cx = y * vz - z * vy + w * vx
+    cy = z * vx - x * vz + w * vy
+    cz = x * vy - y * vx + w * vz
+    return (
+        vx + 2.0 * (y * cz - z * cy),
+        vy + 2.0 * (z * cx - x * cz),
+        vz + 2.0 * (x * cy - y * cx),
+    )
+
+
+def chain_position(frames: Sequence[tuple[Quaternion, Sequence[float]]]) -> np.ndarray:
+    """Where the last frame of a chain is [m], each frame given in its parent's."""
+    rotation: Quaternion = (1.0, 0.0, 0.0, 0.0)
+    position = (0.0, 0.0, 0.0)
+    for frame_rotation, translation in frames:
+        offset = rotate(rotation, translation)
+        position = (position[0] + offset[0], position[1] + offset[1], position[2] + offset[2])
+        rotation = multiply(rotation, frame_rotation)
+    return np.array(position)
+
+
+class FlangeKinematics:
+    """The flange's position [m] in the base frame from the joint positions, by the
+    chain of joint frames from the URDF's root to ``flange_link``.
+
+    What the trails and the Cartesian error of the page are drawn with: the same URDF
+    as the controller's model (pinocchio), the same positions to rounding (checked in
+    the tests), without that model's dependencies.
+    """
+
+    def __init__(self, urdf_path, flange_link: str, actuated_names: Sequence[str]) -> None:
+        import yourdfpy
+
+        urdf = yourdfpy.URDF.load(str(urdf_path), build_scene_graph=False, load_meshes=False)
+        parent_joint = {joint.child: joint for joint in urdf.robot.joints}
+        chain = []
+        link = flange_link
+        while link in parent_joint:
+            joint = parent_joint[link]
+            chain.append(joint)
+            link = joint.parent
+        if not chain:
+            raise ValueError(f"link {flange_link!r} has no joint above it in {urdf_path}")
+        self._frames = joint_frames_from_urdf(list(reversed(chain)), actuated_names)
+
+    def flange_position(self, position_rad: Sequence[float]) -> np.ndarray:
+        """Flange position [m], shape (3,)."""
+        return chain_position(self._frames.frames(position_rad))

@@ -2,7 +2,7 @@
 
 Each control sends one JSON request to the queryable of the process that serves it
 (the master's commands, a drive's or the plant's injections) through
-:func:`hil.rig_request.json_request`, with a timeout, and gets back an
+:func:`contract.json_request.json_request`, with a timeout, and gets back an
 :class:`Outcome` to show: done, or refused and why. Nothing here touches another
 process's state but through those requests.
 """
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 
 import zenoh
 
-from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError, HilError
-from hil.fault_request import PLANT, describe_target, target_key
-from hil.inject import parse_words
-from hil.keys import Keys
-from hil.rig_request import json_request
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError, HilError
+from contract.fault_request import PLANT, describe_target, target_key
+from contract.fault_text import parse_words
+from contract.json_request import json_request
+from contract.keys import Keys
 
 COMMAND_TIMEOUT_S = 10.0
 """How long a control waits for an answer [s]: a start prepares its run first."""
@@ -54,7 +54,7 @@ FAULTS = {
     "clear": "",
 }
 """The faults offered on the page, each with its parameters' default text (as for
-``hil inject``; see :mod:`hil.fault_request`)."""
+``hil inject``; see :mod:`contract.fault_request`)."""
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The drive panels: each slave's EtherCAT and CiA 402 state as the master last saw it.
 
-From :class:`~hil.wire.SlaveTelemetry` (the master's copy of each slave's latest
+From :class:`~contract.wire.SlaveTelemetry` (the master's copy of each slave's latest
 TxPDO), never from the drives' mailboxes: the dashboard adds no traffic to the bus.
 """
 
@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import html
 
+from contract.cia402 import InvalidStatuswordError, PowerState, power_state_from_statusword
+from contract.ethercat import AL_STATE_MASK, AL_STATUS_ERROR_FLAG, AlState
+from contract.wire import SlaveStatus, SlaveTelemetry
 from dashboard.markup import (
     FAULT_COLOR,
     MUTED_COLOR,
@@ -16,9 +19,6 @@ from dashboard.markup import (
     Field,
     fields_table,
 )
-from hil.cia402 import InvalidStatuswordError, PowerState, power_state_from_statusword
-from hil.ethercat import AL_STATE_MASK, AL_STATUS_ERROR_FLAG, AlState
-from hil.wire import SlaveStatus, SlaveTelemetry
 
 CARD_STYLE = "border:1px solid #dee2e6;border-radius:4px;padding:3px 5px"
 """Inline style of one drive's card."""

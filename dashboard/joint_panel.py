@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
+from contract.wire import Telemetry
 from dashboard.markup import header_cell, label_cell, table, value_cell
-from hil.wire import Telemetry
 
 
 def joint_panel_html(telemetry: Telemetry | None, joint_count: int) -> str:

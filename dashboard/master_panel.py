@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 
+from contract.wire import MasterPhase, Telemetry
 from dashboard.markup import (
     FAULT_COLOR,
     MUTED_COLOR,
@@ -18,7 +19,6 @@ from dashboard.markup import (
     fields_table,
     number,
 )
-from hil.wire import MasterPhase, Telemetry
 
 TELEMETRY_STALE_S = 2.0
 """No telemetry for this long: the master is not running (or not reachable) [s]."""

@@ -1,7 +1,7 @@
 """The master's status (law, case, model, mode, cycle time), asked for once a second.
 
 What does not change within a run is not in the telemetry; the master answers it on
-its command queryable (``{"op": "status"}``, see ``controller/process.py``). The query
+its command queryable (``{"op": "status"}``, see ``controller/master/process.py``). The query
 runs on a thread of its own, with a timeout, so a master that is slow to answer or
 absent never holds up the dashboard's refresh loop.
 """
@@ -14,7 +14,7 @@ import time
 
 import zenoh
 
-from hil.keys import Keys
+from contract.keys import Keys
 
 STATUS_PERIOD_S = 1.0
 """How often the master is asked [s]."""

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract.wire import Telemetry
 from dashboard.drive_panel import drive_panel_html
 from dashboard.joint_panel import joint_panel_html
 from dashboard.master_panel import TELEMETRY_STALE_S, master_panel_html
@@ -22,7 +23,6 @@ from dashboard.results_panel import results_panel_html
 from dashboard.telemetry_feed import FeedUpdate, TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
 from dashboard.view import DashboardView
-from hil.wire import Telemetry
 
 ARM_STILL_RAD = 1e-5
 """A joint that moved less than this since the arm was last posed has not moved [rad]."""

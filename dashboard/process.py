@@ -23,20 +23,20 @@ import os
 import sys
 import time
 
+from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINT_NAMES, URDF_PATH
+from contract.errors import ConfigError
+from contract.keys import Keys
+from contract.pacing import Pacing
+from contract.process import add_common_arguments, pin_realtime_cpus
+from contract.rig_layout import add_base_port_argument, client_endpoints
+from contract.session import SessionConfig, open_session
+from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
 from dashboard.master_status import MasterStatusPoller
 from dashboard.presenter import Presenter
 from dashboard.telemetry_feed import TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
 from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT, dashboard_url, start_web_server
-from hil.arm import JOINT_COUNT, URDF_PATH
-from hil.errors import ConfigError
-from hil.keys import Keys
-from hil.launcher import add_base_port_argument, client_endpoints
-from hil.pacing import Pacing
-from hil.process import add_common_arguments, pin_realtime_cpus
-from hil.session import SessionConfig, open_session
-from hil.stop_signal import StopSignal
 
 REFRESH_HZ = 10.0
 """Page refreshes per second (panels and arm) by default: enough to read the panels and
@@ -94,7 +94,7 @@ def _lower_priority(mode: str) -> str:
         except OSError as error:
             done.append(f"nice refused ({error})")
     if mode == Pacing.REALTIME.value:
-        # The realtime master takes the first CPU to itself (hil.process).
+        # The realtime master takes the first CPU to itself (contract.process).
         done.append(pin_realtime_cpus(master=False))
     return ", ".join(done)
 
@@ -108,10 +108,7 @@ def main(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    # The controller's model gives the flange positions, so that the trails and the
-    # Cartesian error are those the run is scored with (MRMSE_C). It is the one import
-    # from another role's package, read-only and at start-up.
-    from controller.model import DynamicsModel
+    from dashboard.arm_pose import FlangeKinematics
     from dashboard.view import DashboardView
 
     try:
@@ -121,7 +118,7 @@ def main(args: argparse.Namespace) -> int:
             listen=tuple(args.listen), connect=connect, low_latency=not args.no_low_latency
         )
         priority = _lower_priority(args.mode)
-        model = DynamicsModel()
+        kinematics = FlangeKinematics(URDF_PATH, FLANGE_FRAME, JOINT_NAMES)
         server = start_web_server(args.host, args.port)
     except ConfigError as error:
         print(f"dashboard: {error}", file=sys.stderr)
@@ -138,7 +135,7 @@ def main(args: argparse.Namespace) -> int:
         presenter = Presenter(
             feed,
             poller,
-            TrackingHistory(model.flange_position),
+            TrackingHistory(kinematics.flange_position),
             view,
             JOINT_COUNT,
             default_cycle_s=args.cycle_ms * 1e-3,

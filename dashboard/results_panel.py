@@ -1,7 +1,7 @@
 """The results panel: one row per finished run, newest first (MRMSE_J, MRMSE_C).
 
 The rows come from the master's status answer (``results``, see
-:mod:`controller.run_control`); the figures are the run's own, as in its result.json.
+:mod:`controller.master.run_control`); the figures are the run's own, as in its result.json.
 """
 
 from __future__ import annotations

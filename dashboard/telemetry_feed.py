@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import zenoh
 
-from hil.errors import WireError
-from hil.injection_service import parse_announcement
-from hil.keys import Keys
-from hil.process import DropCounter
-from hil.wire import SlaveTelemetry, Telemetry
+from contract.errors import WireError
+from contract.injection_service import parse_announcement
+from contract.keys import Keys
+from contract.process import DropCounter
+from contract.wire import SlaveTelemetry, Telemetry
 
 PENDING_CAPACITY = 4000
 """Telemetry messages kept between two refreshes at most (40 s of a lockstep rig, 4 s at

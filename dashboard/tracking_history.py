@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hil.wire import Telemetry
+from contract.wire import Telemetry
 
 WINDOW_S = 10.0
 """Bus time shown in the plots and the trails [s] (one loop of a case's curve at 1×)."""

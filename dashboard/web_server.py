@@ -9,7 +9,7 @@ from __future__ import annotations
 import socket
 from typing import TYPE_CHECKING
 
-from hil.errors import ConfigError
+from contract.errors import ConfigError
 
 if TYPE_CHECKING:
     import viser

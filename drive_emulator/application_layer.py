@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Final
 
-from hil.ethercat import (
+from contract.ethercat import (
     AL_STATUS_ERROR_FLAG,
     AL_STATUS_INVALID_STATE_CHANGE,
     AL_STATUS_NO_ERROR,

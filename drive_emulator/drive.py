@@ -31,6 +31,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from contract.arm import ENCODER_COUNTS_PER_MOTOR_REV, JOINT_COUNT, JOINTS
+from contract.cia402 import PowerState
+from contract.errors import ConfigError
+from contract.ethercat import AlState
+from contract.jitter import JitterModel, NoJitter
+from contract.wire import (
+    InputFrame,
+    MailboxRequest,
+    MailboxResponse,
+    MailboxService,
+    PlantCommand,
+    RxPdo,
+)
 from drive_emulator.application_layer import ApplicationLayer
 from drive_emulator.encoder import (
     INT32_MAX,
@@ -40,21 +53,8 @@ from drive_emulator.encoder import (
     velocity_counts_per_s,
 )
 from drive_emulator.fault_injection import InjectedFaults
-from drive_emulator.jitter import JitterModel, NoJitter
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
 from drive_emulator.power_state_machine import PowerStateMachine
-from hil.arm import ENCODER_COUNTS_PER_MOTOR_REV, JOINT_COUNT, JOINTS
-from hil.cia402 import PowerState
-from hil.errors import ConfigError
-from hil.ethercat import AlState
-from hil.wire import (
-    InputFrame,
-    MailboxRequest,
-    MailboxResponse,
-    MailboxService,
-    PlantCommand,
-    RxPdo,
-)
 
 MODE_CYCLIC_SYNCHRONOUS_TORQUE = 10
 """Modes of operation value of CST (0x6060)."""

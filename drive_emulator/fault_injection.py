@@ -1,6 +1,6 @@
 """Faults injected into one drive at run time: explicit, seeded, counted in cycles.
 
-:class:`InjectedFaults` holds what fault-injection requests (:mod:`hil.fault_request`)
+:class:`InjectedFaults` holds what fault-injection requests (:mod:`contract.fault_request`)
 asked of one drive; :meth:`~drive_emulator.drive.Drive.cycle` asks it once per cycle
 what they do to that cycle (:meth:`InjectedFaults.next_cycle`):
 
@@ -31,8 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drive_emulator.jitter import JitterModel, parse_jitter
-from hil.fault_request import (
+from contract.fault_request import (
     ClearRequest,
     DriveFaultRequest,
     EncoderGlitchRequest,
@@ -45,6 +44,7 @@ from hil.fault_request import (
     TorqueLimitRequest,
     check_target,
 )
+from contract.jitter import JitterModel, parse_jitter
 
 INJECTION_STREAM = 0x696E6A
 """Second word of the injection generator's seed ("inj"); the jitter's is 0x64."""

@@ -2,7 +2,7 @@
 
 The machine is driven by :data:`TRANSITIONS`, the standard's transition table written as
 data: the logic only looks transitions up in it, so the table is the one statement of the
-standard's rules. Commands are decoded by :func:`hil.cia402.decode_controlword`.
+standard's rules. Commands are decoded by :func:`contract.cia402.decode_controlword`.
 
 Timing, once per bus cycle: :meth:`PowerStateMachine.step` takes at most one transition
 from the state the step starts in (the one exception being the standard's compound "switch
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from enum import Enum, auto
 from typing import Final
 
-from hil.cia402 import (
+from contract.cia402 import (
     CONTROLWORD_DISABLE_VOLTAGE,
     QUICK_STOP_OPTIONS_THEN_DISABLED,
     QUICK_STOP_OPTIONS_THEN_STAY,

@@ -8,7 +8,7 @@ the watchdog time, the drive leaves OP with torque off and its brake on, and wai
 a master to bring it up again.
 
 Each hosted drive also answers fault-injection requests on ``{prefix}/inject/slave/{n}``
-(JSON, :mod:`hil.fault_request`): a valid one is applied under the node's lock from
+(JSON, :mod:`contract.fault_request`): a valid one is applied under the node's lock from
 the next cycle on and logged; a bad one is counted, answered with the reason, and
 changes nothing.
 """
@@ -22,25 +22,25 @@ import time
 
 import zenoh
 
-from drive_emulator.drive import Drive, DriveConfig, SyncInput
-from drive_emulator.jitter import parse_jitter
-from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError, HilError, WireError
-from hil.ethercat import AlState
-from hil.fault_request import FaultRequest
-from hil.injection_service import InjectionService
-from hil.keys import Keys
-from hil.pacing import Pacing
-from hil.process import (
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError, HilError, WireError
+from contract.ethercat import AlState
+from contract.fault_request import FaultRequest
+from contract.injection_service import InjectionService
+from contract.jitter import parse_jitter
+from contract.keys import Keys
+from contract.pacing import Pacing
+from contract.process import (
     DropCounter,
     PeerWatch,
-    StopSignal,
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
     pin_realtime_cpus,
 )
-from hil.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
+from contract.stop_signal import StopSignal
+from contract.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
+from drive_emulator.drive import Drive, DriveConfig, SyncInput
 
 REPLY_CACHE_CYCLES = 8
 """Cycles of replies kept to answer a retransmitted frame identically."""
@@ -54,7 +54,7 @@ class DriveNode:
 
     Every hosted drive runs cycle k together, when the frame for k (and, in lockstep,
     the plant's state at k·T) is here. With ``batch`` the host answers with one
-    :class:`~hil.wire.InputBatch` and one :class:`~hil.wire.PlantCommandBatch` per cycle
+    :class:`~contract.wire.InputBatch` and one :class:`~contract.wire.PlantCommandBatch` per cycle
     instead of one message per slave and joint: each message received costs a Python
     process far more than its content (docs/benchmark.md).
     """

@@ -2,7 +2,7 @@
 
 Put the directory holding this file on the Python path (``PYTHONPATH=examples``) and
 the master imports it. A law is any class with a ``name``, a ``reset`` and a
-``compute`` as in :class:`controller.law.ControlLaw`; nothing to inherit.
+``compute`` as in :class:`controller.laws.law.ControlLaw`; nothing to inherit.
 """
 
 from __future__ import annotations

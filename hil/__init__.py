@@ -1,8 +1,13 @@
-"""Shared package of the XB4 hardware-in-the-loop rig.
+"""The application: the ``hil`` command, the one place that knows every role.
 
-What every process needs and nothing more: the wire contract (key expressions and
-message layouts), the zenoh session, the standards' vocabularies (CiA 402, EtherCAT
-application layer), the arm's facts, scenario loading, the launcher and the CLI.
+It launches the rig's processes (:mod:`hil.launcher`), runs experiments and series of
+them (:mod:`hil.cli`), referees each run against the plant's ground truth
+(:mod:`hil.referee`), runs the whole rig in one process for tests and benchmarks
+(:mod:`hil.local_rig`), and reads what the rig leaves behind (:mod:`hil.log`,
+:mod:`hil.status`). The processes themselves live in the role packages, which share
+only :mod:`contract`.
 """
 
-__version__ = "0.1.0"
+from contract import __version__
+
+__all__ = ["__version__"]

@@ -33,10 +33,11 @@ import threading
 import time
 from pathlib import Path
 
-from controller.master import MasterConfig
-from hil.launcher import DASHBOARD_ROLE, ROLES, Launcher, RigLayout, free_base_port
+from contract.pacing import Pacing
+from contract.rig_layout import DASHBOARD_ROLE, ROLES, RigLayout
+from controller.master.bus_cycle import MasterConfig
+from hil.launcher import Launcher, free_base_port
 from hil.local_rig import local_master
-from hil.pacing import Pacing
 
 
 class PageReader:

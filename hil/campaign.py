@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
 
 JITTER_STD_US = (0.0, 50.0, 100.0, 200.0, 500.0)
 """Sync0 jitter levels swept by default: Gaussian standard deviation [µs]."""

@@ -23,19 +23,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from hil.errors import ConfigError, HilError
-from hil.keys import Keys
-from hil.launcher import (
-    DASHBOARD_ROLE,
-    DEFAULT_BASE_PORT,
-    RECORDER_ROLE,
-    Launcher,
-    RigLayout,
-    free_base_port,
-)
-from hil.pacing import Pacing
-from hil.rig_request import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
-from hil.stop_signal import StopSignal
+from contract.errors import ConfigError, HilError
+from contract.keys import Keys
+from contract.pacing import Pacing
+from contract.rig_layout import DASHBOARD_ROLE, DEFAULT_BASE_PORT, RECORDER_ROLE, RigLayout
+from contract.stop_signal import StopSignal
+from hil.launcher import Launcher, free_base_port
+from hil.one_shot import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
 
 STATUS_PERIOD_S = 0.5
 """How often ``hil up`` and ``hil run`` refresh their status line on a terminal."""
@@ -54,7 +48,7 @@ LOG_PERIOD_S = 5.0
 
 
 def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | None) -> None:
-    from controller.process import add_experiment_arguments
+    from controller.master.process import add_experiment_arguments
 
     add_experiment_arguments(parser)
     parser.add_argument(
@@ -107,12 +101,12 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
     Fills in what a case decides (seed, payload) and builds the experiment once, which
     also rejects a reference that would leave the arm's limits.
     """
-    from controller.experiment import prepare
-    from controller.law_registry import load_law
-    from controller.master import MasterConfig
-    from controller.process import experiment_spec
+    from contract.jitter import parse_jitter
+    from controller.experiments.spec import prepare
+    from controller.laws.registry import load_law
+    from controller.master.bus_cycle import MasterConfig
+    from controller.master.process import experiment_spec
     from drive_emulator.drive import DriveConfig
-    from drive_emulator.jitter import parse_jitter
 
     cycle_s = args.cycle_ms * 1e-3
     DriveConfig(slave=1, cycle_s=cycle_s, jitter=parse_jitter(args.jitter))
@@ -123,7 +117,7 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
         )
     case = None
     if args.case is not None:
-        from hil.scenario import load_case
+        from contract.scenario import load_case
 
         case = load_case(args.case)
         if args.payload_kg is not None and args.payload_kg != case.payload_kg:
@@ -152,7 +146,7 @@ def _layout(args: argparse.Namespace) -> RigLayout:
 
 
 def _client_session(layout: RigLayout, endpoint: str | None = None):
-    from hil.session import SessionConfig, open_session
+    from contract.session import SessionConfig, open_session
 
     return open_session(
         SessionConfig(listen=(endpoint,) if endpoint else (), connect=tuple(layout.all_endpoints()))
@@ -274,8 +268,33 @@ def _recording_status(launcher: Launcher) -> int:
     return 1 if problems else 0
 
 
-def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, live: bool) -> int:
-    """Show the status line until the master exits, a child dies, or Ctrl-C; then stop all."""
+def _referee_runs(session, layout: RigLayout, out: Path) -> None:
+    """Referee every run in ``out`` whose master's record awaits it (:mod:`hil.referee`)."""
+    from hil.referee.plant_history import PlantHistoryClient
+    from hil.referee.referee import awaiting_referee, referee_directory
+
+    history = PlantHistoryClient(session, Keys(layout.prefix))
+    for directory in awaiting_referee(out):
+        try:
+            referee_directory(directory, history.window)
+        except (OSError, ValueError, KeyError) as error:
+            print(f"\nhil: could not referee the run in {directory}: {error!r}", file=sys.stderr)
+
+
+def _supervise(
+    launcher: Launcher,
+    master,
+    layout: RigLayout,
+    stop: StopSignal,
+    live: bool,
+    out: Path | None = None,
+) -> int:
+    """Show the status line until the master exits, a child dies, or Ctrl-C; then stop all.
+
+    With ``out``, each run the master writes there (``out`` itself, or one directory per
+    run when serving) is refereed against the plant's truth as soon as the master's record
+    of it appears, and the last one after the master has stopped, before the plant does.
+    """
     from hil.monitor import TelemetryMonitor
 
     session = _client_session(layout, layout.dashboard_endpoint)
@@ -305,6 +324,8 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
                 break
             if stop.wait(STATUS_PERIOD_S):
                 break
+            if out is not None:
+                _referee_runs(session, layout, out)
             # A terminal gets a live line; a log gets one line every few seconds.
             if sys.stderr.isatty():
                 print(monitor.line(), end="\r", file=sys.stderr, flush=True)
@@ -313,10 +334,13 @@ def _supervise(launcher: Launcher, master, layout: RigLayout, stop: StopSignal, 
                 last_line = time.monotonic()
         print(file=sys.stderr)
     finally:
+        # The master first: it disables the drives (brakes on) and writes its record of
+        # the run; the plant must still be there to give the referee its truth.
+        launcher.stop("master")
+        if out is not None:
+            _referee_runs(session, layout, out)
         monitor.close()
         session.close()
-        # The master first: it disables the drives (brakes on) before the others go.
-        launcher.stop("master")
         launcher.stop()
     if master.process.returncode not in (0, None) and not stop.is_set():
         status = status or master.process.returncode
@@ -364,17 +388,21 @@ def cmd_up(args: argparse.Namespace) -> int:
                 str(args.dashboard_port),
             ],
         )
-    return _supervise(launcher, master, layout, stop, live=True)
+    out = getattr(args, "out", None)
+    return _supervise(launcher, master, layout, stop, live=True, out=out)
 
 
 def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | None]:
     """Start a rig for one experiment into ``args.out``; return the status and result."""
     args.out.mkdir(parents=True, exist_ok=True)
-    result_path = args.out / "result.json"
+    from controller.experiments.run_record import MASTER_RESULT_FILE, RESULT_FILE
+
+    result_path = args.out / RESULT_FILE
     result_path.unlink(missing_ok=True)
+    (args.out / MASTER_RESULT_FILE).unlink(missing_ok=True)
     layout = _layout(args)
     launcher, master = _launch(args, layout, args.out / "logs", duration=args.duration)
-    status = _supervise(launcher, master, layout, stop, live=False)
+    status = _supervise(launcher, master, layout, stop, live=False, out=args.out)
     if not result_path.exists():
         print(f"hil: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
         return status or 1, None
@@ -467,7 +495,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     stop = StopSignal()
     stop.install()
-    from hil.scenario import load_case
+    from contract.scenario import load_case
 
     # A case is given as 1–4, I–IV or a file; results and tables use its name.
     specs = {load_case(c.strip()).name: c.strip() for c in args.cases.split(",") if c.strip()}
@@ -674,7 +702,7 @@ def cmd_master_request(args: argparse.Namespace) -> int:
 
 
 def cmd_status(args: argparse.Namespace) -> int:
-    from hil.session import wait_for_links
+    from contract.session import wait_for_links
     from hil.status import rig_status
 
     layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
@@ -871,7 +899,8 @@ def build_parser() -> argparse.ArgumentParser:
         sub.set_defaults(handler=cmd_master_request)
 
     inject = commands.add_parser(
-        "inject", help="inject a fault into a running rig's drive or plant (see hil.fault_request)"
+        "inject",
+        help="inject a fault into a running rig's drive or plant (see contract.fault_request)",
     )
     from hil import inject as injection
 
@@ -902,7 +931,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     for name, module, text in (
         ("dashboard", "dashboard", "the web dashboard of a running rig"),
-        ("master", "controller", "the EtherCAT master and controller alone"),
+        ("master", "controller.master", "the EtherCAT master and controller alone"),
         ("drive", "drive_emulator", "drive slave(s) alone"),
         ("plant", "plant", "the PyBullet arm alone"),
         ("record", "recorder", "a recorder of a running rig (MCAP)"),

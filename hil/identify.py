@@ -1,14 +1,14 @@
 """``hil identify``: learn the arm's dynamics through the rig, as a real rig would.
 
-1. The base parameters of the nominal URDF's kinematics (:mod:`controller.base_parameters`).
+1. The base parameters of the nominal URDF's kinematics (:mod:`controller.model.base_parameters`).
 2. An excitation optimised for the condition number of the base regressor, and a
-   second one for validation (:mod:`controller.excitation`), written as files.
+   second one for validation (:mod:`controller.identification.excitation_design`), written as files.
 3. Both run through the full rig in lockstep, followed by computed-torque control on
    the nominal model; the master records encoder positions and the drives' torque
    values (never the plant's truth).
 4. Offline: zero-phase filtering, central differences, least squares
-   (:mod:`controller.identification`), validation on the second record.
-5. The model file (:mod:`controller.identified_model`), a JSON report beside it, and a
+   (:mod:`controller.identification.least_squares`), validation on the second record.
+5. The model file (:mod:`controller.model.identified_model`), a JSON report beside it, and a
    figure of measured against predicted torques.
 
 The report's ``base_param_rel_err`` compares with the true base parameters of the
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hil.errors import ConfigError, HilError
+from contract.errors import ConfigError, HilError
 
 REPORT_SUFFIX = ".report.json"
 """The report is written beside the model file, with this suffix instead of ``.json``."""
@@ -102,23 +102,25 @@ def identify(
     """
     import pinocchio
 
-    from controller.base_parameters import BaseParameters
-    from controller.excitation import (
-        condition_number,
+    from contract.arm import JOINT_NAMES, URDF_PATH
+    from controller.identification.excitation_design import (
         optimise_excitation,
-        slow_velocity_fraction,
         validation_excitation,
     )
-    from controller.excitation_file import save_excitation
-    from controller.identification import (
+    from controller.identification.excitation_quality import (
+        condition_number,
+        slow_velocity_fraction,
+    )
+    from controller.identification.least_squares import (
         fit_base_parameters,
         identification_system,
         relative_errors,
         validate,
     )
-    from controller.identification_truth import true_standard_parameters
-    from controller.identified_model import IdentifiedParameters, save_identified
-    from hil.arm import JOINT_NAMES, URDF_PATH
+    from controller.model.base_parameters import BaseParameters
+    from controller.model.identified_model import IdentifiedParameters, save_identified
+    from controller.references.excitation_file import save_excitation
+    from hil.referee.identification_truth import true_standard_parameters
     from plant.truth import build_true_robot
 
     model_path = Path(args.out)

@@ -1,9 +1,8 @@
 """Starting and stopping the rig's processes on one machine.
 
-Every process listens on its own loopback port; together they form a full mesh of
-zenoh peers with explicit endpoints (no router, no multicast, no gossip). Children get
-SIGTERM if the launcher itself dies, and are stopped with SIGINT, then SIGKILL after
-a grace period, so nothing is left running and no port stays bound.
+Each process gets the listen and connect options of :mod:`contract.rig_layout`.
+Children get SIGTERM if the launcher itself dies, and are stopped with SIGINT, then
+SIGKILL after a grace period, so nothing is left running and no port stays bound.
 """
 
 from __future__ import annotations
@@ -21,33 +20,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError, RigTimeoutError
-from hil.session import loopback_endpoint
-from hil.stop_signal import STOP_SIGNALS
-
-ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
-"""The rig's processes, in port order: base port + index."""
-
-DASHBOARD_ROLE = "dashboard"
-"""The web dashboard: launched beside the rig, but not one of :data:`ROLES`. It only
-dials the others (they never dial it), listens on nothing and declares no liveliness
-token, so the rig's processes, ports and start-up do not change with it."""
-
-RECORDER_ROLE = "recorder"
-"""The recorder (``recorder/``): launched beside the rig like the dashboard, before the
-master, which it does not hold up (nobody waits for it once started, and a recorder
-that dies never stops a run). It dials the rig's processes, listens on
-:attr:`RigLayout.recorder_endpoint` so that the launcher can see its token, and is
-stopped last, so that it records the others stopping."""
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError, RigTimeoutError
+from contract.rig_layout import RECORDER_ROLE, ROLES, RigLayout
+from contract.stop_signal import STOP_SIGNALS
 
 RECORDER_READY_S = 30.0
 """How long the launcher waits for the recorder's token before giving up [s] (the
 recorder itself waits up to 10 s for the plant's and drives' tokens)."""
-
-DEFAULT_BASE_PORT = 7460
-"""Port of the master; the plant and the drives take the next seven, the launcher's client
-and a recorder the two after. Not 7447, the port of a zenoh router a user may already run."""
 
 STOP_GRACE_S = 10.0
 """How long a process may take to stop after SIGINT before it is killed."""
@@ -63,7 +43,7 @@ _PR_SET_PDEATHSIG = 1
 def _prepare_child() -> None:  # pragma: no cover - runs in the child
     """Before the child's exec: SIGTERM to it when the launcher dies (Linux), and the stop
     signals blocked, as the mask survives exec, until the child's Python has its handlers
-    in place (:func:`hil.stop_signal.hold_stop_signals`): a stop signal sent as it starts
+    in place (:func:`contract.stop_signal.hold_stop_signals`): a stop signal sent as it starts
     waits for them instead of killing it with a traceback."""
     with contextlib.suppress(OSError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
@@ -76,25 +56,6 @@ def _ephemeral_range() -> tuple[int, int]:
         return int(low), int(high)
     except (OSError, ValueError):
         return 32768, 60999
-
-
-def add_base_port_argument(group) -> None:
-    """``--base-port`` of a client process (dashboard, recorder) joining a local rig."""
-    group.add_argument(
-        "--base-port",
-        type=int,
-        default=DEFAULT_BASE_PORT,
-        help="the rig's first port, to connect to every process on loopback when no "
-        f"--connect is given (default {DEFAULT_BASE_PORT})",
-    )
-
-
-def client_endpoints(args) -> tuple[str, ...]:
-    """Where a client process dials: its ``--connect`` endpoints, or every process of
-    the local rig at ``--base-port``."""
-    return tuple(args.connect) or tuple(
-        RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
-    )
 
 
 def free_base_port(count: int = len(ROLES) + 2, attempts: int = 200) -> int:
@@ -122,69 +83,6 @@ def free_base_port(count: int = len(ROLES) + 2, attempts: int = 200) -> int:
             for sock in sockets:
                 sock.close()
     raise ConfigError(f"no {count} consecutive free loopback ports found below {low}")
-
-
-@dataclass(frozen=True)
-class RigLayout:
-    """Where each process of a one-machine rig listens."""
-
-    base_port: int = DEFAULT_BASE_PORT
-    """Port of the master; role i listens on base + i."""
-    prefix: str = "hil"
-    """Key-expression prefix."""
-
-    def __post_init__(self) -> None:
-        if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
-            raise ConfigError(
-                f"base port must be in [1024, {65535 - len(ROLES) - 2}], got {self.base_port}"
-            )
-
-    def endpoint(self, role: str) -> str:
-        """The endpoint ``role`` listens on."""
-        return loopback_endpoint(self.base_port + ROLES.index(role))
-
-    @property
-    def dashboard_endpoint(self) -> str:
-        """Endpoint for a client joining the rig (the launcher's status line listens here; a
-        recorder has :attr:`recorder_endpoint`)."""
-        return loopback_endpoint(self.base_port + len(ROLES))
-
-    @property
-    def recorder_endpoint(self) -> str:
-        """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
-        return loopback_endpoint(self.base_port + len(ROLES) + 1)
-
-    def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
-        """A recorder's zenoh options: it listens on its own port (for its launcher) and,
-        like a late joiner, dials ``roles``; none of them dials it."""
-        arguments = ["--prefix", self.prefix, "--listen", self.recorder_endpoint]
-        for role in roles:
-            arguments += ["--connect", self.endpoint(role)]
-        return arguments
-
-    def all_endpoints(self) -> list[str]:
-        """Every process's endpoint."""
-        return [self.endpoint(role) for role in ROLES]
-
-    def zenoh_arguments(self, role: str) -> list[str]:
-        """``--listen``/``--connect`` options of ``role`` (one of :data:`ROLES`, or the dashboard).
-
-        Each pair of processes has one dialer: a process connects to the roles before
-        it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
-        other at once was seen to leave some pairs unconnected for good.
-        """
-        if role == RECORDER_ROLE:
-            return self.recorder_arguments(ROLES)
-        if role == DASHBOARD_ROLE:
-            # A late joiner like ``hil status``: it dials every process of the rig.
-            arguments = ["--prefix", self.prefix]
-            for other in ROLES:
-                arguments += ["--connect", self.endpoint(other)]
-            return arguments
-        arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
-        for other in ROLES[: ROLES.index(role)]:
-            arguments += ["--connect", self.endpoint(other)]
-        return arguments
 
 
 @dataclass
@@ -290,9 +188,9 @@ class Launcher:
         Raises RigTimeoutError if it exits or does not declare its token within
         ``timeout_s`` (it is then stopped; see its log).
         """
-        from hil.keys import Keys
-        from hil.process import PeerWatch
-        from hil.session import SessionConfig, open_session
+        from contract.keys import Keys
+        from contract.process import PeerWatch
+        from contract.session import SessionConfig, open_session
 
         # The master and the processes started so far: a drive host leaves five drives'
         # ports unused, and the recorder dials a missing one every 20 ms.
@@ -356,11 +254,11 @@ class Launcher:
     def recording_problems(self) -> list[str]:
         """Why each launched recording is not complete (none: every one is finished).
 
-        Judged by the file's own end (:func:`hil.log_file.finished_recording`), not by the
+        Judged by the file's own end (:func:`contract.log_file.finished_recording`), not by the
         recorder's exit status alone: a recorder that finished its file may still be
         killed on its way out, and one that exited 0 may have stopped on an error.
         """
-        from hil.log_file import finished_recording
+        from contract.log_file import finished_recording
 
         problems = []
         for child in self.children:

@@ -1,6 +1,6 @@
 """The whole rig in one process: the same master, drive and plant code, no zenoh.
 
-:class:`LocalBus` is a :class:`~controller.bus.Bus` that hands each output frame to
+:class:`LocalBus` is a :class:`~controller.master.bus.Bus` that hands each output frame to
 the six :class:`~drive_emulator.drive.Drive` objects and their commands to the
 :class:`~plant.arm.ArmPlant`, through the same wire encoding the processes use. It is
 the benchmark's reference (what the distributed rig costs on top of the work itself)
@@ -15,17 +15,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from controller.experiment import ExperimentSpec, complete_result, prepare
-from controller.law import ControlLaw
-from controller.laws.computed_torque import ComputedTorque
-from controller.master import Master, MasterConfig
-from controller.model import DynamicsModel
-from controller.trajectory import Trajectory
-from drive_emulator.drive import Drive, DriveConfig, SyncInput
-from drive_emulator.jitter import JitterModel, NoJitter
-from hil.arm import HOME_POSE_DEG, JOINT_COUNT
-from hil.errors import HilError
-from hil.fault_request import (
+from contract.arm import HOME_POSE_DEG, JOINT_COUNT
+from contract.errors import HilError
+from contract.fault_request import (
     PLANT,
     FaultRequest,
     Target,
@@ -34,8 +26,18 @@ from hil.fault_request import (
     parse_fault_request,
     refused_reply,
 )
-from hil.fault_timeline import TimedFault
-from hil.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
+from contract.fault_timeline import TimedFault
+from contract.jitter import JitterModel, NoJitter
+from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
+from controller.experiments.master_report import master_report
+from controller.experiments.spec import ExperimentSpec, prepare
+from controller.laws.computed_torque import ComputedTorque
+from controller.laws.law import ControlLaw
+from controller.master.bus_cycle import Master, MasterConfig
+from controller.model.dynamics_model import DynamicsModel
+from controller.references.trajectory import Trajectory
+from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from hil.referee.referee import referee
 from plant.arm import ArmPlant, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
@@ -98,9 +100,6 @@ class LocalBus:
 
     def publish_slave_telemetry(self, payload: bytes) -> None:
         """Nobody listens in-process."""
-
-    def plant_history(self, first: int, last: int, timeout_s: float) -> np.ndarray:
-        return self.history.window(first, last)
 
     def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
         request = parse_fault_request(json.loads(json.dumps(request.to_json())))
@@ -178,15 +177,8 @@ def local_experiment(
         faults=prepared.faults,
     )
     try:
-        result = master.run()
-        result, _ = complete_result(
-            result,
-            master.trace.arrays(),
-            prepared,
-            master.model,
-            config.cycle_s,
-            lambda first, last: bus.plant_history(first, last, 0.0),
-        )
+        record = master_report(master.run(), master.trace.arrays(), prepared, master.model)
+        result, _ = referee(record, master.model, bus.history.window)
     finally:
         bus.arm.close()
     return result

@@ -1,7 +1,7 @@
 """``hil log FILE [--csv DIR] [--json]``: what a recording holds, and its export to CSV.
 
 Reads a file written by the recorder (``hil run --record``, ``hil up --record``,
-``hil record``), cut short or not (:class:`~hil.log_file.LogReader`), in one pass:
+``hil record``), cut short or not (:class:`~contract.log_file.LogReader`), in one pass:
 the configuration (the ``rig`` metadata), the master frames' first and last cycle,
 messages and malformed ones per channel, gaps per channel with one message per cycle
 (found anew from the messages, so a truncated file gets them too), the events (the
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from hil.log_file import (
+from contract.log_file import (
     ERROR_KINDS,
     FAULTS_TOPIC_PREFIX,
     JSON_ENCODING,
@@ -45,7 +45,7 @@ from hil.log_file import (
     topic_kind,
     wire_class_of,
 )
-from hil.wire import (
+from contract.wire import (
     InputBatch,
     InputFrame,
     OutputFrame,

@@ -7,9 +7,9 @@ import threading
 
 import zenoh
 
-from hil.errors import WireError
-from hil.keys import Keys
-from hil.wire import Telemetry
+from contract.errors import WireError
+from contract.keys import Keys
+from contract.wire import Telemetry
 
 
 class TelemetryMonitor:

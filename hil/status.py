@@ -7,11 +7,11 @@ import time
 
 import zenoh
 
-from hil.cia402 import InvalidStatuswordError, power_state_from_statusword
-from hil.errors import HilError
-from hil.ethercat import AL_STATE_MASK, AL_STATUS_ERROR_FLAG, AlState
-from hil.keys import Keys
-from hil.wire import MailboxRequest, MailboxResponse, MailboxService
+from contract.cia402 import InvalidStatuswordError, power_state_from_statusword
+from contract.errors import HilError
+from contract.ethercat import AL_STATE_MASK, AL_STATUS_ERROR_FLAG, AlState
+from contract.keys import Keys
+from contract.wire import MailboxRequest, MailboxResponse, MailboxService
 
 LIVELINESS_QUERY_S = 0.25
 """How long one liveliness query waits for answers [s]."""

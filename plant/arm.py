@@ -37,8 +37,8 @@ import numpy as np
 import pinocchio
 import pybullet
 
-from hil.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
-from hil.errors import ConfigError
+from contract.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
+from contract.errors import ConfigError
 from plant.command import JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
 from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload

@@ -1,7 +1,7 @@
 """Faults injected into the arm at run time: pushes and payload changes, in plant cycles.
 
 :class:`InjectedPlantFaults` holds what fault-injection requests
-(:mod:`hil.fault_request`) asked of the plant; the plant asks it once per cycle, before
+(:mod:`contract.fault_request`) asked of the plant; the plant asks it once per cycle, before
 integrating, what they do to that cycle (:meth:`InjectedPlantFaults.next_cycle`):
 
 * ``push``: external joint torques [N·m] for its duration; pushes that overlap add up;
@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hil.arm import JOINT_COUNT
-from hil.fault_request import (
+from contract.arm import JOINT_COUNT
+from contract.fault_request import (
     PLANT,
     ClearRequest,
     FaultRequest,

@@ -8,7 +8,7 @@ buffer and hands out a window of cycles on request.
 
 One row per cycle c: ``[c, q_1..q_n, q̇_1..q̇_n, τ_1..τ_n]`` where q [rad] and q̇ [rad/s]
 are the true state at c·T and τ [N·m] is the motor torque applied over cycle c−1,
-averaged over the cycle (that is :class:`hil.wire.PlantState`'s content).
+averaged over the cycle (that is :class:`contract.wire.PlantState`'s content).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import io
 
 import numpy as np
 
-from hil.errors import HilError
+from contract.errors import HilError
 
 DEFAULT_CAPACITY_CYCLES = 1 << 18
 """About 262 s at 1 kHz, 38 MB for six joints."""

@@ -11,7 +11,7 @@ queryable): the plant labels its current state as the master's first cycle and
 publishes it, so the drives have a state to latch at that cycle's Sync0.
 
 The plant answers fault-injection requests on ``{prefix}/inject/plant`` (JSON,
-:mod:`hil.fault_request`; pushes and payload changes, :mod:`plant.fault_injection`):
+:mod:`contract.fault_request`; pushes and payload changes, :mod:`plant.fault_injection`):
 a valid one is applied under the lock from the next cycle integrated and logged; a bad
 one is counted, answered with the reason, and changes nothing.
 """
@@ -28,22 +28,22 @@ from typing import TYPE_CHECKING
 import numpy as np
 import zenoh
 
-from hil.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
-from hil.errors import ConfigError, HilError, WireError
-from hil.fault_request import PLANT, FaultRequest
-from hil.injection_service import InjectionService
-from hil.keys import Keys, trailing_number
-from hil.pacing import Pacing
-from hil.process import (
+from contract.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
+from contract.errors import ConfigError, HilError, WireError
+from contract.fault_request import PLANT, FaultRequest
+from contract.injection_service import InjectionService
+from contract.keys import Keys, trailing_number
+from contract.pacing import Pacing
+from contract.process import (
     DropCounter,
     PeerWatch,
-    StopSignal,
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
     pin_realtime_cpus,
 )
-from hil.wire import PlantCommand, PlantCommandBatch, PlantState
+from contract.stop_signal import StopSignal
+from contract.wire import PlantCommand, PlantCommandBatch, PlantState
 
 if TYPE_CHECKING:
     from plant.arm import ArmPlant

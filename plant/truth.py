@@ -15,7 +15,7 @@ Built from the nominal CAD model by seeded, documented changes:
   flange frame; mass 0 is allowed (a 1 µg stand-in keeps PyBullet's link valid);
   :func:`with_payload` gives the same robot with another payload (a payload change
   injected at run time), everything else unchanged;
-* friction per joint from :mod:`hil.arm` (applied by the plant, not in the URDF).
+* friction per joint from :mod:`contract.arm` (applied by the plant, not in the URDF).
 
 The controller never sees any of this; tests and reports use it as ground truth.
 """
@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hil.arm import FLANGE_FRAME, JOINTS, URDF_PATH
-from hil.errors import ConfigError
+from contract.arm import FLANGE_FRAME, JOINTS, URDF_PATH
+from contract.errors import ConfigError
 
 PAYLOAD_LINK = "payload"
 """Name of the payload link the true robot adds to the flange."""

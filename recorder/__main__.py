@@ -2,11 +2,11 @@
 
 import sys
 
-from hil.stop_signal import hold_stop_signals
+from contract.stop_signal import hold_stop_signals
 
 hold_stop_signals()  # before the heavy imports: a stop asked for meanwhile is kept
 
-from hil.process import run_process  # noqa: E402
+from contract.process import run_process  # noqa: E402
 from recorder.process import add_arguments, main  # noqa: E402
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Writing one recording: messages, token changes and the recorder's own events to MCAP.
 
-Laid out as :mod:`hil.log_file` says. Used from one thread only (the writer thread).
+Laid out as :mod:`contract.log_file` says. Used from one thread only (the writer thread).
 Unchunked on purpose: each record goes to the file as it comes, so that a file cut by
 a SIGKILL keeps every record written before the last flush (``flush_if_due``); chunks
 would hold up to a chunk of messages in memory, and a reader could recover none of an
@@ -20,8 +20,8 @@ from typing import BinaryIO
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-from hil import __version__ as hil_version
-from hil.log_file import (
+from contract import __version__ as hil_version
+from contract.log_file import (
     JSON_ENCODING,
     PROFILE,
     RECORDER_EVENTS_TOPIC,

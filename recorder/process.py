@@ -26,15 +26,15 @@ from pathlib import Path
 
 import zenoh
 
-from hil import __version__ as hil_version
-from hil.arm import JOINT_COUNT
-from hil.errors import ConfigError
-from hil.keys import Keys
-from hil.launcher import add_base_port_argument, client_endpoints
-from hil.process import PeerWatch, add_common_arguments
-from hil.session import SessionConfig, open_session
-from hil.stop_signal import StopSignal
-from hil.wire import WIRE_VERSION
+from contract import __version__ as hil_version
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
+from contract.keys import Keys
+from contract.process import PeerWatch, add_common_arguments
+from contract.rig_layout import add_base_port_argument, client_endpoints
+from contract.session import SessionConfig, open_session
+from contract.stop_signal import StopSignal
+from contract.wire import WIRE_VERSION
 from recorder.log_writer import LogWriter
 from recorder.message_queue import DEFAULT_CAPACITY, MessageQueue, Received, TokenChange
 from recorder.writer_thread import WriterThread

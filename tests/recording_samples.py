@@ -6,7 +6,7 @@ import io
 import json
 from pathlib import Path
 
-from hil.wire import (
+from contract.wire import (
     InputBatch,
     InputFrame,
     MasterPhase,

@@ -1,4 +1,4 @@
-"""Control laws, one per module, each implementing :class:`controller.law.ControlLaw`.
+"""Control laws, one per module, each implementing :class:`controller.laws.law.ControlLaw`.
 
 :data:`LAWS` names the paper's four: IDC (:mod:`.computed_torque`), RIDC (:mod:`.ridc`),
 DSTC (:mod:`.dstc`) and NSC (:mod:`.nsc`). Their gains and presets are in

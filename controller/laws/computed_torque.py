@@ -18,11 +18,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from controller.law import ControlInput
 from controller.laws.gains import IdcGains
+from controller.laws.law import ControlInput
 from controller.laws.preset_law import PresetLaw
 from controller.laws.velocity import BackwardDifference
-from controller.model import DynamicsModel
+from controller.model.dynamics_model import DynamicsModel
 
 
 class ComputedTorque(PresetLaw[IdcGains]):

@@ -6,7 +6,7 @@ previous cycle. **[choice of method.md §6a]** The observers are fed that torque
 law's own previous return value (the drive's clamping is not modelled here).
 
 Before the first command of a run there is no previous one. **[choice]** The run
-starts at rest (:meth:`controller.law.ControlLaw.reset`), so the torque taken to act
+starts at rest (:meth:`controller.laws.law.ControlLaw.reset`), so the torque taken to act
 then is the model's holding torque h(q0, 0) + f_ric(0), the one that keeps the model at
 rest; on the rig it stands for the hold phase's last command.
 """
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controller.model import DynamicsModel
+from controller.model.dynamics_model import DynamicsModel
 
 
 class DelayedTorque:

@@ -20,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from controller.law import ControlInput
 from controller.laws.gains import DstcGains
+from controller.laws.law import ControlInput
 from controller.laws.nonsmooth import sig
 from controller.laws.preset_law import ObservedBaseline
-from controller.model import DynamicsModel
+from controller.model.dynamics_model import DynamicsModel
 
 
 class Dstc(ObservedBaseline[DstcGains]):

@@ -88,8 +88,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from hil.arm import JOINT_COUNT, JOINTS
-from hil.errors import ConfigError
+from contract.arm import JOINT_COUNT, JOINTS
+from contract.errors import ConfigError
 
 PRESETS = ("paper", "stable", "default")
 """Preset names :func:`resolve_preset` understands."""

@@ -12,7 +12,7 @@ error coordinates, as printed (z1 = x1 − x_r, z2 = x2 − ẋ_r), so ẑ3 esti
 Choices:
 
 * **[choice of method.md §2]** N is per component: positions are clipped to the joint's
-  position limits [min, max] of :data:`hil.arm.JOINTS` (the interval itself, since the
+  position limits [min, max] of :data:`contract.arm.JOINTS` (the interval itself, since the
   limits of joints 2 and 3 are not symmetric about 0: a symmetric [−N, N] would have to
   pick one end), velocities to [−v_max, v_max] (:func:`clip_symmetric`).
 * **[choice of method.md §6a]** Explicit Euler with the step passed in: at the cycle
@@ -32,13 +32,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controller.law import Reference
+from contract.arm import JOINTS
 from controller.laws.gains import NscGains
+from controller.laws.law import Reference
 from controller.laws.nonsmooth import clip_symmetric, sig
-from hil.arm import JOINTS
 
 Drift = Callable[[np.ndarray, np.ndarray], np.ndarray]
-"""f(x1, x2) [rad/s²] of method.md §1, e.g. :meth:`controller.model.DynamicsModel.drift`."""
+"""f(x1, x2) [rad/s²] of method.md §1, e.g.
+:meth:`controller.model.dynamics_model.DynamicsModel.drift`."""
 
 POSITION_MIN_RAD = np.array([joint.position_min_rad for joint in JOINTS])
 """Lower bound of ⟨x̂1⟩_N: the joint position limits [rad]."""

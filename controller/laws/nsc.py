@@ -46,13 +46,13 @@ from typing import Any
 
 import numpy as np
 
-from controller.law import ControlInput
 from controller.laws.delayed_torque import DelayedTorque
 from controller.laws.gains import NOMINAL_CYCLE_S, NscGains, observer_check
+from controller.laws.law import ControlInput
 from controller.laws.nonsmooth import sig
 from controller.laws.nonsmooth_observer import NonsmoothEstimate, NonsmoothObserver
 from controller.laws.preset_law import PresetLaw
-from controller.model import DynamicsModel
+from controller.model.dynamics_model import DynamicsModel
 
 _log = logging.getLogger(__name__)
 

@@ -3,7 +3,7 @@
 Each of the paper's four laws (:mod:`.computed_torque`, :mod:`.ridc`, :mod:`.dstc`,
 :mod:`.nsc`) picks its gains the same way (:func:`~controller.laws.gains.choose_gains`),
 remembers the preset it was asked for, keeps the model and the cycle from
-:meth:`~controller.law.ControlLaw.reset`, keeps the estimates of its latest compute for
+:meth:`~controller.laws.law.ControlLaw.reset`, keeps the estimates of its latest compute for
 ``estimates()`` and starts ``describe()`` with the same keys. :class:`PresetLaw` holds that,
 so that a law module keeps only what is its own: its gains' meaning, its state and its
 equations.
@@ -26,12 +26,12 @@ from typing import Any, ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
 
-from controller.law import ControlInput
 from controller.laws.delayed_torque import DelayedTorque
 from controller.laws.disturbance_observer import DisturbanceObserver
 from controller.laws.gains import DstcGains, Gains, RidcGains, choose_gains
+from controller.laws.law import ControlInput
 from controller.laws.velocity import BackwardDifference
-from controller.model import DynamicsModel
+from controller.model.dynamics_model import DynamicsModel
 
 GainsT = TypeVar("GainsT", bound=Gains)
 """The gains type of one law (:class:`~controller.laws.gains.IdcGains`, …)."""

@@ -2,8 +2,8 @@
 
     τ = M(x1) (−f(x1, x2) − d̂ + ẍ_r − Kp z1 − Kd z2)
 
-evaluated as printed, with f = :meth:`controller.model.DynamicsModel.drift` (which the
-observer needs anyway). x2 is the backward difference of the encoder positions
+evaluated as printed, with f = :meth:`controller.model.dynamics_model.DynamicsModel.drift`
+(which the observer needs anyway). x2 is the backward difference of the encoder positions
 (:class:`~controller.laws.velocity.BackwardDifference`), d̂ comes from
 :class:`~controller.laws.disturbance_observer.DisturbanceObserver`, fed the previous
 cycle's command (:mod:`controller.laws.delayed_torque`) and integrated by explicit Euler
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controller.law import ControlInput
 from controller.laws.gains import RidcGains
+from controller.laws.law import ControlInput
 from controller.laws.preset_law import ObservedBaseline
 
 

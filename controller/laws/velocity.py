@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from hil.errors import ConfigError
+from contract.errors import ConfigError
 
 
 class BackwardDifference:

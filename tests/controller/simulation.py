@@ -1,12 +1,12 @@
 """An in-process closed loop for the control-law tests: a law against a pinocchio arm.
 
-The "true" arm is the URDF of :data:`hil.arm.URDF_PATH` in pinocchio
-(:class:`controller.model.DynamicsModel`), optionally with its link inertias and
+The "true" arm is the URDF of :data:`contract.arm.URDF_PATH` in pinocchio
+(:class:`controller.model.dynamics_model.DynamicsModel`), optionally with its link inertias and
 armature scaled, driven by pinocchio's articulated-body algorithm. Like the rig
 (README, "Time"):
 
 * the law runs once per cycle T on the encoder positions latched at t_k = k·T,
-  quantised to one count, 2π / (2¹⁷ · gear) rad (gears of :data:`hil.arm.JOINTS`,
+  quantised to one count, 2π / (2¹⁷ · gear) rad (gears of :data:`contract.arm.JOINTS`,
   rounded to the nearest count like the drive emulator);
 * the torque computed at cycle k acts from t_{k+1} on (one cycle of transport delay),
   clamped to each joint's peak torque as the drive does, held constant over the cycle
@@ -17,7 +17,7 @@ armature scaled, driven by pinocchio's articulated-body algorithm. Like the rig
 * an optional constant external joint torque τ_e acts throughout.
 
 The ground truth recorded per cycle (position, velocity, lumped disturbance at t_k) is
-for the tests only; the law sees nothing but :class:`controller.law.ControlInput`.
+for the tests only; the law sees nothing but :class:`controller.laws.law.ControlInput`.
 """
 
 from __future__ import annotations
@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio
 
-from controller.law import ControlInput, ControlLaw
-from controller.model import DynamicsModel
-from controller.trajectory import JointTestTrajectory
-from hil.arm import HOME_POSE_DEG, JOINTS
+from contract.arm import HOME_POSE_DEG, JOINTS
+from controller.laws.law import ControlInput, ControlLaw
+from controller.model.dynamics_model import DynamicsModel
+from controller.references.trajectory import JointTestTrajectory
 
 COUNTS_PER_RAD = np.array([joint.counts_per_rad for joint in JOINTS])
 """Encoder resolution per joint [counts/rad]."""

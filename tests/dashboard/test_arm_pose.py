@@ -1,4 +1,5 @@
-"""Posing the arm directly gives the frames viser's URDF helper computes."""
+"""Posing the arm directly gives the frames viser's URDF helper computes, and the flange
+where the controller's model (pinocchio) puts it."""
 
 from __future__ import annotations
 
@@ -7,8 +8,15 @@ import pytest
 import viser
 from viser.extras import ViserUrdf
 
-from dashboard.arm_pose import joint_frames_from_urdf, multiply, quaternion_from_matrix
-from hil.arm import URDF_PATH
+from contract.arm import FLANGE_FRAME, JOINT_NAMES, JOINTS, URDF_PATH
+from controller.model.dynamics_model import DynamicsModel
+from dashboard.arm_pose import (
+    FlangeKinematics,
+    joint_frames_from_urdf,
+    multiply,
+    quaternion_from_matrix,
+    rotate,
+)
 from hil.launcher import free_base_port
 
 
@@ -42,3 +50,29 @@ def test_the_direct_frames_are_the_scene_graphs(urdf_on_a_server):
             sign = 1.0 if np.dot(wxyz, handle.wxyz) >= 0 else -1.0
             np.testing.assert_allclose(sign * np.asarray(wxyz), handle.wxyz, atol=1e-9)
             np.testing.assert_allclose(position, handle.position, atol=1e-12)
+
+
+def test_a_quaternion_rotates_a_vector_as_its_matrix_does():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        matrix = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        matrix *= np.sign(np.linalg.det(matrix))
+        vector = rng.normal(size=3)
+        rotated = rotate(quaternion_from_matrix(matrix), vector)
+        np.testing.assert_allclose(rotated, matrix @ vector, atol=1e-12)
+
+
+def test_the_page_s_flange_is_the_controller_model_s():
+    kinematics = FlangeKinematics(URDF_PATH, FLANGE_FRAME, JOINT_NAMES)
+    model = DynamicsModel()
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        q = np.array([rng.uniform(j.position_min_rad, j.position_max_rad) for j in JOINTS])
+        np.testing.assert_allclose(
+            kinematics.flange_position(q), model.flange_position(q), rtol=0, atol=1e-12
+        )
+
+
+def test_a_link_without_a_joint_above_it_has_no_chain():
+    with pytest.raises(ValueError, match="no joint above it"):
+        FlangeKinematics(URDF_PATH, "base_link", JOINT_NAMES)

@@ -3,11 +3,11 @@ slaves' states from their latest replies, as the drives reported them."""
 
 from __future__ import annotations
 
-from controller.master import MasterConfig
-from hil.cia402 import PowerState, power_state_from_statusword
-from hil.ethercat import AlState
+from contract.cia402 import PowerState, power_state_from_statusword
+from contract.ethercat import AlState
+from contract.wire import MasterPhase, SlaveTelemetry, Telemetry
+from controller.master.bus_cycle import MasterConfig
 from hil.local_rig import local_master
-from hil.wire import MasterPhase, SlaveTelemetry, Telemetry
 
 
 def test_slave_telemetry_comes_with_each_telemetry_message() -> None:

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import re
 
+from contract.cia402 import PowerState, statusword_for
+from contract.ethercat import AL_STATUS_ERROR_FLAG, AlState
+from contract.wire import MasterPhase, SlaveStatus, SlaveTelemetry, Telemetry
 from dashboard.drive_panel import al_state_text, drive_panel_html, power_state_text
 from dashboard.joint_panel import joint_panel_html
 from dashboard.markup import FAULT_COLOR, OK_COLOR, WARNING_COLOR
 from dashboard.master_panel import master_panel_html
-from hil.cia402 import PowerState, statusword_for
-from hil.ethercat import AL_STATUS_ERROR_FLAG, AlState
-from hil.wire import MasterPhase, SlaveStatus, SlaveTelemetry, Telemetry
 
 STATUS = {
     "ok": True,

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from contract.wire import MasterPhase, Telemetry
 from dashboard.presenter import Presenter
 from dashboard.telemetry_feed import FeedUpdate
 from dashboard.tracking_history import TrackingHistory
-from hil.wire import MasterPhase, Telemetry
 
 
 def telemetry(cycle: int, joint1_rad: float) -> Telemetry:

@@ -9,10 +9,10 @@ import uuid
 
 import pytest
 
+from contract.keys import Keys
+from contract.session import SessionConfig, open_session
+from contract.wire import MasterPhase, SlaveStatus, SlaveTelemetry, Telemetry
 from dashboard.telemetry_feed import TelemetryFeed
-from hil.keys import Keys
-from hil.session import SessionConfig, open_session
-from hil.wire import MasterPhase, SlaveStatus, SlaveTelemetry, Telemetry
 
 DELIVERY_TIMEOUT_S = 5.0
 """How long a local publication may take to reach the subscriber [s]."""

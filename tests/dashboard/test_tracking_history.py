@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from controller.model import DynamicsModel
+from contract.arm import HOME_POSE_DEG
+from contract.wire import MasterPhase, Telemetry
+from controller.model.dynamics_model import DynamicsModel
 from dashboard.tracking_history import TrackingHistory
-from hil.arm import HOME_POSE_DEG
-from hil.wire import MasterPhase, Telemetry
 
 HOME_RAD = tuple(math.radians(v) for v in HOME_POSE_DEG)
 

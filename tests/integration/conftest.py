@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from hil.launcher import ROLES, free_base_port
+from contract.rig_layout import ROLES
+from hil.launcher import free_base_port
 
 RUN_TIMEOUT_S = 240.0
 """Upper bound for one rig run in a test (a stuck rig fails the test, never hangs CI)."""

@@ -11,10 +11,10 @@ import struct
 import sys
 import time
 
-from hil.keys import Keys
-from hil.launcher import RigLayout
-from hil.session import SessionConfig, open_session, wait_for_links
-from hil.wire import HEADER, MAGIC, WIRE_VERSION, MessageType
+from contract.keys import Keys
+from contract.rig_layout import RigLayout
+from contract.session import SessionConfig, open_session, wait_for_links
+from contract.wire import HEADER, MAGIC, WIRE_VERSION, MessageType
 
 
 def malformed(rng: random.Random, kind: MessageType) -> bytes:

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from hil.launcher import ROLES, free_base_port
+from contract.rig_layout import ROLES
+from hil.launcher import free_base_port
 from tests.integration.conftest import assert_nothing_left, bound_ports
 from tests.integration.headless_browser import HeadlessBrowser, chromium_path
 

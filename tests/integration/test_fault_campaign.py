@@ -18,7 +18,7 @@ import sys
 import numpy as np
 import pytest
 
-from hil.arm import JOINTS
+from contract.arm import JOINTS
 from tests.integration.conftest import assert_nothing_left, rig_processes
 
 pytestmark = pytest.mark.integration

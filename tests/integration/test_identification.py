@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from controller.identified_model import IdentifiedModel
+from controller.model.identified_model import IdentifiedModel
 from tests.integration.conftest import assert_nothing_left
 
 pytestmark = pytest.mark.integration

@@ -9,10 +9,10 @@ import sys
 
 import pytest
 
-from hil.keys import Keys
-from hil.launcher import RigLayout
-from hil.rig_request import json_request
-from hil.session import SessionConfig, open_session
+from contract.json_request import json_request
+from contract.keys import Keys
+from contract.rig_layout import RigLayout
+from contract.session import SessionConfig, open_session
 from tests.integration.conftest import assert_nothing_left
 
 pytestmark = pytest.mark.integration
@@ -39,7 +39,7 @@ def test_a_drive_fault_injected_mid_run_stops_it_and_bad_requests_change_nothing
     layout = RigLayout(base_port=rig.base_port, prefix=rig.prefix)
     session = open_session(SessionConfig(connect=tuple(layout.all_endpoints())))
     try:
-        from hil.rig_request import wait_for_token
+        from hil.one_shot import wait_for_token
 
         keys = Keys(rig.prefix)
         assert wait_for_token(session, keys.slave_alive(3), timeout_s=10)

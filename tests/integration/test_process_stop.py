@@ -11,7 +11,8 @@ import uuid
 
 import pytest
 
-from hil.launcher import ROLES, Launcher, RigLayout, free_base_port
+from contract.rig_layout import ROLES, RigLayout
+from hil.launcher import Launcher, free_base_port
 
 pytestmark = pytest.mark.integration
 

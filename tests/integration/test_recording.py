@@ -12,8 +12,8 @@ import sys
 
 import pytest
 
+from contract.log_file import NotMcapError
 from hil.log import summarize
-from hil.log_file import NotMcapError
 from tests.integration.conftest import assert_nothing_left
 
 pytestmark = pytest.mark.integration

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from controller.master import MasterConfig
+from controller.master.bus_cycle import MasterConfig
 from hil.local_rig import local_experiment
 from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
 

@@ -8,8 +8,8 @@ import time
 
 from mcap.reader import make_reader
 
+from contract.wire import WIRE_VERSION, OutputFrame
 from hil.log import summarize
-from hil.wire import WIRE_VERSION, OutputFrame
 from recorder.log_writer import LogWriter
 from recorder.message_queue import DropCount, TokenChange
 from tests.recording_samples import (

@@ -13,12 +13,13 @@ import uuid
 
 import pytest
 
-from hil.keys import Keys
-from hil.launcher import RECORDER_ROLE, Child, Launcher, RigLayout, free_base_port
+from contract.keys import Keys
+from contract.log_file import finished_recording
+from contract.process import PeerWatch
+from contract.rig_layout import RECORDER_ROLE, RigLayout
+from contract.session import SessionConfig, loopback_endpoint, open_session
+from hil.launcher import Child, Launcher, free_base_port
 from hil.log import summarize
-from hil.log_file import finished_recording
-from hil.process import PeerWatch
-from hil.session import SessionConfig, loopback_endpoint, open_session
 from tests.recording_samples import master_event, output_frame
 
 READY_TIMEOUT_S = 30.0

@@ -9,6 +9,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from contract.arm import JOINTS
+from contract.errors import ConfigError
 from controller.laws import gains as gains_module
 from controller.laws.gains import (
     DSTC_PAPER,
@@ -27,8 +29,6 @@ from controller.laws.gains import (
     resolve_preset,
     resolved_preset_name,
 )
-from hil.arm import JOINTS
-from hil.errors import ConfigError
 
 ONE_COUNT_RAD = min(2 * math.pi / (2**17 * joint.gear_ratio) for joint in JOINTS)
 """The finest encoder count of the arm (joints with a 1:81 gear) [rad]."""

@@ -9,11 +9,11 @@ import logging
 import numpy as np
 import pytest
 
-from controller.law import ControlInput, ControlLaw, Reference
+from contract.arm import HOME_POSE_DEG
 from controller.laws import LAWS, ComputedTorque, Dstc, Nsc, Ridc
 from controller.laws.gains import IDC_PAPER, NSC_PAPER, NSC_STABLE
-from controller.model import DynamicsModel
-from hil.arm import HOME_POSE_DEG
+from controller.laws.law import ControlInput, ControlLaw, Reference
+from controller.model.dynamics_model import DynamicsModel
 
 HOME = np.radians(HOME_POSE_DEG)
 

@@ -13,8 +13,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from controller.law import Reference
 from controller.laws.gains import NSC_PAPER, NSC_STABLE, NscGains, observer_check
+from controller.laws.law import Reference
 from controller.laws.nonsmooth_observer import (
     POSITION_MAX_RAD,
     POSITION_MIN_RAD,

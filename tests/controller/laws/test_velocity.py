@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from contract.errors import ConfigError
 from controller.laws.velocity import BackwardDifference
-from hil.errors import ConfigError
 
 
 def test_backward_difference() -> None:

@@ -1,0 +1,210 @@
+"""What every rig process does the same way: options, signals, peers' liveliness.
+
+Each process (master, drive, plant) parses the common options below, opens one zenoh
+session, declares its liveliness token only once its subscribers are in place, stops
+cleanly on SIGINT or SIGTERM, and watches its peers' tokens to react when one dies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import os
+import sys
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+
+import zenoh
+
+from contract.keys import Keys
+from contract.pacing import Pacing
+from contract.session import SessionConfig, open_session
+from contract.stop_signal import StopSignal, ignore_stop_signals
+
+DEFAULT_CYCLE_S = 1e-3
+"""Default bus cycle T [s]."""
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options every rig process takes."""
+    group = parser.add_argument_group("rig")
+    group.add_argument("--prefix", default="hil", help="key-expression prefix (default: hil)")
+    group.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="zenoh endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable)",
+    )
+    group.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="zenoh endpoint of a peer to connect to (repeatable)",
+    )
+    group.add_argument(
+        "--mode",
+        choices=[p.value for p in Pacing],
+        default=Pacing.LOCKSTEP.value,
+        help="pacing: lockstep (virtual time, default) or realtime (wall clock)",
+    )
+    group.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    group.add_argument(
+        "--cycle-ms", type=float, default=DEFAULT_CYCLE_S * 1e3, help="bus cycle T [ms]"
+    )
+    group.add_argument(
+        "--no-low-latency",
+        action="store_true",
+        help="use zenoh's default transport instead of the low-latency one (all peers alike)",
+    )
+
+
+MASTER_PRIORITY = 50
+"""SCHED_FIFO priority of a realtime master."""
+
+
+def request_realtime_priority(who: str, priority: int) -> str:
+    """Ask for SCHED_FIFO at ``priority`` for this thread and the threads it starts.
+
+    Call it before opening the zenoh session: threads inherit the policy of the thread
+    that creates them, and zenoh's threads hold the GIL when they deliver a message;
+    left at normal priority they made a SCHED_FIFO master wait behind busy processes
+    (priority inversion: 42 ms p99 lateness measured at 1 kHz). Returns what was set.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, AttributeError, OSError) as error:
+        print(f"{who}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
+        return "default"
+    return f"SCHED_FIFO {priority}"
+
+
+def pin_realtime_cpus(master: bool) -> str:
+    """Realtime: the master gets the first CPU to itself, every other process the rest.
+
+    Call it before opening the zenoh session, so the threads it starts inherit the
+    affinity. With the master's spinning pacer and eight processes on two cores,
+    pinning cut the short working counters at 1 kHz (drive host) from 50 % to 11 %.
+    Returns the CPUs this process now runs on, or why it was not pinned.
+    """
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) < 2:
+            return f"not pinned: only CPU {cpus}"
+        chosen = set(cpus[:1]) if master else set(cpus[1:])
+        os.sched_setaffinity(0, chosen)
+        return f"CPUs {sorted(chosen)}"
+    except (AttributeError, OSError) as error:
+        return f"not pinned: {error}"
+
+
+def freeze_garbage_collector() -> None:
+    """Stop the cyclic garbage collector once a process is set up.
+
+    A full collection walks every object pinocchio, numpy and zenoh left behind: tens
+    of milliseconds, long enough to miss a cycle or trip a drive's watchdog. What the
+    bus cycle allocates has no reference cycles, so reference counting frees it.
+    """
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+
+
+def run_process(prog: str, description: str | None, add_arguments, main) -> int:
+    """``python -m <package>``: parse the process's options and run it.
+
+    Once ``main`` has returned, SIGINT and SIGTERM are ignored: the process has done its
+    work and only the interpreter's exit is left, during which Python puts the default
+    handlers back. A launcher's stop signal that crossed a process's own stop (the
+    recorder ending with the master's token, the master at the end of its run) would
+    otherwise kill it there and turn its exit status into −2 or −15.
+    """
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    add_arguments(parser)
+    try:
+        return main(parser.parse_args())
+    finally:
+        ignore_stop_signals()
+
+
+def session_config(args: argparse.Namespace) -> SessionConfig:
+    """The zenoh settings the common options describe."""
+    return SessionConfig(
+        listen=tuple(args.listen), connect=tuple(args.connect), low_latency=not args.no_low_latency
+    )
+
+
+class DropCounter(Counter):
+    """Messages refused, by kind; logs the 1st, 10th, 100th… of each with the reason."""
+
+    def __init__(self, who: str) -> None:
+        super().__init__()
+        self.who = who
+        """Which process counts (for the log line)."""
+
+    def drop(self, what: str, reason: object) -> None:
+        """Count one refused ``what`` and say why when its count is a power of ten."""
+        self[what] += 1
+        count = self[what]
+        if count == 10 ** (len(str(count)) - 1):
+            print(
+                f"{self.who}: dropped {count} bad {what}(s), latest: {reason}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+
+class PeerWatch:
+    """The set of live liveliness tokens under a key expression, with change callbacks."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        key_expr: str,
+        on_change: Callable[[str, bool], None] | None = None,
+    ) -> None:
+        self._alive: set[str] = set()
+        self._lock = threading.Condition()
+        self._on_change = on_change
+        self._subscriber = session.liveliness().declare_subscriber(
+            key_expr, self._on_sample, history=True
+        )
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        alive = sample.kind == zenoh.SampleKind.PUT
+        with self._lock:
+            if alive:
+                self._alive.add(key)
+            else:
+                self._alive.discard(key)
+            self._lock.notify_all()
+        if self._on_change is not None:
+            self._on_change(key, alive)
+
+    def alive(self) -> set[str]:
+        """Keys of the tokens alive now."""
+        with self._lock:
+            return set(self._alive)
+
+    def wait_for(self, keys: set[str], timeout: float, stop: StopSignal | None = None) -> set[str]:
+        """Wait until every key in ``keys`` is alive; return those still missing."""
+        deadline = time.monotonic() + timeout
+        with self._lock:
+            while not keys <= self._alive and not (stop is not None and stop.is_set()):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    break
+                self._lock.wait(min(remaining, 0.05))
+            return keys - self._alive
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+
+def open_rig_session(args: argparse.Namespace) -> tuple[zenoh.Session, Keys]:
+    """Open the session and the keys the common options describe."""
+    return open_session(session_config(args)), Keys(args.prefix)

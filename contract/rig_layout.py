@@ -1,0 +1,118 @@
+"""Where each process of a one-machine rig listens, and whom it dials.
+
+Every process listens on its own loopback port, base port + its index in
+:data:`ROLES`; together they form a full mesh of zenoh peers with explicit endpoints (no
+router, no multicast, no gossip). Clients that join a running rig (the dashboard, a
+recorder, ``hil status``) dial every process at ``--base-port``. The launcher
+(``hil.launcher``) starts processes with these options; a client process reads them here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
+from contract.session import loopback_endpoint
+
+ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
+"""The rig's processes, in port order: base port + index."""
+
+DASHBOARD_ROLE = "dashboard"
+"""The web dashboard: launched beside the rig, but not one of :data:`ROLES`. It only
+dials the others (they never dial it), listens on nothing and declares no liveliness
+token, so the rig's processes, ports and start-up do not change with it."""
+
+RECORDER_ROLE = "recorder"
+"""The recorder (``recorder/``): launched beside the rig like the dashboard, before the
+master, which it does not hold up (nobody waits for it once started, and a recorder
+that dies never stops a run). It dials the rig's processes, listens on
+:attr:`RigLayout.recorder_endpoint` so that the launcher can see its token, and is
+stopped last, so that it records the others stopping."""
+
+DEFAULT_BASE_PORT = 7460
+"""Port of the master; the plant and the drives take the next seven, the launcher's client
+and a recorder the two after. Not 7447, the port of a zenoh router a user may already run."""
+
+
+def add_base_port_argument(group) -> None:
+    """``--base-port`` of a client process (dashboard, recorder) joining a local rig."""
+    group.add_argument(
+        "--base-port",
+        type=int,
+        default=DEFAULT_BASE_PORT,
+        help="the rig's first port, to connect to every process on loopback when no "
+        f"--connect is given (default {DEFAULT_BASE_PORT})",
+    )
+
+
+def client_endpoints(args) -> tuple[str, ...]:
+    """Where a client process dials: its ``--connect`` endpoints, or every process of
+    the local rig at ``--base-port``."""
+    return tuple(args.connect) or tuple(
+        RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
+    )
+
+
+@dataclass(frozen=True)
+class RigLayout:
+    """Where each process of a one-machine rig listens."""
+
+    base_port: int = DEFAULT_BASE_PORT
+    """Port of the master; role i listens on base + i."""
+    prefix: str = "hil"
+    """Key-expression prefix."""
+
+    def __post_init__(self) -> None:
+        if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
+            raise ConfigError(
+                f"base port must be in [1024, {65535 - len(ROLES) - 2}], got {self.base_port}"
+            )
+
+    def endpoint(self, role: str) -> str:
+        """The endpoint ``role`` listens on."""
+        return loopback_endpoint(self.base_port + ROLES.index(role))
+
+    @property
+    def dashboard_endpoint(self) -> str:
+        """Endpoint for a client joining the rig (the launcher's status line listens here; a
+        recorder has :attr:`recorder_endpoint`)."""
+        return loopback_endpoint(self.base_port + len(ROLES))
+
+    @property
+    def recorder_endpoint(self) -> str:
+        """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
+        return loopback_endpoint(self.base_port + len(ROLES) + 1)
+
+    def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
+        """A recorder's zenoh options: it listens on its own port (for its launcher) and,
+        like a late joiner, dials ``roles``; none of them dials it."""
+        arguments = ["--prefix", self.prefix, "--listen", self.recorder_endpoint]
+        for role in roles:
+            arguments += ["--connect", self.endpoint(role)]
+        return arguments
+
+    def all_endpoints(self) -> list[str]:
+        """Every process's endpoint."""
+        return [self.endpoint(role) for role in ROLES]
+
+    def zenoh_arguments(self, role: str) -> list[str]:
+        """``--listen``/``--connect`` options of ``role`` (one of :data:`ROLES`, or the dashboard).
+
+        Each pair of processes has one dialer: a process connects to the roles before
+        it in :data:`ROLES` and is dialled by those after it. Two peers dialling each
+        other at once was seen to leave some pairs unconnected for good.
+        """
+        if role == RECORDER_ROLE:
+            return self.recorder_arguments(ROLES)
+        if role == DASHBOARD_ROLE:
+            # A late joiner like ``hil status``: it dials every process of the rig.
+            arguments = ["--prefix", self.prefix]
+            for other in ROLES:
+                arguments += ["--connect", self.endpoint(other)]
+            return arguments
+        arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
+        for other in ROLES[: ROLES.index(role)]:
+            arguments += ["--connect", self.endpoint(other)]
+        return arguments

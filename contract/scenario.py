@@ -1,0 +1,232 @@
+"""Scenario cases of experiment 1 (method.md §7), read from TOML files.
+
+A case says which curve the flange follows, how fast and how many times, and what
+payload the true robot carries. Cases I–IV ship in ``contract/scenarios/case1.toml`` …
+``case4.toml``; :func:`load_case` reads those by number or Roman numeral, or any
+other file by path. Every key of a file is a field of :class:`Case`, and a file with
+an unknown key, a missing key or a bad value is rejected with a message naming the
+file, the key, what was expected and what came.
+
+Kept light on purpose (no pinocchio, no PyBullet): the trajectory of a case is built
+by :func:`controller.references.cartesian_trajectory.case_trajectory`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser as a package
+    import tomli as tomllib
+
+from contract.errors import ConfigError
+
+SCENARIO_DIRECTORY = Path(str(resources.files("contract") / "scenarios"))
+"""Where the shipped case files live."""
+
+CURVE_NAMES = ("figure_eight", "space_curve")
+"""Curves a case may name (defined in :mod:`controller.references.cartesian_curve`)."""
+
+ROMAN_NUMERALS = ("I", "II", "III", "IV")
+"""Names of the shipped cases, in order: case ``n`` is ``ROMAN_NUMERALS[n - 1]``."""
+
+GAIN_PRESET_NAMES = ("default", "paper", "stable")
+"""Gain presets a case may name (:mod:`controller.laws.gains`)."""
+
+MAX_PAYLOAD_KG = 10.0
+"""Largest payload a case may put on the flange [kg] (the plant's bound)."""
+
+MAX_PAYLOAD_OFFSET_M = 0.3
+"""Largest payload offset from the flange per axis [m] (the plant's bound)."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One tracking case: curve, speed, loops and payload."""
+
+    name: str
+    """Short name in results, e.g. "I"."""
+    curve: str
+    """The Cartesian curve, one of :data:`CURVE_NAMES`."""
+    payload_kg: float
+    """Payload on the flange, carried by the true robot only [kg], in [0, 10]."""
+    speed: float
+    """Speed factor: the phase rate relative to one loop per ``loop_s`` (> 0); 3 gives
+    three times the joint velocities of 1 at every point of the curve."""
+    loops: int
+    """Number of loops of the curve (integer ≥ 1)."""
+    seed: int
+    """Seed of every random draw of the run (the true robot's perturbation, jitter), ≥ 0."""
+    loop_s: float = 10.0
+    """Time of one loop at speed 1 [s] (> 0)."""
+    ramp_s: float = 2.0
+    """Rise and fall time of the phase rate [s] (> 0, at most loops · loop_s / speed)."""
+    payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.03)
+    """Payload centre of mass in the flange frame [m], each within ±0.3."""
+    description: str = ""
+    """One line for humans."""
+    law: str | None = None
+    """Control law to run when the command line names none: a built-in law's name
+    (idc, ridc, dstc, nsc) or ``package.module:Class``; None: the command's default."""
+    gains: str | None = None
+    """Gain preset of a built-in law (default, paper, stable); None: the default."""
+    faults: tuple = ()
+    """Faults on the run's timeline (:class:`contract.fault_timeline.TimedFault`), from the
+    file's ``[[faults]]`` tables."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"name: expected a non-empty string, got {self.name!r}")
+        if self.curve not in CURVE_NAMES:
+            raise ConfigError(f"curve: expected one of {list(CURVE_NAMES)}, got {self.curve!r}")
+        _check_number("payload_kg", self.payload_kg, 0.0, MAX_PAYLOAD_KG, "kg")
+        _check_positive("speed", self.speed, "")
+        if isinstance(self.loops, bool) or not isinstance(self.loops, int) or self.loops < 1:
+            raise ConfigError(f"loops: expected an integer ≥ 1, got {self.loops!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed: expected an integer ≥ 0, got {self.seed!r}")
+        _check_positive("loop_s", self.loop_s, "s")
+        _check_positive("ramp_s", self.ramp_s, "s")
+        if self.loops_time_s < self.ramp_s:
+            raise ConfigError(
+                f"ramp_s: expected at most loops · loop_s / speed = {self.loops_time_s:g} s "
+                f"(the phase rate must reach its cruise value), got {self.ramp_s!r} s"
+            )
+        offset = self.payload_offset_m
+        if (
+            not isinstance(offset, tuple)
+            or len(offset) != 3
+            or not all(_is_number(v) and abs(v) <= MAX_PAYLOAD_OFFSET_M for v in offset)
+        ):
+            raise ConfigError(
+                f"payload_offset_m: expected 3 numbers within ±{MAX_PAYLOAD_OFFSET_M} m, "
+                f"got {offset!r}"
+            )
+        if not isinstance(self.description, str):
+            raise ConfigError(f"description: expected a string, got {self.description!r}")
+        if self.law is not None and (not isinstance(self.law, str) or not self.law.strip()):
+            raise ConfigError(
+                f"law: expected a law's name or 'package.module:Class', got {self.law!r}"
+            )
+        if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
+            raise ConfigError(
+                f"gains: expected one of {list(GAIN_PRESET_NAMES)}, got {self.gains!r}"
+            )
+
+    @property
+    def loops_time_s(self) -> float:
+        """loops · loop_s / speed [s]: the loops at full speed throughout; the ramp-in and
+        ramp-out together add ``ramp_s``."""
+        return self.loops * self.loop_s / self.speed
+
+    @property
+    def duration_s(self) -> float:
+        """Total length of the reference, ramps included [s]."""
+        return self.loops_time_s + self.ramp_s
+
+
+def _is_number(value: object) -> bool:
+    return (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def _check_number(key: str, value: object, low: float, high: float, unit: str) -> None:
+    if not _is_number(value) or not low <= float(value) <= high:
+        raise ConfigError(f"{key}: expected a number in [{low:g}, {high:g}] {unit}, got {value!r}")
+
+
+def _check_positive(key: str, value: object, unit: str) -> None:
+    if not _is_number(value) or float(value) <= 0:
+        suffix = f" {unit}" if unit else ""
+        raise ConfigError(f"{key}: expected a number > 0{suffix}, got {value!r}")
+
+
+_FIELDS = {field.name: field for field in fields(Case)}
+_REQUIRED = ("curve", "payload_kg", "speed", "loops", "seed")
+
+
+def case_path(spec: str | int | Path) -> Path:
+    """The file of a case: 1–4 or "I".."IV" name a shipped case, anything else is a path."""
+    if isinstance(spec, bool):
+        raise ConfigError(f"case: expected 1–4, 'I'–'IV' or a TOML file, got {spec!r}")
+    if isinstance(spec, int):
+        if not 1 <= spec <= len(ROMAN_NUMERALS):
+            raise ConfigError(
+                f"case: expected 1–{len(ROMAN_NUMERALS)}, 'I'–'IV' or a TOML file, got {spec}"
+            )
+        return SCENARIO_DIRECTORY / f"case{spec}.toml"
+    if isinstance(spec, str):
+        text = spec.strip()
+        if text.upper() in ROMAN_NUMERALS:
+            return case_path(ROMAN_NUMERALS.index(text.upper()) + 1)
+        if text.isdigit():
+            return case_path(int(text))
+        return Path(text)
+    return Path(spec)
+
+
+def load_case(spec: str | int | Path) -> Case:
+    """Read a case: 1–4 or "I".."IV" (the shipped Cases I–IV) or the path of a TOML file.
+
+    Raises :class:`~contract.errors.ConfigError` naming the file and the key when the file
+    is missing, is not TOML, has an unknown or missing key or a bad value.
+    """
+    path = case_path(spec)
+    try:
+        with path.open("rb") as stream:
+            table = tomllib.load(stream)
+    except FileNotFoundError:
+        raise ConfigError(
+            f"{path}: no such scenario file (expected 1–4, 'I'–'IV' or an existing TOML file)"
+        ) from None
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    return case_from_table(table, source=str(path), default_name=path.stem)
+
+
+def case_from_table(table: dict[str, Any], source: str, default_name: str) -> Case:
+    """A case from a parsed TOML table; ``source`` names the file in messages."""
+    unknown = sorted(set(table) - set(_FIELDS))
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown key {unknown[0]!r} (expected keys: {', '.join(_FIELDS)})"
+        )
+    missing = [key for key in _REQUIRED if key not in table]
+    if missing:
+        raise ConfigError(
+            f"{source}: missing key {missing[0]!r} (required: {', '.join(_REQUIRED)})"
+        )
+    values = dict(table)
+    values.setdefault("name", default_name)
+    if "payload_offset_m" in values:
+        offset = values["payload_offset_m"]
+        if not isinstance(offset, list):
+            raise ConfigError(
+                f"{source}: payload_offset_m: expected an array of 3 numbers [m], got {offset!r}"
+            )
+        values["payload_offset_m"] = tuple(
+            float(value) if _is_number(value) else value for value in offset
+        )
+    if "faults" in values:
+        from contract.fault_timeline import timed_fault_from_table
+
+        entries = values["faults"]
+        if not isinstance(entries, list):
+            raise ConfigError(f"{source}: faults: expected [[faults]] tables, got {entries!r}")
+        values["faults"] = tuple(timed_fault_from_table(entry, source) for entry in entries)
+    # TOML writes 10 for 10.0: accept integers where a number is meant.
+    for key in ("payload_kg", "speed", "loop_s", "ramp_s"):
+        if key in values and _is_number(values[key]):
+            values[key] = float(values[key])
+    try:
+        return Case(**values)
+    except ConfigError as error:
+        raise ConfigError(f"{source}: {error}") from None

@@ -1,0 +1,118 @@
+"""Opening a zenoh session from one place.
+
+The rig runs zenoh peer to peer with explicit endpoints: every process listens on
+its own endpoint and connects to the others', so no router, no multicast and no
+gossip are needed, and the same options span hosts. A late joiner (``hil status``,
+the dashboard) connects to every process's endpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from contract.errors import ConfigError
+
+# Two cores host eight processes: zenoh's default thread pools, sized per core, make
+# them fight for the CPU. One worker per pool cut the worst round trip by an order of
+# magnitude in measurements on such a machine. A user's own setting wins.
+_RUNTIME = (
+    "(rx:(worker_threads:1),tx:(worker_threads:1),app:(worker_threads:1),"
+    "acc:(handover:app),net:(handover:app))"
+)
+os.environ.setdefault("ZENOH_RUNTIME", _RUNTIME)
+
+import zenoh  # noqa: E402  (must come after ZENOH_RUNTIME is set)
+
+_ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|unixsock-stream|ws)/.+$")
+
+
+@dataclass(frozen=True)
+class SessionConfig:
+    """Where a process listens and whom it connects to."""
+
+    listen: Sequence[str] = ()
+    """Endpoints to listen on, e.g. ``tcp/127.0.0.1:7447``."""
+    connect: Sequence[str] = ()
+    """Endpoints of peers to connect to; retried until they come up."""
+    low_latency: bool = True
+    """Zenoh's low-latency transport (every peer must agree): measured 177 µs against
+    219 µs p50 round trip between two Python peers on loopback."""
+    extra: dict = field(default_factory=dict)
+    """Further zenoh configuration, as ``{"path/to/key": value}``."""
+
+    def __post_init__(self) -> None:
+        for endpoint in (*self.listen, *self.connect):
+            if not _ENDPOINT.match(endpoint):
+                raise ConfigError(
+                    f"zenoh endpoint must look like 'tcp/127.0.0.1:7447', got {endpoint!r}"
+                )
+
+    def to_zenoh(self) -> zenoh.Config:
+        """The zenoh configuration these settings describe."""
+        config = zenoh.Config()
+        settings: dict[str, object] = {
+            "mode": "peer",
+            "listen/endpoints": list(self.listen),
+            "connect/endpoints": list(self.connect),
+            # Keep retrying peers that are not up yet, quickly, in the background (with
+            # timeout 0 zenoh tries once, so a process started before its peers never
+            # connected to them); bound each dial so closing a session never hangs on one.
+            "connect/timeout_ms": -1,
+            "transport/unicast/open_timeout": 1000,
+            "connect/exit_on_failure": False,
+            "connect/retry": {
+                "period_init_ms": 20,
+                "period_max_ms": 500,
+                "period_increase_factor": 2,
+            },
+            # open() returns at once: the rig waits for its peers' liveliness tokens
+            # instead, with a timeout (waiting inside open() for a peer that dies
+            # mid-handshake was seen to hang it for good).
+            "open/return_conditions/connect_scouted": False,
+            "open/return_conditions/declares": False,
+            "scouting/multicast/enabled": False,
+            "scouting/gossip/enabled": False,
+            "transport/unicast/lowlatency": self.low_latency,
+            "transport/unicast/qos/enabled": not self.low_latency,
+            **self.extra,
+        }
+        for key, value in settings.items():
+            config.insert_json5(key, json.dumps(value))
+        return config
+
+
+def open_session(config: SessionConfig) -> zenoh.Session:
+    """Open a zenoh session; raise ConfigError with zenoh's reason if it cannot."""
+    try:
+        return zenoh.open(config.to_zenoh())
+    except zenoh.ZError as error:
+        raise ConfigError(
+            f"could not open a zenoh session listening on {list(config.listen)} "
+            f"and connecting to {list(config.connect)}: {error}"
+        ) from error
+
+
+def loopback_endpoint(port: int) -> str:
+    """The TCP endpoint on loopback for ``port``."""
+    if not 1 <= port <= 65535:
+        raise ConfigError(f"port must be in [1, 65535], got {port}")
+    return f"tcp/127.0.0.1:{port}"
+
+
+def wait_for_links(session: zenoh.Session, count: int, timeout_s: float) -> int:
+    """Wait until ``session`` has links to ``count`` peers or ``timeout_s`` passes.
+
+    ``open_session`` returns before its connections are up; a short-lived client
+    (``hil status``) calls this before asking anything. Returns the peers linked.
+    """
+    deadline = time.monotonic() + timeout_s
+    while True:
+        linked = len(list(session.info.peers_zid()))
+        if linked >= count or time.monotonic() >= deadline:
+            return linked
+        time.sleep(0.02)

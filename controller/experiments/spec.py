@@ -1,0 +1,112 @@
+"""One experiment: which law on which reference.
+
+The master process and the in-process rig both go through here, so a run means the same
+whichever bus runs it. Before a run, :func:`prepare` turns an :class:`ExperimentSpec`
+into a law, the controller's model and a trajectory (a tracking case, the repeatability
+test, an excitation file, or a named joint trajectory), and rejects a reference that
+would leave the arm's limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from contract.errors import ConfigError
+from contract.fault_timeline import TimedFault
+from controller.laws.law import ControlLaw
+from controller.laws.registry import GAIN_PRESETS, load_law
+from controller.model.dynamics_model import DynamicsModel
+from controller.model.model_choice import load_model, model_path
+from controller.references.trajectory import TRAJECTORIES, Trajectory
+
+
+@dataclass(frozen=True)
+class ExperimentSpec:
+    """What to run, as the CLI and scenario files say it."""
+
+    law: str = "idc"
+    """A built-in law's name or ``package.module:Class``."""
+    gains: str = "default"
+    """Gain preset of a built-in law: default, paper or stable."""
+    case: str | None = None
+    """Tracking case (1–4, I–IV or a scenario file); overrides ``trajectory``."""
+    trajectory: str = "joint_test"
+    """Named joint-space trajectory when there is no case."""
+    repeatability: int | None = None
+    """Run experiment 2 with this many stops instead of tracking."""
+    duration_s: float | None = None
+    """Cut the run after this long [s]; None runs the reference to its end."""
+    model: str = "auto"
+    """The controller's model: one of :data:`MODEL_CHOICES` or a model file's path."""
+    excitation: str | None = None
+    """An excitation file (:mod:`controller.references.excitation_file`) to follow instead."""
+    faults: tuple[TimedFault, ...] = ()
+    """Faults on the run's timeline beyond the case's own (``--fault``)."""
+
+    def __post_init__(self) -> None:
+        if self.gains not in GAIN_PRESETS:
+            raise ConfigError(f"gains must be one of {list(GAIN_PRESETS)}, got {self.gains!r}")
+        if self.repeatability is not None and not 1 <= self.repeatability <= 1000:
+            raise ConfigError(f"repeatability stops must be 1..1000, got {self.repeatability}")
+        chosen = [self.case is not None, self.repeatability is not None, bool(self.excitation)]
+        if sum(chosen) > 1:
+            raise ConfigError("choose one of a case, the repeatability test or an excitation")
+        if not any(chosen) and self.trajectory not in TRAJECTORIES:
+            raise ConfigError(
+                f"trajectory must be one of {sorted(TRAJECTORIES)}, got {self.trajectory!r}"
+            )
+        if self.duration_s is not None and not 0 < self.duration_s <= 86400:
+            raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A spec made concrete."""
+
+    law: ControlLaw
+    """The law, freshly built."""
+    model: DynamicsModel
+    """The controller's model (nominal or identified; its ``name`` says which)."""
+    trajectory: Trajectory
+    """The reference the master follows."""
+    name: str
+    """The trajectory's name in results."""
+    extras: dict
+    """Keys the result gains from the spec (case, payload_kg, …)."""
+    faults: tuple[TimedFault, ...] = ()
+    """The run's fault timeline: the case's, then the spec's."""
+
+
+def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
+    """Build the law and the trajectory; reject an infeasible reference up front."""
+    law = load_law(spec.law, spec.gains)
+    extras: dict = {"case": None, "payload_kg": None}
+    case_faults: tuple[TimedFault, ...] = ()
+    if spec.excitation:
+        from controller.references.excitation_file import load_excitation
+
+        trajectory = load_excitation(Path(spec.excitation))
+    elif spec.repeatability is not None:
+        from controller.references.cartesian_trajectory import RepeatabilityTrajectory
+
+        trajectory = RepeatabilityTrajectory(repetitions=spec.repeatability)
+        extras["repeatability_stops"] = spec.repeatability
+    elif spec.case is not None:
+        from contract.scenario import load_case
+        from controller.references.cartesian_trajectory import case_trajectory
+
+        case = load_case(spec.case)
+        trajectory = case_trajectory(case, cycle_s=cycle_s)
+        extras.update(
+            case=case.name, payload_kg=case.payload_kg, payload_offset_m=list(case.payload_offset_m)
+        )
+        case_faults = case.faults
+    else:
+        trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
+    model = load_model(spec.model)
+    if model.name != "nominal":
+        extras["model_file"] = str(model_path(spec.model))
+    faults = (*case_faults, *spec.faults)
+    extras["faults"] = [fault.describe() for fault in faults]
+    return Prepared(law, model, trajectory, trajectory.name, extras, faults)

@@ -1,0 +1,68 @@
+"""Control laws by name: the four of the paper, or yours by module path.
+
+``--law nsc`` picks a built-in law; ``--law mypkg.mymodule:MyLaw`` imports
+``mypkg.mymodule`` (from the Python path, so a law can live outside this project) and
+builds ``MyLaw()``, which must satisfy :class:`controller.laws.law.ControlLaw`.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from contract.errors import ConfigError
+from contract.scenario import GAIN_PRESET_NAMES
+from controller.laws.law import ControlLaw
+
+GAIN_PRESETS = GAIN_PRESET_NAMES
+"""Gain presets of the built-in laws (see :mod:`controller.laws.gains`)."""
+
+
+def builtin_laws() -> dict[str, type]:
+    """The paper's laws by name."""
+    from controller.laws import LAWS
+
+    return dict(LAWS)
+
+
+def is_module_path(spec: str) -> bool:
+    """True for ``package.module:Class``, false for a built-in law's name."""
+    return ":" in spec
+
+
+def load_law(spec: str, preset: str = "default") -> ControlLaw:
+    """A fresh law from a built-in name or ``module:Class`` (preset: built-ins only)."""
+    if preset not in GAIN_PRESETS:
+        raise ConfigError(f"gain preset must be one of {list(GAIN_PRESETS)}, got {preset!r}")
+    if not is_module_path(spec):
+        laws = builtin_laws()
+        if spec not in laws:
+            raise ConfigError(
+                f"law must be one of {sorted(laws)} or 'package.module:Class', got {spec!r}"
+            )
+        return laws[spec](preset=preset)
+    module_name, _, class_name = spec.partition(":")
+    if not module_name or not class_name.isidentifier():
+        raise ConfigError(f"law path must look like 'package.module:Class', got {spec!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise ConfigError(f"law {spec!r}: cannot import {module_name!r}: {error}") from error
+    factory = getattr(module, class_name, None)
+    if factory is None:
+        raise ConfigError(f"law {spec!r}: module {module_name!r} has no {class_name!r}")
+    try:
+        law = factory()
+    except TypeError as error:
+        raise ConfigError(
+            f"law {spec!r}: the class must be constructible with no arguments: {error}"
+        ) from error
+    missing = [name for name in ("name", "reset", "compute") if not hasattr(law, name)] + [
+        name for name in ("reset", "compute") if not callable(getattr(law, name, None))
+    ]
+    if missing or not isinstance(getattr(law, "name", None), str):
+        raise ConfigError(
+            f"law {spec!r} must have a str 'name' and methods 'reset' and 'compute' "
+            "(controller.laws.law.ControlLaw); missing or wrong: "
+            f"{sorted(set(missing)) or ['name']}"
+        )
+    return law

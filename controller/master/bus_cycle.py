@@ -1,0 +1,701 @@
+"""The EtherCAT master's bus cycle, with the motion controller inside it.
+
+Cycle k: wait for the cycle's start (realtime) → take the slaves' replies to frame
+k−1 → count the working counter → step the phase (bring-up, run, stop) → compute the
+set-points → send frame k. Mailbox requests (application-layer changes) happen only
+between taking the replies and sending the next frame, when no frame is in flight, so
+a lockstep run is the same every time.
+
+The same code runs over zenoh (:class:`~controller.master.zenoh_bus.ZenohBus`) and
+in-process (:class:`~hil.local_rig.LocalBus`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from contract import __version__
+from contract.cia402 import (
+    CONTROLWORD_QUICK_STOP,
+    CONTROLWORD_SHUTDOWN,
+    InvalidStatuswordError,
+    PowerState,
+    next_enabling_controlword,
+    power_state_from_statusword,
+)
+from contract.errors import ConfigError, HilError
+from contract.ethercat import (
+    AL_STATE_MASK,
+    LRW_WORKING_COUNTER_READ,
+    LRW_WORKING_COUNTER_WRITE,
+    AlState,
+)
+from contract.fault_timeline import FaultTimeline, TimedFault
+from contract.pacing import Pacing
+from contract.stop_signal import StopSignal
+from contract.wire import (
+    InputFrame,
+    MasterPhase,
+    OutputFrame,
+    RxPdo,
+    SlaveStatus,
+    SlaveTelemetry,
+    Telemetry,
+)
+from controller.laws.law import ControlInput, ControlLaw, Reference
+from controller.master.bringup import configure_slave, read_slave_state, request_state
+from controller.master.bus import Bus
+from controller.master.pacer import LockstepPacer, RealtimePacer
+from controller.master.recent_values import RecentValues
+from controller.master.run_trace import RunTrace
+from controller.master.scaling import SlaveScaling, positions_rad, torques_per_mille
+from controller.model.dynamics_model import DynamicsModel
+from controller.references.trajectory import (
+    TRAJECTORIES,
+    HoldPose,
+    PointToPoint,
+    Trajectory,
+    move_duration,
+)
+
+MODE_CST = 10
+"""Modes of operation: cyclic synchronous torque."""
+
+SLAVE_WORKING_COUNTER = LRW_WORKING_COUNTER_READ + LRW_WORKING_COUNTER_WRITE
+"""What each slave in SAFE-OP or OP adds to the cyclic LRW's working counter."""
+
+STANDSTILL_RAD_PER_CYCLE = 2e-6
+"""An encoder that moved at most this in a cycle stands still [rad] (2 to 3 counts)."""
+
+STANDSTILL_CYCLES = 50
+"""Cycles of standstill after a stop before the master leaves OP."""
+
+APPROACH_TOLERANCE_RAD = 0.02
+"""A run starting farther than this from its reference first moves there smoothly."""
+
+
+@dataclass(frozen=True)
+class MasterConfig:
+    """How the master runs a bus and a run."""
+
+    slave_count: int = 6
+    """Slaves expected on the bus."""
+    cycle_s: float = 1e-3
+    """Bus cycle T [s]."""
+    pacing: Pacing = Pacing.LOCKSTEP
+    """Virtual or wall-clock time."""
+    seed: int = 0
+    """Seed of the run (recorded; the master itself draws nothing)."""
+    trajectory: str = "joint_test"
+    """Name of the reference trajectory: one of
+    :data:`controller.references.trajectory.TRAJECTORIES`, or the name of the trajectory
+    object handed to :class:`Master`."""
+    duration_s: float | None = 10.0
+    """Length of the run along the trajectory [s]; None runs a trajectory object to its
+    own end, or until stopped."""
+    safe_op_cycles: int = 10
+    """Cycles of complete SAFE-OP exchange before requesting OP."""
+    enable_timeout_cycles: int = 3000
+    """Cycles allowed for OP and Operation enabled on every slave."""
+    stop_timeout_cycles: int = 2000
+    """Cycles allowed for the drives to report disabled at the end."""
+    telemetry_every: int = 10
+    """Publish telemetry every this many cycles (decimation for display)."""
+    max_consecutive_failures: int = 10
+    """Cycles in a row with a short working counter before a safety stop."""
+    mailbox_timeout_s: float = 2.0
+    """Timeout of one mailbox exchange [s]."""
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.slave_count <= 255:
+            raise ConfigError(f"slave count must be 1..255, got {self.slave_count}")
+        if not 1e-4 <= self.cycle_s <= 0.1:
+            raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
+        if self.duration_s is not None and not 0 < self.duration_s <= 86400:
+            raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+        for name in (
+            "safe_op_cycles",
+            "enable_timeout_cycles",
+            "stop_timeout_cycles",
+            "telemetry_every",
+            "max_consecutive_failures",
+        ):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"{name} must be ≥ 1, got {getattr(self, name)}")
+
+
+@dataclass
+class BusStatistics:
+    """Counters of the cyclic exchange."""
+
+    cycles: int = 0
+    """Cycles exchanged so far (all phases)."""
+    wkc_errors: int = 0
+    """Cycles whose working counter was short."""
+    missed_cycles: int = 0
+    """Cycles in which some slave's reply was missing or late, or the master overran."""
+    consecutive_failures: int = 0
+    """Short working counters in a row, now."""
+    slave_wkc_errors: list[int] = field(default_factory=list)
+    """Per slave (slave 1 first), cycles whose reply was missing or did not add its
+    share to the working counter."""
+    execution_ns: RecentValues = field(default_factory=RecentValues)
+    """Master execution time per cycle [ns], the latest cycles'."""
+    lateness_ns: RecentValues = field(default_factory=RecentValues)
+    """Master wake-up lateness per cycle [ns], the latest cycles'."""
+
+
+def _percentiles_us(values: RecentValues) -> dict[str, float]:
+    """p50, p99 and max [µs] of the latest values [ns]."""
+    if not len(values):
+        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+    array = values.values().astype(float) / 1e3
+    return {
+        "p50": float(np.percentile(array, 50)),
+        "p99": float(np.percentile(array, 99)),
+        "max": float(array.max()),
+    }
+
+
+def _describe(law: ControlLaw) -> dict:
+    """The law's own account of its configuration (gains, preset), if it gives one."""
+    describe = getattr(law, "describe", None)
+    return describe() if describe else {}
+
+
+class Master:
+    """Runs one bus from bring-up to disabled drives; :meth:`run` returns the result."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        law: ControlLaw,
+        model: DynamicsModel,
+        config: MasterConfig,
+        stop: StopSignal | None = None,
+        scheduling: str = "default",
+        trajectory: Trajectory | None = None,
+        first_cycle: int = 0,
+        faults: Sequence[TimedFault] = (),
+    ) -> None:
+        """``first_cycle`` numbers the run's first frame: a master serving several runs
+        goes on counting where the previous run ended, as a real master's cycle counter
+        and DC time do, so that the slaves and the plant never see time go back.
+        ``faults``: the run's fault timeline (:mod:`contract.fault_timeline`), injected as the
+        tracked run time reaches each."""
+        if first_cycle < 0:
+            raise ConfigError(f"first cycle must be ≥ 0, got {first_cycle}")
+        self.bus = bus
+        self.law = law
+        self.model = model
+        self.config = config
+        self.stop = stop or StopSignal()
+        self.phase = MasterPhase.BRINGING_UP
+        self.stats = BusStatistics(slave_wkc_errors=[0] * config.slave_count)
+        self.scalings: list[SlaveScaling] = []
+        self.inputs: dict[int, InputFrame] = {}
+        self.error: str | None = None
+        self.error_cycle: int | None = None
+        self.bring_up_cycles = 0
+        self.pacer = (
+            LockstepPacer()
+            if config.pacing is Pacing.LOCKSTEP
+            else RealtimePacer(config.cycle_s, scheduling=scheduling)
+        )
+        n = config.slave_count
+        self._controlwords = [0] * n
+        self._torques_nm = np.zeros(n)
+        self._first_cycle = first_cycle
+        self._cycle = first_cycle
+        self._phase_cycle = first_cycle
+        self._op_requested = 0
+        """Slaves asked for OP so far (1, 2, … in order)."""
+        self._run_start_cycle = 0
+        if trajectory is None:
+            if config.trajectory not in TRAJECTORIES:
+                raise ConfigError(
+                    f"trajectory must be one of {sorted(TRAJECTORIES)}, got {config.trajectory!r}"
+                )
+            trajectory = TRAJECTORIES[config.trajectory](config.duration_s)
+        self.trajectory: Trajectory = trajectory
+        self.trace = RunTrace()
+        """The tracked cycles, for reports after the run (:mod:`controller.master.run_trace`)."""
+        self._approach: PointToPoint | None = None
+        self._hold_reference: Reference | None = None
+        self._squared_error = np.zeros(n)
+        self._run_cycles = 0
+        self._run_time_s = 0.0
+        self._last_reference = np.zeros(n)
+        self._last_measured = np.zeros(n)
+        self._loop_start: float | None = None
+        self._timeline = FaultTimeline(faults)
+        self.stop_cycle: int | None = None
+        """Cycle whose frame first commanded the stop (shutdown or quick stop)."""
+        self.standstill_cycle: int | None = None
+        """First cycle of the stop from which the encoders stood still."""
+        self._previous_measured: np.ndarray | None = None
+        self._still_cycles = 0
+        self.events: list[dict] = []
+        """What happened at which cycle (phases, injections, the safety stop), in order;
+        each is also published (:meth:`controller.master.bus.Bus.publish_event`)."""
+
+    # ------------------------------------------------------------------ helpers
+
+    def _expected_wkc(self) -> int:
+        return SLAVE_WORKING_COUNTER * self.config.slave_count
+
+    def _measured(self) -> np.ndarray:
+        counts = np.array(
+            [self.inputs[s].position_counts if s in self.inputs else 0 for s in self._slaves()],
+            dtype=float,
+        )
+        return positions_rad(counts, self.scalings)
+
+    def _torque_actual(self) -> np.ndarray:
+        """The drives' torque actual values of the latest replies [N·m]."""
+        per_mille = np.array(
+            [self.inputs[s].torque_per_mille if s in self.inputs else 0 for s in self._slaves()],
+            dtype=float,
+        )
+        return per_mille * np.array([s.rated_torque_nm for s in self.scalings]) / 1000.0
+
+    def _slaves(self) -> range:
+        return range(1, self.config.slave_count + 1)
+
+    def power_states(self) -> list[PowerState | None]:
+        """Each slave's CiA 402 state from its latest statusword (None if unknown)."""
+        states = []
+        for slave in self._slaves():
+            try:
+                states.append(power_state_from_statusword(self.inputs[slave].statusword))
+            except (KeyError, InvalidStatuswordError):
+                states.append(None)
+        return states
+
+    def al_states(self) -> list[int | None]:
+        """Each slave's AL state from its latest TxPDO (None if unknown)."""
+        return [
+            self.inputs[s].al_state & AL_STATE_MASK if s in self.inputs else None
+            for s in self._slaves()
+        ]
+
+    def _event(self, kind: str, text: str) -> None:
+        """Remember and publish one event of this cycle."""
+        event = {
+            "cycle": self._cycle,
+            "time_s": round(self._tracked_time_s(), 9),
+            "source": "master",
+            "kind": kind,
+            "text": text,
+        }
+        self.events.append(event)
+        self.bus.publish_event(json.dumps(event).encode())
+
+    def _tracked_time_s(self) -> float:
+        """Time along the tracked trajectory in this cycle [s]; 0 before the run."""
+        if self.phase is MasterPhase.BRINGING_UP and not self._run_cycles:
+            return 0.0
+        approach = self._approach.duration_s if self._approach else 0.0
+        return (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s - approach
+
+    def _fail(self, message: str) -> None:
+        """Enter the safety stop (once), remembering why."""
+        if self.error is None:
+            self.error = message
+            self.error_cycle = self._cycle
+            self._event("error", message)
+        if self.phase not in (MasterPhase.SAFETY_STOP, MasterPhase.STOPPED):
+            self._enter(MasterPhase.SAFETY_STOP)
+
+    def _enter(self, phase: MasterPhase) -> None:
+        self.phase = phase
+        self._phase_cycle = self._cycle
+        if phase in (MasterPhase.STOPPING, MasterPhase.SAFETY_STOP) and self.stop_cycle is None:
+            self.stop_cycle = self._cycle
+        self._event("phase", phase.name)
+
+    def _cycles_in_phase(self) -> int:
+        return self._cycle - self._phase_cycle
+
+    def reference_at(self, t: float) -> Reference:
+        """The reference at run time ``t`` [s], the approach move included."""
+        if self._approach is not None:
+            if t < self._approach.duration_s:
+                return self._approach.sample(t)
+            t -= self._approach.duration_s
+        return self.trajectory.sample(t)
+
+    def tracked_length_s(self) -> float | None:
+        """How long the run follows its trajectory after the approach [s] (None: forever)."""
+        if self.config.duration_s is not None:
+            return self.config.duration_s
+        return self.trajectory.duration_s
+
+    def _run_length_s(self) -> float | None:
+        length = self.tracked_length_s()
+        if length is None:
+            return None
+        return length + (self._approach.duration_s if self._approach else 0.0)
+
+    # ------------------------------------------------------------------- phases
+
+    def _step_bring_up(self, measured: np.ndarray) -> None:
+        cycles = self._cycles_in_phase()
+        if self._op_requested < self.config.slave_count:
+            # One slave per cycle: a mailbox exchange stalls the cycle it is made in, and
+            # six in a row could outlast the first slave's watchdog in realtime.
+            if self.stats.consecutive_failures == 0 and cycles >= self.config.safe_op_cycles:
+                slave = self._op_requested + 1
+                request_state(self.bus, slave, AlState.OP, self.config.mailbox_timeout_s)
+                self._op_requested += 1
+        else:
+            states = self.power_states()
+            for i, slave in enumerate(self._slaves()):
+                if slave in self.inputs:
+                    self._controlwords[i] = next_enabling_controlword(
+                        self.inputs[slave].statusword, self._controlwords[i]
+                    )
+            if all(state is PowerState.OPERATION_ENABLED for state in states):
+                self._start_run(measured)
+                return
+        if cycles > self.config.enable_timeout_cycles:
+            described = ", ".join(
+                f"{slave}: AL {al} {state.name if state else '?'}"
+                for slave, al, state in zip(
+                    self._slaves(), self.al_states(), self.power_states(), strict=True
+                )
+            )
+            self._fail(
+                f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})"
+            )
+            return
+        self._hold(measured)
+
+    def _hold(self, measured: np.ndarray) -> None:
+        """Hold the first measured pose while enabling, so releasing a brake drops nothing."""
+        if self._hold_reference is None:
+            zero = np.zeros_like(measured)
+            self._hold_reference = Reference(measured.copy(), zero, zero)
+            self.law.reset(self.model, self.config.cycle_s, measured)
+            # What telemetry shows as the reference while the drives are enabled.
+            self._last_reference = self._hold_reference.position_rad
+        self._torques_nm = self.law.compute(ControlInput(0.0, self._hold_reference, measured))
+
+    def _start_run(self, measured: np.ndarray) -> None:
+        self.bring_up_cycles = self._cycle - self._first_cycle
+        if isinstance(self.trajectory, HoldPose) and self.trajectory.position_rad is None:
+            self.trajectory = HoldPose(tuple(float(v) for v in measured))
+        start = self.trajectory.sample(0.0).position_rad
+        if np.max(np.abs(start - measured)) > APPROACH_TOLERANCE_RAD:
+            self._approach = PointToPoint(
+                tuple(measured), tuple(start), move_duration(measured, start)
+            )
+        self.law.reset(self.model, self.config.cycle_s, measured)
+        # The replies just taken were latched at the previous cycle's Sync0: t = 0.
+        self._run_start_cycle = self._cycle - 1
+        self._enter(MasterPhase.RUNNING)
+        self._step_run(measured)
+
+    def _step_run(self, measured: np.ndarray) -> None:
+        t = (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s
+        length = self._run_length_s()
+        if length is not None and t > length + 1e-12:
+            self._enter(MasterPhase.STOPPING)
+            self._step_stop(measured)
+            return
+        reference = self.reference_at(t)
+        self._torques_nm = self.law.compute(ControlInput(t, reference, measured))
+        approach = self._approach.duration_s if self._approach else 0.0
+        if t >= approach:
+            for fault in self._timeline.due(t - approach):
+                self._inject(fault)
+            self._squared_error += (measured - reference.position_rad) ** 2
+            self._run_cycles += 1
+            self._run_time_s = t - approach
+            estimates = getattr(self.law, "estimates", None)
+            self.trace.append(
+                self._cycle - 1,
+                t - approach,
+                reference,
+                measured,
+                self._torques_nm,
+                estimates() if estimates else None,
+                self._torque_actual(),
+            )
+        self._last_reference = reference.position_rad
+        left = [
+            f"slave {slave} {state.name if state else 'in an unknown state'}"
+            + (
+                f" (error code 0x{self.inputs[slave].error_code:04X})"
+                if slave in self.inputs
+                else ""
+            )
+            for slave, state in zip(self._slaves(), self.power_states(), strict=True)
+            if state is not PowerState.OPERATION_ENABLED
+        ]
+        if left:
+            self._fail(f"a drive left Operation enabled: {', '.join(left)}")
+
+    def _inject(self, fault: TimedFault) -> None:
+        """Send a timed fault to its target now, before this cycle's frame (so it acts
+        from this cycle on); the outcome is an event."""
+        try:
+            reply = self.bus.inject(fault.target, fault.request, self.config.mailbox_timeout_s)
+        except HilError as error:
+            reply = {"ok": False, "error": str(error)}
+        if reply.get("ok"):
+            self._event("injection", fault.describe())
+        else:
+            self._event("injection_refused", f"{fault.describe()}: {reply.get('error')}")
+
+    def _step_stop(self, measured: np.ndarray) -> None:
+        """Disable every drive (brakes on); leave OP once they report it."""
+        quick = self.phase is MasterPhase.SAFETY_STOP
+        word = CONTROLWORD_QUICK_STOP if quick else CONTROLWORD_SHUTDOWN
+        self._controlwords = [word] * self.config.slave_count
+        self._torques_nm = np.zeros(self.config.slave_count)
+        settled = {
+            PowerState.READY_TO_SWITCH_ON,
+            PowerState.SWITCH_ON_DISABLED,
+            PowerState.FAULT,
+            None,
+        }
+        lost = self._lost_slaves()
+        done = all(
+            state in settled
+            for slave, state in zip(self._slaves(), self.power_states(), strict=True)
+            if slave not in lost  # a vanished drive is made safe by its own watchdog
+        )
+        timed_out = self._cycles_in_phase() > self.config.stop_timeout_cycles
+        if done and not timed_out and not self._standing_still(measured):
+            # Drives disabled, brakes on: the bus runs on, as a real master's does, until
+            # the encoders say the arm stands still (and the plant has simulated it).
+            return
+        if done or timed_out:
+            for slave in self._slaves():
+                if slave in self.inputs and slave not in lost:
+                    # A slave that cannot answer is already safe by its own watchdog.
+                    with contextlib.suppress(HilError):
+                        request_state(
+                            self.bus, slave, AlState.PRE_OP, self.config.mailbox_timeout_s
+                        )
+            self._enter(MasterPhase.STOPPED)
+
+    def _standing_still(self, measured: np.ndarray) -> bool:
+        """Whether no encoder moved more than a count or two for a while (counts cycles)."""
+        if self._previous_measured is not None and np.all(
+            np.abs(measured - self._previous_measured) <= STANDSTILL_RAD_PER_CYCLE
+        ):
+            self._still_cycles += 1
+        else:
+            self._still_cycles = 0
+        self._previous_measured = measured.copy()
+        if self._still_cycles >= STANDSTILL_CYCLES and self.standstill_cycle is None:
+            self.standstill_cycle = self._cycle - STANDSTILL_CYCLES
+        return self._still_cycles >= STANDSTILL_CYCLES
+
+    def _lost_slaves(self) -> set[int]:
+        lost = set()
+        for key in self.bus.lost_peers():
+            chunks = key.split("/")
+            if len(chunks) >= 2 and chunks[-2] == "alive" and chunks[-1].isdigit():
+                lost.add(int(chunks[-1]))
+        return lost
+
+    # -------------------------------------------------------------------- cycle
+
+    def _account(self, replies: dict[int, InputFrame]) -> None:
+        wkc = sum(reply.working_counter for reply in replies.values())
+        self._wkc = wkc
+        for slave, reply in replies.items():
+            if reply.working_counter:
+                self.inputs[slave] = reply
+        for index, slave in enumerate(self._slaves()):
+            reply = replies.get(slave)
+            if reply is None or reply.working_counter < SLAVE_WORKING_COUNTER:
+                self.stats.slave_wkc_errors[index] += 1
+        if wkc < self._expected_wkc():
+            self.stats.wkc_errors += 1
+            self.stats.consecutive_failures += 1
+        else:
+            self.stats.consecutive_failures = 0
+        if len(replies) < self.config.slave_count:
+            self.stats.missed_cycles += 1
+
+    def _check_faults(self) -> None:
+        lost = self.bus.lost_peers()
+        if lost:
+            last_replies = "".join(
+                f"; slave {slave}'s last reply: cycle {self.inputs[slave].cycle}"
+                for slave in sorted(self._lost_slaves())
+                if slave in self.inputs
+            )
+            self._fail(f"lost {', '.join(sorted(lost))}{last_replies}")
+        elif (
+            self.phase is MasterPhase.RUNNING
+            and self.stats.consecutive_failures >= self.config.max_consecutive_failures
+        ):
+            # Bring-up has its own timeout: a bus still settling is not a fault.
+            self._fail(
+                f"{self.stats.consecutive_failures} cycles in a row with a short working counter"
+            )
+        if self.stop.is_set() and self.phase in (MasterPhase.RUNNING, MasterPhase.BRINGING_UP):
+            self._enter(MasterPhase.STOPPING)
+
+    def _frame(self) -> OutputFrame:
+        torques = torques_per_mille(self._torques_nm, self.scalings)
+        outputs = tuple(
+            RxPdo(word, MODE_CST, torque)
+            for word, torque in zip(self._controlwords, torques, strict=True)
+        )
+        return OutputFrame(self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs)
+
+    def _publish_telemetry(self, lateness_ns: int, execution_ns: int) -> None:
+        n = self.config.slave_count
+        run_time = (self._cycle - 1 - self._run_start_cycle) * self.config.cycle_s
+        message = Telemetry(
+            cycle=self._cycle,
+            time_ns=round(run_time * 1e9) if self.phase is MasterPhase.RUNNING else 0,
+            phase=self.phase,
+            working_counter=min(self._wkc, 0xFFFF),
+            expected_working_counter=self._expected_wkc(),
+            wkc_errors=self.stats.wkc_errors,
+            missed_cycles=self.stats.missed_cycles,
+            lateness_ns=max(-(1 << 31), min((1 << 31) - 1, lateness_ns)),
+            execution_ns=max(-(1 << 31), min((1 << 31) - 1, execution_ns)),
+            reference_rad=tuple(float(v) for v in self._last_reference[:n]),
+            measured_rad=tuple(float(v) for v in self._last_measured[:n]),
+            torque_nm=tuple(float(v) for v in self._torques_nm[:n]),
+        )
+        self.bus.publish_telemetry(message.encode())
+        # The slaves' states from the replies already in hand, so that a display never
+        # has to query a drive's mailbox (acyclic traffic on the bus) during a run.
+        if self.inputs:
+            slaves = tuple(SlaveStatus.from_input(self.inputs[s]) for s in sorted(self.inputs))
+            self.bus.publish_slave_telemetry(SlaveTelemetry(self._cycle, slaves).encode())
+
+    @property
+    def next_cycle(self) -> int:
+        """The number the next frame would carry: where a following run starts counting."""
+        return self._cycle
+
+    def publish_idle(self) -> None:
+        """Between runs: telemetry saying IDLE, with the slaves' states (no frame is sent).
+
+        The last replies predate the end of the run (the drives left OP after them), so
+        the states shown are read anew over the mailbox; a slave that does not answer
+        keeps its last reply's.
+        """
+        self.phase = MasterPhase.IDLE
+        for slave, reply in list(self.inputs.items()):
+            try:
+                state = read_slave_state(self.bus, slave, self.config.mailbox_timeout_s)
+            except HilError:
+                continue
+            self.inputs[slave] = replace(reply, **state)
+        self._publish_telemetry(0, 0)
+
+    def run(self) -> dict:
+        """Bring the bus up, run the trajectory, disable the drives; return the result."""
+        config = self.config
+        self._wkc = 0
+        wall_start = time.perf_counter()
+        try:
+            self.scalings = [
+                configure_slave(self.bus, slave, config.mailbox_timeout_s)
+                for slave in self._slaves()
+            ]
+            self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
+        except HilError as error:
+            self.error = f"bring-up: {error}"
+            return self.result(time.perf_counter() - wall_start)
+        self._enter(MasterPhase.BRINGING_UP)
+        self.pacer.start()
+        self._loop_start = time.perf_counter()
+        try:
+            while self.phase is not MasterPhase.STOPPED:
+                lateness = self.pacer.wait(self._cycle)
+                woke = time.perf_counter_ns()
+                if self._cycle > self._first_cycle:
+                    self._account(self.bus.receive(self._cycle - 1, self.pacer.reply_deadline()))
+                    self._check_faults()
+                measured = self._measured() if self.inputs else np.zeros(config.slave_count)
+                self._last_measured = measured
+                if self._cycle > self._first_cycle:
+                    if self.phase is MasterPhase.BRINGING_UP:
+                        self._step_bring_up(measured)
+                    elif self.phase is MasterPhase.RUNNING:
+                        self._step_run(measured)
+                    else:
+                        self._step_stop(measured)
+                if self.phase is MasterPhase.STOPPED:
+                    break
+                self.bus.send(self._frame())
+                execution = time.perf_counter_ns() - woke
+                if config.pacing is Pacing.REALTIME:
+                    self.stats.lateness_ns.append(lateness)
+                    if lateness + execution > config.cycle_s * 1e9:
+                        self.stats.missed_cycles += 1
+                self.stats.execution_ns.append(execution)
+                if self._cycle % config.telemetry_every == 0:
+                    self._publish_telemetry(lateness, execution)
+                self._cycle += 1
+                self.stats.cycles = self._cycle - self._first_cycle
+        except HilError as error:
+            self.error = self.error or str(error)
+            self.error_cycle = self.error_cycle if self.error_cycle is not None else self._cycle
+        return self.result(time.perf_counter() - wall_start)
+
+    # ------------------------------------------------------------------- result
+
+    def result(self, wall_s: float) -> dict:
+        """The run's result as written to result.json.
+
+        Everything outside ``timing`` is determined by the seed in lockstep.
+        """
+        if self._run_cycles:
+            rms = np.degrees(np.sqrt(self._squared_error / self._run_cycles))
+        else:
+            rms = np.full(self.config.slave_count, float("nan"))
+        loop_s = time.perf_counter() - self._loop_start if self._loop_start else 0.0
+        return {
+            "version": __version__,
+            "law": self.law.name,
+            "law_config": _describe(self.law),
+            "trajectory": self.config.trajectory,
+            "model": self.model.name,
+            "mode": self.config.pacing.value,
+            "seed": self.config.seed,
+            "cycle_s": self.config.cycle_s,
+            "cycles": self._run_cycles,
+            "duration_s": round(self._run_time_s, 9),
+            "bus_cycles": self.stats.cycles,
+            "bring_up_cycles": self.bring_up_cycles,
+            "approach_s": self._approach.duration_s if self._approach else 0.0,
+            "mrmse_joint_deg": float(np.max(rms)) if self._run_cycles else None,
+            "rms_joint_deg": [float(v) for v in rms] if self._run_cycles else None,
+            "wkc_errors": self.stats.wkc_errors,
+            "slave_wkc_errors": list(self.stats.slave_wkc_errors),
+            "missed_cycles": self.stats.missed_cycles,
+            "error": self.error,
+            "error_cycle": self.error_cycle,
+            "events": list(self.events),
+            "stop_cycle": self.stop_cycle,
+            "standstill_cycle": self.standstill_cycle,
+            "last_cycle": self._cycle - 1,
+            "timing": {
+                "wall_s": wall_s,
+                "loop_s": loop_s,
+                "cycles_per_s": self.stats.cycles / loop_s if loop_s > 0 else 0.0,
+                "execution_us": _percentiles_us(self.stats.execution_ns),
+                "lateness_us": _percentiles_us(self.stats.lateness_ns),
+                "scheduling": getattr(self.pacer, "scheduling", "lockstep"),
+                "skipped_deadlines": getattr(self.pacer, "skipped_deadlines", 0),
+            },
+        }
