@@ -35,6 +35,7 @@ from pathlib import Path
 
 from contract.pacing import Pacing
 from contract.rig_layout import DASHBOARD_ROLE, ROLES, RigLayout
+from controller.experiments.run_record import MASTER_RESULT_FILE
 from controller.master.bus_cycle import MasterConfig
 from hil.launcher import Launcher, free_base_port
 from hil.local_rig import local_master
@@ -149,7 +150,8 @@ def _rig_run(
         if reader is not None:
             reader.close()
         launcher.stop("master")
-    result = json.loads((directory / "result.json").read_text())
+    # The master's own record is all a benchmark needs: no referee, no truth.
+    result = json.loads((directory / MASTER_RESULT_FILE).read_text())
     if reader is not None:
         result["page_bytes"] = reader.received_bytes
     if result["error"] and mode is Pacing.LOCKSTEP:
