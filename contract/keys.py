@@ -47,6 +47,18 @@ class Keys:
         """Drive hosts' batched input frames, keyed by their first slave."""
         return f"{self.prefix}/ecat/inputs/*"
 
+    @property
+    def all_inputs(self) -> str:
+        """Both of the above: every slave's reply, framed or batched (``$*`` matches any
+        end of a chunk, so ``in$*`` is ``in`` and ``inputs``)."""
+        return f"{self.prefix}/ecat/in$*/*"
+
+    @property
+    def inputs_wake(self) -> str:
+        """Where the master's own loop is woken (a key of :attr:`all_inputs` that no slave
+        number makes; only the master's session sees it, :mod:`contract.inbox`)."""
+        return f"{self.prefix}/ecat/in/wake"
+
     def input_batch(self, first_slave: int) -> str:
         """A drive host's :class:`~contract.wire.InputBatch` each cycle."""
         return f"{self.prefix}/ecat/inputs/{first_slave}"
@@ -102,6 +114,16 @@ class Keys:
     def plant_commands(self) -> str:
         """All joints' plant commands."""
         return f"{self.prefix}/plant/cmd/*"
+
+    @property
+    def all_plant_commands(self) -> str:
+        """Every drive's plant commands, single or batched (``cmd`` and ``cmds``)."""
+        return f"{self.prefix}/plant/cmd$*/*"
+
+    @property
+    def plant_commands_wake(self) -> str:
+        """Where the plant's own loop is woken (only its session sees it)."""
+        return f"{self.prefix}/plant/cmd/wake"
 
     @property
     def plant_state(self) -> str:

@@ -62,43 +62,32 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-MASTER_PRIORITY = 50
-"""SCHED_FIFO priority of a realtime master."""
+REALTIME_PRIORITIES = {"master": 50, "drive": 45, "plant": 0}
+"""SCHED_FIFO priority of each role in realtime: the master first (it keeps the bus's
+time), then the drives (they answer within the cycle), then the plant (its state is
+latched at the next Sync0). Observers (dashboard, recorder) stay below every one."""
 
 
-def request_realtime_priority(who: str, priority: int) -> str:
-    """Ask for SCHED_FIFO at ``priority`` for this thread and the threads it starts.
+def request_realtime_priority(role: str) -> str:
+    """Realtime: SCHED_FIFO at the role's priority for this thread and those it starts.
 
     Call it before opening the zenoh session: threads inherit the policy of the thread
     that creates them, and zenoh's threads hold the GIL when they deliver a message;
     left at normal priority they made a SCHED_FIFO master wait behind busy processes
-    (priority inversion: 42 ms p99 lateness measured at 1 kHz). Returns what was set.
+    (priority inversion: 42 ms p99 lateness measured at 1 kHz). No process is pinned to
+    a CPU: pinning the master alone to one of two CPUs left that CPU idle most of each
+    cycle while the drives and the plant queued on the other (bring-up at 1 kHz never
+    reached OP, drive host, this machine). Returns what was set.
     """
+    priority = REALTIME_PRIORITIES[role]
+    if priority == 0:
+        return "default"
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, AttributeError, OSError) as error:
-        print(f"{who}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
+        print(f"{role}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
         return "default"
     return f"SCHED_FIFO {priority}"
-
-
-def pin_realtime_cpus(master: bool) -> str:
-    """Realtime: the master gets the first CPU to itself, every other process the rest.
-
-    Call it before opening the zenoh session, so the threads it starts inherit the
-    affinity. With the master's spinning pacer and eight processes on two cores,
-    pinning cut the short working counters at 1 kHz (drive host) from 50 % to 11 %.
-    Returns the CPUs this process now runs on, or why it was not pinned.
-    """
-    try:
-        cpus = sorted(os.sched_getaffinity(0))
-        if len(cpus) < 2:
-            return f"not pinned: only CPU {cpus}"
-        chosen = set(cpus[:1]) if master else set(cpus[1:])
-        os.sched_setaffinity(0, chosen)
-        return f"CPUs {sorted(chosen)}"
-    except (AttributeError, OSError) as error:
-        return f"not pinned: {error}"
 
 
 def freeze_garbage_collector() -> None:

@@ -58,6 +58,15 @@ class StopSignal:
     def __init__(self) -> None:
         self.event = threading.Event()
         self.reason = ""
+        self._wakers: list = []
+
+    def add_waker(self, wake) -> None:
+        """Call ``wake()`` when this is set: a loop blocked on a message (an
+        :class:`~contract.inbox.Inbox`) must look at the stop at once. Called at once if
+        already set."""
+        self._wakers.append(wake)
+        if self.is_set():
+            wake()
 
     def install(self) -> None:
         """Route SIGINT and SIGTERM here (main thread only); a stop signal held since the
@@ -75,6 +84,8 @@ class StopSignal:
         if not self.event.is_set():
             self.reason = reason
             self.event.set()
+            for wake in self._wakers:
+                wake()
 
     def is_set(self) -> bool:
         return self.event.is_set()

@@ -15,7 +15,11 @@ range of every field and raises a :class:`~contract.errors.WireError` subclass w
 says what was expected and what came, so a receiver can count and drop it.
 
 Messages are frozen dataclasses with a docstring per field, checked in
-``__post_init__``: a message that exists is a valid message.
+``__post_init__``: a message that exists is a valid message. A decoded message is built
+without running those checks again where the layout already guarantees them (a ``B``
+field is an integer in [0, 255]); what the layout does not guarantee (a slave number
+of at least 1, a finite float) ``decode`` checks itself, with the same messages. On the
+cycle path that halves the cost of decoding (docs/benchmark.md).
 """
 
 from __future__ import annotations
@@ -70,8 +74,19 @@ class MessageType(IntEnum):
 
 
 def _check_int(name: str, value: int, low: int, high: int) -> None:
+    # The common case first: a plain int in range (an IntEnum or a bool goes the long way).
+    if value.__class__ is int and low <= value <= high:
+        return
     if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
         raise FieldOutOfRangeError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+
+
+def _decoded(cls, values):
+    """An instance of the message class ``cls`` from the values of its fields, in order,
+    as decoded: its ``__post_init__`` is not run (see the module docstring)."""
+    message = object.__new__(cls)
+    message.__dict__.update(zip(cls.__dataclass_fields__, values, strict=True))
+    return message
 
 
 def _check_finite(name: str, values: tuple[float, ...], length: int) -> None:
@@ -176,10 +191,10 @@ class OutputFrame:
         dc_time_ns, _ = cls.BODY.unpack_from(payload, HEADER.size)
         offset = HEADER.size + cls.BODY.size
         step = RxPdo.LAYOUT.size
-        outputs = tuple(
-            RxPdo(*RxPdo.LAYOUT.unpack_from(payload, offset + i * step)) for i in range(count)
-        )
-        return cls(cycle, dc_time_ns, outputs)
+        _check_int("slave count", count, 1, 255)
+        unpack = RxPdo.LAYOUT.unpack_from
+        outputs = tuple(_decoded(RxPdo, unpack(payload, offset + i * step)) for i in range(count))
+        return _decoded(cls, (cycle, dc_time_ns, outputs))
 
 
 @dataclass(frozen=True)
@@ -255,7 +270,13 @@ class InputFrame:
     @classmethod
     def decode(cls, payload: bytes) -> InputFrame:
         cycle = _check_header(payload, MessageType.INPUT_FRAME, cls.SIZE)
-        return cls(cycle, *cls.LAYOUT.unpack_from(payload, HEADER.size))
+        return cls.from_body(cycle, cls.LAYOUT.unpack_from(payload, HEADER.size))
+
+    @classmethod
+    def from_body(cls, cycle: int, fields: tuple) -> InputFrame:
+        """The frame of ``cycle`` whose body unpacked to ``fields`` (LAYOUT's order)."""
+        _check_int("slave", fields[0], 1, 255)
+        return _decoded(cls, (cycle, *fields))
 
 
 # ------------------------------------------------------------------------ the plant
@@ -298,10 +319,18 @@ class PlantCommand:
     @classmethod
     def decode(cls, payload: bytes) -> PlantCommand:
         cycle = _check_header(payload, MessageType.PLANT_COMMAND, cls.SIZE)
-        joint, brake, offset_ns, torque = cls.LAYOUT.unpack_from(payload, HEADER.size)
+        return cls.from_body(cycle, cls.LAYOUT.unpack_from(payload, HEADER.size))
+
+    @classmethod
+    def from_body(cls, cycle: int, fields: tuple) -> PlantCommand:
+        """The command of ``cycle`` whose body unpacked to ``fields`` (LAYOUT's order)."""
+        joint, brake, offset_ns, torque = fields
+        _check_int("joint", joint, 1, 255)
         if brake > 1:
             raise FieldOutOfRangeError(f"brake_engaged must be 0 or 1, got {brake}")
-        return cls(cycle, joint, bool(brake), offset_ns, torque)
+        if not math.isfinite(torque):
+            raise FieldOutOfRangeError(f"torque_nm must be finite, got {torque!r}")
+        return _decoded(cls, (cycle, joint, brake == 1, offset_ns, torque))
 
 
 @dataclass(frozen=True)
@@ -361,14 +390,17 @@ class PlantState:
         count = payload[HEADER.size + 8] if len(payload) > HEADER.size + 8 else 0
         cycle = _check_header(payload, MessageType.PLANT_STATE, cls.size_for(max(count, 1)))
         sim_time_ns, _ = cls.BODY.unpack_from(payload, HEADER.size)
+        _check_int("joint count", count, 1, 255)
         values = struct.unpack_from(f"<{3 * count}d", payload, HEADER.size + cls.BODY.size)
-        return cls(
-            cycle,
-            sim_time_ns,
+        positions, velocities, torques = (
             values[:count],
             values[count : 2 * count],
             values[2 * count :],
         )
+        _check_finite("positions_rad", positions, count)
+        _check_finite("velocities_rad_s", velocities, count)
+        _check_finite("applied_torques_nm", torques, count)
+        return _decoded(cls, (cycle, sim_time_ns, positions, velocities, torques))
 
 
 # ------------------------------------------------------------------------ batches
@@ -415,7 +447,9 @@ class InputBatch:
     @classmethod
     def decode(cls, payload: bytes) -> InputBatch:
         cycle, bodies = _batch_bodies(payload, MessageType.INPUT_BATCH, InputFrame.LAYOUT.size)
-        return cls(cycle, tuple(InputFrame(cycle, *InputFrame.LAYOUT.unpack(b)) for b in bodies))
+        _check_int("frame count", len(bodies), 1, 255)
+        unpack = InputFrame.LAYOUT.unpack
+        return _decoded(cls, (cycle, tuple(InputFrame.from_body(cycle, unpack(b)) for b in bodies)))
 
 
 @dataclass(frozen=True)
@@ -447,11 +481,10 @@ class PlantCommandBatch:
         cycle, bodies = _batch_bodies(
             payload, MessageType.PLANT_COMMAND_BATCH, PlantCommand.LAYOUT.size
         )
-        return cls(
-            cycle,
-            tuple(
-                PlantCommand.decode(_header(MessageType.PLANT_COMMAND, cycle) + b) for b in bodies
-            ),
+        _check_int("command count", len(bodies), 1, 255)
+        unpack = PlantCommand.LAYOUT.unpack
+        return _decoded(
+            cls, (cycle, tuple(PlantCommand.from_body(cycle, unpack(b)) for b in bodies))
         )
 
 

@@ -26,8 +26,7 @@ import time
 from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINT_NAMES, URDF_PATH
 from contract.errors import ConfigError
 from contract.keys import Keys
-from contract.pacing import Pacing
-from contract.process import add_common_arguments, pin_realtime_cpus
+from contract.process import add_common_arguments
 from contract.rig_layout import add_base_port_argument, client_endpoints
 from contract.session import SessionConfig, open_session
 from contract.stop_signal import StopSignal
@@ -77,7 +76,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _lower_priority(mode: str) -> str:
+def _lower_priority() -> str:
     """Give the rig the CPU first; return what was done, for the log."""
     done = []
     try:
@@ -93,9 +92,6 @@ def _lower_priority(mode: str) -> str:
             done.append(f"nice +{NICENESS}")
         except OSError as error:
             done.append(f"nice refused ({error})")
-    if mode == Pacing.REALTIME.value:
-        # The realtime master takes the first CPU to itself (contract.process).
-        done.append(pin_realtime_cpus(master=False))
     return ", ".join(done)
 
 
@@ -117,7 +113,7 @@ def main(args: argparse.Namespace) -> int:
         config = SessionConfig(
             listen=tuple(args.listen), connect=connect, low_latency=not args.no_low_latency
         )
-        priority = _lower_priority(args.mode)
+        priority = _lower_priority()
         kinematics = FlangeKinematics(URDF_PATH, FLANGE_FRAME, JOINT_NAMES)
         server = start_web_server(args.host, args.port)
     except ConfigError as error:

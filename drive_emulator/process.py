@@ -2,7 +2,10 @@
 
 Reactive: a drive runs cycle k when it has the master's frame for k and, in lockstep,
 the plant's state at k·T (in realtime, the latest state it has). It answers with its
-TxPDO to the master and its torque to the plant. Malformed messages are counted and
+TxPDO to the master and its torque to the plant. The frames and the states come into two
+:class:`~contract.inbox.Inbox` that the process's main thread reads (:meth:`DriveNode.serve`);
+the mailbox, injections and liveliness changes come on zenoh's threads and take the
+node's lock. Malformed messages are counted and
 dropped. If the master's liveliness token disappears, or (realtime) no frame comes for
 the watchdog time, the drive leaves OP with torque off and its brake on, and waits for
 a master to bring it up again.
@@ -26,6 +29,7 @@ from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError, HilError, WireError
 from contract.ethercat import AlState
 from contract.fault_request import FaultRequest
+from contract.inbox import Inbox
 from contract.injection_service import InjectionService
 from contract.jitter import parse_jitter
 from contract.keys import Keys
@@ -36,11 +40,15 @@ from contract.process import (
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
-    pin_realtime_cpus,
+    request_realtime_priority,
 )
 from contract.stop_signal import StopSignal
 from contract.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
+
+WATCH_S = 0.01
+"""The longest the main loop waits for a message before it looks at the watchdog and
+the stop [s] (within the 100 ms process-data watchdog)."""
 
 REPLY_CACHE_CYCLES = 8
 """Cycles of replies kept to answer a retransmitted frame identically."""
@@ -79,8 +87,8 @@ class DriveNode:
         name = f"drive {self.slaves[0]}" if len(drives) == 1 else f"drives {self.slaves}"
         self.dropped = DropCounter(name)
         self._lock = threading.Lock()
-        self._frames: dict[int, tuple] = {}
-        self._states: dict[int, PlantState] = {}
+        self._frames_by_cycle: dict[int, tuple] = {}
+        self._states_by_cycle: dict[int, PlantState] = {}
         self._latest_state: PlantState | None = None
         self._next_cycle: int | None = None
         self._replies: dict[int, list[tuple[object, bytes]]] = {}
@@ -102,10 +110,9 @@ class DriveNode:
                 session.declare_publisher(keys.plant_command(slave), express=True)
                 for slave in self.slaves
             ]
-        self._subscribers = [
-            session.declare_subscriber(keys.output_frame, self._on_frame),
-            session.declare_subscriber(keys.plant_state, self._on_state),
-        ]
+        self._frames = Inbox(session, keys.output_frame)
+        self._states = Inbox(session, keys.plant_state)
+        stop.add_waker(self.wake)
         self._queryables = [
             session.declare_queryable(
                 keys.mailbox(drive.config.slave), self._mailbox_handler(drive)
@@ -144,6 +151,41 @@ class DriveNode:
 
     # ------------------------------------------------------------------ inputs
 
+    def wake(self) -> None:
+        """End the main loop's wait, so that it looks at the stop and its peers."""
+        self._frames.wake()
+        self._states.wake()
+
+    def serve(self) -> None:
+        """Take frames and plant states as they come and run each cycle whose inputs are
+        here, until the stop; every wait is bounded by :data:`WATCH_S`, after which the
+        realtime watchdog is looked at."""
+        while not self.stop.is_set():
+            progressed = False
+            # States first: in realtime a frame's cycle takes the latest state there is.
+            while (sample := self._states.take()) is not None:
+                self._on_state(sample)
+                progressed = True
+            while (sample := self._frames.take()) is not None:
+                self._on_frame(sample)
+                progressed = True
+            if not progressed:
+                inbox = self._states if self._waiting_for_a_state() else self._frames
+                sample = inbox.wait(WATCH_S)
+                if sample is not None:
+                    (self._on_state if inbox is self._states else self._on_frame)(sample)
+            self.check_wall_watchdog()
+
+    def _waiting_for_a_state(self) -> bool:
+        """Lockstep: the next cycle's frame is here and its plant state is not."""
+        with self._lock:
+            return (
+                self.pacing is Pacing.LOCKSTEP
+                and not self._plant_lost
+                and self._next_cycle in self._frames_by_cycle
+                and self._next_cycle not in self._states_by_cycle
+            )
+
     def _on_frame(self, sample: zenoh.Sample) -> None:
         try:
             frame = OutputFrame.decode(sample.payload.to_bytes())
@@ -166,9 +208,9 @@ class DriveNode:
                     return
                 # A new master counting from the start: follow it.
                 self._next_cycle = None
-                self._frames.clear()
+                self._frames_by_cycle.clear()
                 self._replies.clear()
-            self._frames[frame.cycle] = frame.outputs
+            self._frames_by_cycle[frame.cycle] = frame.outputs
             if self._next_cycle is None:
                 self._next_cycle = frame.cycle
             self._run_ready_cycles()
@@ -183,29 +225,29 @@ class DriveNode:
             return
         with self._lock:
             self._latest_state = state
-            self._states[state.cycle] = state
-            if len(self._states) > 2 * REPLY_CACHE_CYCLES:
-                for cycle in sorted(self._states)[:REPLY_CACHE_CYCLES]:
-                    del self._states[cycle]
+            self._states_by_cycle[state.cycle] = state
+            if len(self._states_by_cycle) > 2 * REPLY_CACHE_CYCLES:
+                for cycle in sorted(self._states_by_cycle)[:REPLY_CACHE_CYCLES]:
+                    del self._states_by_cycle[cycle]
             self._run_ready_cycles()
 
     def _run_ready_cycles(self) -> None:
         """Run every cycle whose inputs are here (lock held)."""
-        while self._next_cycle is not None and self._frames:
+        while self._next_cycle is not None and self._frames_by_cycle:
             if self.pacing is Pacing.LOCKSTEP and not self._plant_lost:
                 cycle = self._next_cycle
-                state = self._states.get(cycle)
-                if cycle not in self._frames or state is None:
+                state = self._states_by_cycle.get(cycle)
+                if cycle not in self._frames_by_cycle or state is None:
                     return
             else:
                 state = self._latest_state
                 if state is None:
                     return
-                cycle = min(self._frames)
+                cycle = min(self._frames_by_cycle)
                 # Frames that never came: Sync0 fires anyway, without a set-point.
                 for missing in range(self._next_cycle, min(cycle, self._next_cycle + 100)):
                     self._run_cycle(missing, None, state)
-            self._run_cycle(cycle, self._frames.pop(cycle), state)
+            self._run_cycle(cycle, self._frames_by_cycle.pop(cycle), state)
             self._next_cycle = cycle + 1
             for drive, injection in zip(self.drives, self._injections, strict=True):
                 if drive.injected.active or injection.announced:
@@ -265,6 +307,7 @@ class DriveNode:
     def _on_master(self, _key: str, alive: bool) -> None:
         if alive:
             return
+        self._frames.wake()
         with self._lock:
             for drive in self.drives:
                 if drive.application_layer.outputs_valid:
@@ -274,6 +317,7 @@ class DriveNode:
                         report_safe(drive, "master lost")
 
     def _on_plant(self, _key: str, alive: bool) -> None:
+        self._states.wake()
         with self._lock:
             # Without a plant no fresh state will come: latch the last one, and fault.
             self._plant_lost = not alive
@@ -299,8 +343,10 @@ class DriveNode:
     def close(self) -> None:
         for drive in self.drives:
             report_safe(drive, "stopped")
-        for entity in (*self._tokens, *self._queryables, *self._subscribers):
+        for entity in (*self._tokens, *self._queryables):
             entity.undeclare()
+        self._frames.close()
+        self._states.close()
         for injection in self._injections:
             injection.close()
         self._master_watch.close()
@@ -370,7 +416,7 @@ def main(args: argparse.Namespace) -> int:
         if len(set(args.slave)) != len(args.slave):
             raise ConfigError(f"each slave once, got {args.slave}")
         if Pacing(args.mode) is Pacing.REALTIME:
-            pin_realtime_cpus(master=False)
+            request_realtime_priority("drive")
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"drive: {error}", file=sys.stderr)
@@ -382,8 +428,7 @@ def main(args: argparse.Namespace) -> int:
             print(f"drives {node.slaves}: no plant within {args.wait_s} s", file=sys.stderr)
             return 1
         freeze_garbage_collector()
-        while not stop.wait(0.01):
-            node.check_wall_watchdog()
+        node.serve()
     finally:
         node.close()
         session.close()

@@ -116,7 +116,8 @@ def echo(endpoint: str, variant: str) -> None:
 
 def _round_trip(variant: str, session: zenoh.Session):
     """The ping publisher, a function that sends one ping and returns when its pong is back
-    (False after ``timeout_s``), and one that forgets the pongs that came unasked."""
+    (False after ``timeout_s``), one that forgets the pongs that came unasked, and the pong
+    subscriber (undeclared when dropped: keep it)."""
     publisher = session.declare_publisher(PING_KEY, express=True)
     if variant in ("callback", "native_callback"):
         arrived = threading.Condition()
@@ -127,7 +128,7 @@ def _round_trip(variant: str, session: zenoh.Session):
                 pending[0] += 1
                 arrived.notify()
 
-        session.declare_subscriber(PONG_KEY, _callback_handler(variant, on_pong))
+        subscriber = session.declare_subscriber(PONG_KEY, _callback_handler(variant, on_pong))
 
         def round_trip(timeout_s: float = REPLY_TIMEOUT_S) -> bool:
             with arrived:
@@ -141,7 +142,7 @@ def _round_trip(variant: str, session: zenoh.Session):
             with arrived:
                 pending[0] = 0
 
-        return publisher, round_trip, forget
+        return publisher, round_trip, forget, subscriber
     subscriber = session.declare_subscriber(PONG_KEY, zenoh.handlers.FifoChannel(256))
     handler = subscriber.handler
 
@@ -157,7 +158,7 @@ def _round_trip(variant: str, session: zenoh.Session):
             handler.recv()
             return True
 
-        return publisher, round_trip, forget
+        return publisher, round_trip, forget, subscriber
 
     def round_trip(timeout_s: float = REPLY_TIMEOUT_S) -> bool:
         publisher.put(PAYLOAD)
@@ -167,7 +168,7 @@ def _round_trip(variant: str, session: zenoh.Session):
                 return False
         return True
 
-    return publisher, round_trip, forget
+    return publisher, round_trip, forget, subscriber
 
 
 class _Alarm:
@@ -225,7 +226,7 @@ def measure(transport: str, variant: str, seconds: float, directory: Path) -> di
         text=True,
     )
     try:
-        publisher, round_trip, forget = _round_trip(variant, session)
+        publisher, round_trip, forget, _subscriber = _round_trip(variant, session)
         what = f"{variant} over {transport}"
         _wait_for_echo(session, child, what)
         forget()

@@ -97,8 +97,15 @@ class ArmPlant:
         self._torques = np.zeros(JOINT_COUNT)
         self._brakes = np.ones(JOINT_COUNT, dtype=bool)
         self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
+        self._any_closed = False
         self._hold = np.zeros(JOINT_COUNT)
         self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
+        self._with_armature = bool(self._armature.any())
+        self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
+        """End of each sub-step in the cycle [s], a column."""
+        self._state: tuple[np.ndarray, np.ndarray] | None = None
+        """The joint state as PyBullet last gave it, while nothing has moved the arm since
+        (the end of a cycle is the start of the next: one query saved per cycle)."""
         self._build_model(robot.urdf)
         self.reset(np.zeros(JOINT_COUNT))
 
@@ -156,9 +163,11 @@ class ArmPlant:
                     f"[{spec.position_min_rad:.4f}, {spec.position_max_rad:.4f}]"
                 )
             pybullet.resetJointState(self._body, joint, q, v, physicsClientId=self._client)
+        self._state = None
         self._torques[:] = 0.0
         self._brakes[:] = True
         self._brakes_closed[:] = False  # close them all afresh at the new pose
+        self._any_closed = False
         self._set_brakes(self._brakes, positions, velocities)
 
     def step(
@@ -188,14 +197,18 @@ class ArmPlant:
         client = self._client
         # Per sub-step (rows) and joint (columns): the share of the sub-step after the
         # joint's switch instant, the mean torque and the brake state it gets.
-        ends = (np.arange(1, self.substeps + 1) * self.substep_s)[:, None]
-        share = np.clip((ends - offsets) / self.substep_s, 0.0, 1.0)
+        share = np.clip((self._substep_ends - offsets) / self.substep_s, 0.0, 1.0)
         brakes = np.where(share >= 0.5, new_brakes, self._brakes)
         torques = np.where(brakes, 0.0, self._torques + share * (new_torques - self._torques))
-        with_armature = self._armature.any()
-        for motor_torque, brake in zip(torques, brakes, strict=True):
-            positions, velocities = self.joint_state()
-            self._set_brakes(brake, positions, velocities)
+        # Which sub-steps have a brake closed, all brakes closed: once, not per sub-step
+        # (a numpy reduction of six values costs more than the arithmetic around it).
+        some_braked = brakes.any(axis=1).tolist()
+        all_braked = brakes.all(axis=1).tolist()
+        joints = self._joints
+        for row in range(self.substeps):
+            motor_torque, brake = torques[row], brakes[row]
+            positions, velocities = self._joint_state_now()
+            self._set_brakes(brake, positions, velocities, some_braked[row])
             # A closed brake holds against a push too (up to its torque): only the motor
             # torque is zeroed under a brake.
             torque = motor_torque if external is None else motor_torque + external
@@ -205,23 +218,34 @@ class ArmPlant:
                 self.robot.viscous_nm_s_rad,
                 self.friction_smoothing_rad_s,
             )
-            if with_armature and not brake.all():
-                net = net - self._armature * self._free_accelerations(
-                    positions, velocities, net, brake
+            if self._with_armature and not all_braked[row]:
+                accelerations = (
+                    self._free_accelerations(positions, velocities, net, brake)
+                    if some_braked[row]
+                    else pinocchio.aba(self._model, self._data, positions, velocities, net)
                 )
+                net = net - self._armature * accelerations
             pybullet.setJointMotorControlArray(
                 self._body,
-                self._joints,
+                joints,
                 pybullet.TORQUE_CONTROL,
                 forces=net.tolist(),
                 physicsClientId=client,
             )
             pybullet.stepSimulation(physicsClientId=client)
+            self._state = None
         applied = torques.mean(axis=0)
         self._torques = new_torques
         self._brakes = new_brakes
-        positions, velocities = self.joint_state()
-        return CycleResult(positions, velocities, applied)
+        positions, velocities = self._joint_state_now()
+        return CycleResult(positions.copy(), velocities.copy(), applied)
+
+    def _joint_state_now(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`joint_state`, from the last query if the arm has not moved since (the
+        arrays are the plant's own: read them, do not change them)."""
+        if self._state is None:
+            self._state = self.joint_state()
+        return self._state
 
     def _free_accelerations(self, positions, velocities, net, brake) -> np.ndarray:
         """q̈ of the arm with rotors when the braked joints are held (q̈ = 0 there)."""
@@ -235,7 +259,9 @@ class ArmPlant:
         accelerations[free] = np.linalg.solve(mass[np.ix_(free, free)], (net - bias)[free])
         return accelerations
 
-    def _set_brakes(self, brakes: np.ndarray, positions, velocities) -> None:
+    def _set_brakes(
+        self, brakes: np.ndarray, positions, velocities, any_brake: bool | None = None
+    ) -> None:
         """Close or open the brakes where they change; a slipping brake follows the joint.
 
         A closed brake sticks: PyBullet's position motor holds the joint where it
@@ -244,6 +270,8 @@ class ArmPlant:
         so it only decelerates it, as friction does. (A velocity motor alone let a
         braked arm creep under gravity by about 0.7 mrad/s.)
         """
+        if any_brake is False and not self._any_closed:
+            return  # nothing closed, nothing closing: the common case of a running arm
         engaging = brakes & ~self._brakes_closed
         slipping = brakes & (np.abs(velocities) > BRAKE_SLIP_RAD_S)
         if not (engaging.any() or slipping.any() or (self._brakes_closed & ~brakes).any()):
@@ -251,6 +279,7 @@ class ArmPlant:
         update = engaging | slipping
         self._hold[update] = positions[update]
         self._brakes_closed = brakes.copy()
+        self._any_closed = bool(brakes.any())
         self._command_brake_motors(brakes)
 
     def _command_brake_motors(self, brakes: np.ndarray) -> None:
@@ -297,6 +326,7 @@ class ArmPlant:
         self._load_body(robot.urdf)
         for joint, q, v in zip(self._joints, positions, velocities, strict=True):
             pybullet.resetJointState(self._body, joint, q, v, physicsClientId=client)
+        self._state = None
         # A fresh body has PyBullet's default velocity motors on every joint.
         self._command_brake_motors(self._brakes_closed)
         self._build_model(robot.urdf)

@@ -29,8 +29,9 @@ import numpy as np
 import zenoh
 
 from contract.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
-from contract.errors import ConfigError, HilError, WireError
+from contract.errors import ConfigError, FaultRequestError, HilError, WireError
 from contract.fault_request import PLANT, FaultRequest
+from contract.inbox import Inbox
 from contract.injection_service import InjectionService
 from contract.keys import Keys, trailing_number
 from contract.pacing import Pacing
@@ -40,10 +41,10 @@ from contract.process import (
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
-    pin_realtime_cpus,
+    request_realtime_priority,
 )
 from contract.stop_signal import StopSignal
-from contract.wire import PlantCommand, PlantCommandBatch, PlantState
+from contract.wire import MessageType, PlantCommand, PlantCommandBatch, PlantState
 
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
@@ -84,10 +85,8 @@ class PlantNode:
         self._latest: bytes | None = None
         self._last_publish = time.monotonic()
         self._publisher = session.declare_publisher(keys.plant_state, express=True)
-        self._subscribers = [
-            session.declare_subscriber(keys.plant_commands, self._on_command),
-            session.declare_subscriber(keys.plant_command_batches, self._on_command_batch),
-        ]
+        self._commands = Inbox(session, keys.all_plant_commands, wake_key=keys.plant_commands_wake)
+        self._closed = False
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
         self._injection = InjectionService(
             session, keys, PLANT, self._inject, self.injected.describe, self.dropped
@@ -95,22 +94,41 @@ class PlantNode:
         self._drive_watch = PeerWatch(session, keys.slaves_alive, self._on_drive)
         self._token = session.liveliness().declare_token(keys.plant_alive)
 
-    def _on_command(self, sample: zenoh.Sample) -> None:
+    def wake(self) -> None:
+        """End the main loop's wait, so that it looks at the stop."""
+        self._commands.wake()
+
+    def serve(self, stop) -> None:
+        """Take the drives' commands as they come and integrate each cycle whose commands
+        are complete, until ``stop``; an idle lockstep plant republishes its state."""
+        while not stop.is_set():
+            sample = self._commands.wait(REPUBLISH_AFTER_S / 2)
+            if sample is None:
+                self.republish_if_idle()
+                continue
+            payload = sample.payload.to_bytes()
+            # Byte 3 of the header names the message type (contract.wire).
+            if len(payload) > 3 and payload[3] == MessageType.PLANT_COMMAND_BATCH:
+                self._on_command_batch(str(sample.key_expr), payload)
+            else:
+                self._on_command(str(sample.key_expr), payload)
+
+    def _on_command(self, key: str, payload: bytes) -> None:
         try:
-            command = PlantCommand.decode(sample.payload.to_bytes())
+            command = PlantCommand.decode(payload)
             _check_joint(command.joint)
-            if trailing_number(str(sample.key_expr)) != command.joint:
-                raise WireError(f"command for joint {command.joint} on {sample.key_expr}")
+            if trailing_number(key) != command.joint:
+                raise WireError(f"command for joint {command.joint} on {key}")
         except (WireError, ValueError) as error:
             self.dropped.drop("plant command", error)
             return
         self._take((command,))
 
-    def _on_command_batch(self, sample: zenoh.Sample) -> None:
+    def _on_command_batch(self, key: str, payload: bytes) -> None:
         try:
-            batch = PlantCommandBatch.decode(sample.payload.to_bytes())
-            if trailing_number(str(sample.key_expr)) != batch.commands[0].joint:
-                raise WireError(f"batch from joint {batch.commands[0].joint} on {sample.key_expr}")
+            batch = PlantCommandBatch.decode(payload)
+            if trailing_number(key) != batch.commands[0].joint:
+                raise WireError(f"batch from joint {batch.commands[0].joint} on {key}")
             for command in batch.commands:
                 _check_joint(command.joint)
         except (WireError, ValueError) as error:
@@ -120,6 +138,8 @@ class PlantNode:
 
     def _take(self, commands) -> None:
         with self._lock:
+            if self._closed:
+                return
             cycle = commands[0].cycle
             if cycle < self._cycle:
                 self.dropped.drop("plant command", f"late, cycle {cycle}")
@@ -202,6 +222,7 @@ class PlantNode:
                 if not isinstance(cycle, int) or cycle < 0:
                     raise ValueError(f"sync needs a cycle ≥ 0, got {cycle!r}")
                 with self._lock:
+                    self._check_open()
                     self._cycle = cycle
                     self._pending.clear()
                     positions, velocities = self.arm.joint_state()
@@ -209,6 +230,7 @@ class PlantNode:
                 reply = {"ok": True, "cycle": cycle}
             elif operation == "status":
                 with self._lock:
+                    self._check_open()
                     positions, velocities = self.arm.joint_state()
                     reply = {
                         "ok": True,
@@ -230,8 +252,16 @@ class PlantNode:
         query.reply(self.keys.plant_control, json.dumps(reply))
         query.drop()
 
+    def _check_open(self) -> None:
+        """Raise ValueError once the node is closed (lock held): a query still in flight
+        on zenoh's thread must not reach a physics client that is gone."""
+        if self._closed:
+            raise ValueError("the plant is stopping")
+
     def _inject(self, request: FaultRequest) -> tuple[int, list[str]]:
         with self._lock:
+            if self._closed:
+                raise FaultRequestError("the plant is stopping")
             self.injected.apply(request)
             return self._cycle, self.injected.describe()
 
@@ -260,6 +290,8 @@ class PlantNode:
         if joint is None:
             return
         with self._lock:
+            if self._closed:
+                return
             if alive:
                 self._live_joints.add(joint)
             else:
@@ -267,11 +299,14 @@ class PlantNode:
                 self._step_ready_cycles()
 
     def close(self) -> None:
+        """Undeclare everything; a callback still running on zenoh's threads after this
+        finds the node closed and leaves the arm alone, so the arm may be closed next."""
+        with self._lock:
+            self._closed = True
         self._token.undeclare()
         self._queryable.undeclare()
         self._injection.close()
-        for subscriber in self._subscribers:
-            subscriber.undeclare()
+        self._commands.close()
         self._drive_watch.close()
 
 
@@ -318,16 +353,16 @@ def main(args: argparse.Namespace) -> int:
                 raise ConfigError(f"{spec.name}: home {np.degrees(q):.1f}° is outside its limits")
         arm.reset(home)
         if Pacing(args.mode) is Pacing.REALTIME:
-            pin_realtime_cpus(master=False)
+            request_realtime_priority("plant")
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"plant: {error}", file=sys.stderr)
         return 2
     node = PlantNode(arm, session, keys, Pacing(args.mode))
+    stop.add_waker(node.wake)
     try:
         freeze_garbage_collector()
-        while not stop.wait(REPUBLISH_AFTER_S / 2):
-            node.republish_if_idle()
+        node.serve(stop)
     finally:
         node.close()
         session.close()

@@ -54,7 +54,13 @@ from controller.master.bus import Bus
 from controller.master.pacer import LockstepPacer, RealtimePacer
 from controller.master.recent_values import RecentValues
 from controller.master.run_trace import RunTrace
-from controller.master.scaling import SlaveScaling, positions_rad, torques_per_mille
+from controller.master.scaling import (
+    BusScaling,
+    SlaveScaling,
+    positions_rad,
+    torques_nm,
+    torques_per_mille,
+)
 from controller.model.dynamics_model import DynamicsModel
 from controller.references.trajectory import (
     TRAJECTORIES,
@@ -199,6 +205,7 @@ class Master:
         self.phase = MasterPhase.BRINGING_UP
         self.stats = BusStatistics(slave_wkc_errors=[0] * config.slave_count)
         self.scalings: list[SlaveScaling] = []
+        self._bus_scaling = BusScaling.of([])
         self.inputs: dict[int, InputFrame] = {}
         self.error: str | None = None
         self.error_cycle: int | None = None
@@ -234,6 +241,7 @@ class Master:
         self._last_reference = np.zeros(n)
         self._last_measured = np.zeros(n)
         self._loop_start: float | None = None
+        self._loop_cpu_start = 0.0
         self._timeline = FaultTimeline(faults)
         self.stop_cycle: int | None = None
         """Cycle whose frame first commanded the stop (shutdown or quick stop)."""
@@ -255,7 +263,7 @@ class Master:
             [self.inputs[s].position_counts if s in self.inputs else 0 for s in self._slaves()],
             dtype=float,
         )
-        return positions_rad(counts, self.scalings)
+        return positions_rad(counts, self._bus_scaling)
 
     def _torque_actual(self) -> np.ndarray:
         """The drives' torque actual values of the latest replies [N·m]."""
@@ -263,7 +271,7 @@ class Master:
             [self.inputs[s].torque_per_mille if s in self.inputs else 0 for s in self._slaves()],
             dtype=float,
         )
-        return per_mille * np.array([s.rated_torque_nm for s in self.scalings]) / 1000.0
+        return torques_nm(per_mille, self._bus_scaling)
 
     def _slaves(self) -> range:
         return range(1, self.config.slave_count + 1)
@@ -549,7 +557,7 @@ class Master:
             self._enter(MasterPhase.STOPPING)
 
     def _frame(self) -> OutputFrame:
-        torques = torques_per_mille(self._torques_nm, self.scalings)
+        torques = torques_per_mille(self._torques_nm, self._bus_scaling)
         outputs = tuple(
             RxPdo(word, MODE_CST, torque)
             for word, torque in zip(self._controlwords, torques, strict=True)
@@ -611,6 +619,7 @@ class Master:
                 configure_slave(self.bus, slave, config.mailbox_timeout_s)
                 for slave in self._slaves()
             ]
+            self._bus_scaling = BusScaling.of(self.scalings)
             self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
         except HilError as error:
             self.error = f"bring-up: {error}"
@@ -618,6 +627,7 @@ class Master:
         self._enter(MasterPhase.BRINGING_UP)
         self.pacer.start()
         self._loop_start = time.perf_counter()
+        self._loop_cpu_start = time.process_time()
         try:
             while self.phase is not MasterPhase.STOPPED:
                 lateness = self.pacer.wait(self._cycle)
@@ -664,6 +674,7 @@ class Master:
         else:
             rms = np.full(self.config.slave_count, float("nan"))
         loop_s = time.perf_counter() - self._loop_start if self._loop_start else 0.0
+        loop_cpu_s = time.process_time() - self._loop_cpu_start if self._loop_start else 0.0
         return {
             "version": __version__,
             "law": self.law.name,
@@ -693,6 +704,9 @@ class Master:
                 "wall_s": wall_s,
                 "loop_s": loop_s,
                 "cycles_per_s": self.stats.cycles / loop_s if loop_s > 0 else 0.0,
+                # The master process's CPU (every thread) over the loop, as a share of
+                # one CPU: what keeping time and running the cycle cost.
+                "cpu_share": loop_cpu_s / loop_s if loop_s > 0 else 0.0,
                 "execution_us": _percentiles_us(self.stats.execution_ns),
                 "lateness_us": _percentiles_us(self.stats.lateness_ns),
                 "scheduling": getattr(self.pacer, "scheduling", "lockstep"),

@@ -1,14 +1,19 @@
 """When the master runs each cycle: at once (lockstep) or on the wall clock (realtime).
 
-The realtime pacer sleeps to an absolute deadline minus a margin and spins the rest,
-which measured far tighter than sleeping alone on a loaded 2-core machine. The
-process asks for SCHED_FIFO before it opens its session
-(:func:`contract.process.request_realtime_priority`).
+The realtime pacer sleeps to :data:`SPIN_S` before the deadline and spins the rest. On
+this machine (SCHED_FIFO, 1 kHz, 3,000 wake-ups) a sleep alone woke 36 µs late at the
+median (p99 72 µs) at 2 % of a CPU; spinning the last 50 µs woke 0.4 µs late (p99 23 µs)
+at 4 %; the last 200 µs, 0.4 µs (p99 1.3 µs) but at 19 % of a CPU, which the rig's other
+processes need more than the master needs those 20 µs. The process asks for SCHED_FIFO
+before it opens its session (:func:`contract.process.request_realtime_priority`).
 """
 
 from __future__ import annotations
 
 import time
+
+SPIN_S = 50e-6
+"""How long before a deadline the pacer stops sleeping and spins [s]."""
 
 
 class LockstepPacer:
@@ -31,7 +36,7 @@ class LockstepPacer:
 class RealtimePacer:
     """Wall clock: cycle k starts at t0 + k·T."""
 
-    def __init__(self, cycle_s: float, spin_s: float = 200e-6, scheduling: str = "default"):
+    def __init__(self, cycle_s: float, spin_s: float = SPIN_S, scheduling: str = "default"):
         self.cycle_s = cycle_s
         self.spin_s = spin_s
         self.scheduling = scheduling

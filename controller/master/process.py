@@ -27,11 +27,9 @@ from contract.fault_timeline import parse_timed_fault
 from contract.json_request import json_request
 from contract.pacing import Pacing
 from contract.process import (
-    MASTER_PRIORITY,
     add_common_arguments,
     freeze_garbage_collector,
     open_rig_session,
-    pin_realtime_cpus,
     request_realtime_priority,
 )
 from contract.scenario import load_case
@@ -222,13 +220,13 @@ def main(args: argparse.Namespace) -> int:
         config = _master_config(args, prepared, args.duration)
         scheduling = "default"
         if config.pacing is Pacing.REALTIME:
-            scheduling = request_realtime_priority("master", MASTER_PRIORITY)
-            scheduling += ", " + pin_realtime_cpus(master=True)
+            scheduling = request_realtime_priority("master")
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)
         return 2
     bus = ZenohBus(session, keys, JOINT_COUNT)
+    stop.add_waker(bus.wake)
     control = RunControl(
         serving=args.serve,
         defaults=spec,

@@ -59,14 +59,39 @@ class SlaveScaling:
         )
 
 
-def positions_rad(counts: np.ndarray, scalings: list[SlaveScaling]) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class BusScaling:
+    """Every slave's scaling as arrays, made once after bring-up: the conversions below
+    run every cycle, and building six-element arrays anew each time cost more than them."""
+
+    counts_per_rad: np.ndarray
+    """Encoder counts per joint radian, per slave."""
+    rated_torque_nm: np.ndarray
+    """Rated joint torque [N·m], per slave."""
+    max_torque_per_mille: np.ndarray
+    """Peak torque [per mille of rated], per slave."""
+
+    @classmethod
+    def of(cls, scalings: list[SlaveScaling]) -> BusScaling:
+        return cls(
+            np.array([s.counts_per_rad for s in scalings]),
+            np.array([s.rated_torque_nm for s in scalings]),
+            np.array([s.max_torque_per_mille for s in scalings]),
+        )
+
+
+def positions_rad(counts: np.ndarray, bus: BusScaling) -> np.ndarray:
     """Encoder counts → joint positions [rad]."""
-    return counts / np.array([s.counts_per_rad for s in scalings])
+    return counts / bus.counts_per_rad
 
 
-def torques_per_mille(torques_nm: np.ndarray, scalings: list[SlaveScaling]) -> list[int]:
+def torques_nm(per_mille: np.ndarray, bus: BusScaling) -> np.ndarray:
+    """Torque values (0x6077, per mille of rated) → joint torques [N·m]."""
+    return per_mille * bus.rated_torque_nm / 1000.0
+
+
+def torques_per_mille(torques: np.ndarray, bus: BusScaling) -> list[int]:
     """Joint torques [N·m] → target torque values (0x6071), rounded and clamped to peak."""
-    rated = np.array([s.rated_torque_nm for s in scalings])
-    limit = np.array([s.max_torque_per_mille for s in scalings])
-    values = np.clip(np.rint(torques_nm / rated * 1000.0), -limit, limit)
-    return [int(v) for v in values]
+    limit = bus.max_torque_per_mille
+    values = np.clip(np.rint(torques / bus.rated_torque_nm * 1000.0), -limit, limit)
+    return values.astype(np.int64).tolist()

@@ -10,10 +10,18 @@ import zenoh
 
 from contract.errors import RigTimeoutError, WireError
 from contract.fault_request import FaultRequest, Target, target_key
+from contract.inbox import Inbox
 from contract.json_request import json_request
 from contract.keys import Keys, trailing_number
 from contract.process import DropCounter, PeerWatch
-from contract.wire import InputBatch, InputFrame, MailboxRequest, MailboxResponse, OutputFrame
+from contract.wire import (
+    InputBatch,
+    InputFrame,
+    MailboxRequest,
+    MailboxResponse,
+    MessageType,
+    OutputFrame,
+)
 
 RETRANSMIT_AFTER_S = 0.25
 """Lockstep: resend a frame whose replies have not all come after this long. Replies
@@ -24,7 +32,14 @@ STALL_TIMEOUT_S = 10.0
 
 
 class ZenohBus:
-    """A :class:`~controller.master.bus.Bus` over a zenoh session."""
+    """A :class:`~controller.master.bus.Bus` over a zenoh session.
+
+    The slaves' replies (one :class:`~contract.wire.InputFrame` per slave, or one
+    :class:`~contract.wire.InputBatch` per drive host) come into one
+    :class:`~contract.inbox.Inbox` that the master's loop reads itself: in realtime it
+    takes what has come at the start of each cycle, never waiting; in lockstep it waits
+    until every live slave has answered.
+    """
 
     def __init__(self, session: zenoh.Session, keys: Keys, slave_count: int) -> None:
         self.session = session
@@ -34,7 +49,7 @@ class ZenohBus:
         self.late_replies = 0
         self._inputs: dict[int, dict[int, InputFrame]] = {}
         self._awaited = 0
-        self._condition = threading.Condition()
+        self._lock = threading.Lock()
         self._last_frame: bytes | None = None
         self._frame_publisher = session.declare_publisher(keys.output_frame, express=True)
         self._telemetry_publisher = session.declare_publisher(keys.telemetry, express=True)
@@ -42,32 +57,34 @@ class ZenohBus:
         self._slave_telemetry_publisher = session.declare_publisher(
             keys.slave_telemetry, express=True
         )
-        self._subscribers = [
-            session.declare_subscriber(keys.input_frames, self._on_input),
-            session.declare_subscriber(keys.input_batches, self._on_input_batch),
-        ]
+        self._inbox = Inbox(session, keys.all_inputs, wake_key=keys.inputs_wake)
         self._expected = {keys.slave_alive(s) for s in range(1, slave_count + 1)}
         self._expected.add(keys.plant_alive)
         self._seen: set[str] = set()
         self._lost: list[str] = []
         self._watch = PeerWatch(session, keys.all_alive, self._on_peer)
 
+    def wake(self) -> None:
+        """End a lockstep wait for replies, so that the loop looks at its state again."""
+        self._inbox.wake()
+
     # ------------------------------------------------------------- discovery
 
     def _on_peer(self, key: str, alive: bool) -> None:
-        with self._condition:
+        with self._lock:
             if alive:
                 self._seen.add(key)
             elif key in self._expected and key in self._seen:
                 self._lost.append(key)
-            self._condition.notify_all()
+        # A lockstep wait for a slave that just died must end now, not at its timeout.
+        self._inbox.wake()
 
     def wait_for_peers(self, timeout_s: float, stop) -> set[str]:
         """Wait for every slave's and the plant's token; return those still missing."""
         return self._watch.wait_for(self._expected, timeout_s, stop)
 
     def lost_peers(self) -> list[str]:
-        with self._condition:
+        with self._lock:
             return list(self._lost)
 
     def _live_slaves(self) -> set[int]:
@@ -76,44 +93,36 @@ class ZenohBus:
 
     # ------------------------------------------------------------ cyclic data
 
-    def _on_input(self, sample: zenoh.Sample) -> None:
+    def _take(self, sample: zenoh.Sample) -> None:
+        """File one reply (frame or batch) by its cycle, or count and drop it."""
+        payload = sample.payload.to_bytes()
+        # Byte 3 of the header names the message type (contract.wire).
+        batched = len(payload) > 3 and payload[3] == MessageType.INPUT_BATCH
+        what = "input batch" if batched else "input frame"
         try:
-            inputs = InputFrame.decode(sample.payload.to_bytes())
-            if trailing_number(str(sample.key_expr)) != inputs.slave:
-                raise WireError(f"input of slave {inputs.slave} on {sample.key_expr}")
-            self._check_slave(inputs.slave)
-        except (WireError, ValueError) as error:
-            self.dropped.drop("input frame", error)
-            return
-        self._store((inputs,))
-
-    def _on_input_batch(self, sample: zenoh.Sample) -> None:
-        try:
-            batch = InputBatch.decode(sample.payload.to_bytes())
-            if trailing_number(str(sample.key_expr)) != batch.frames[0].slave:
-                raise WireError(f"batch from slave {batch.frames[0].slave} on {sample.key_expr}")
-            for inputs in batch.frames:
+            frames = InputBatch.decode(payload).frames if batched else (InputFrame.decode(payload),)
+            if trailing_number(str(sample.key_expr)) != frames[0].slave:
+                raise WireError(f"{what} of slave {frames[0].slave} on {sample.key_expr}")
+            for inputs in frames:
                 self._check_slave(inputs.slave)
         except (WireError, ValueError) as error:
-            self.dropped.drop("input batch", error)
+            self.dropped.drop(what, error)
             return
-        self._store(batch.frames)
+        cycle = frames[0].cycle
+        if cycle < self._awaited:
+            self.late_replies += 1
+            return
+        slot = self._inputs.setdefault(cycle, {})
+        for inputs in frames:
+            slot.setdefault(inputs.slave, inputs)
 
     def _check_slave(self, slave: int) -> None:
         if not 1 <= slave <= self.slave_count:
             raise WireError(f"slave must be 1..{self.slave_count}, got {slave}")
 
-    def _store(self, frames) -> None:
-        with self._condition:
-            cycle = frames[0].cycle
-            if cycle < self._awaited:
-                self.late_replies += 1
-                return
-            slot = self._inputs.setdefault(cycle, {})
-            for inputs in frames:
-                slot.setdefault(inputs.slave, inputs)
-            if cycle == self._awaited and len(slot) >= self.slave_count:
-                self._condition.notify_all()
+    def _take_arrived(self) -> None:
+        while (sample := self._inbox.take()) is not None:
+            self._take(sample)
 
     def send(self, frame: OutputFrame) -> None:
         payload = frame.encode()
@@ -121,18 +130,18 @@ class ZenohBus:
         self._frame_publisher.put(payload)
 
     def receive(self, cycle: int, deadline: float | None) -> dict[int, InputFrame]:
-        with self._condition:
-            self._awaited = cycle
-            if deadline is None:
-                self._wait_lockstep(cycle)
-            for old in [c for c in self._inputs if c < cycle]:
-                del self._inputs[old]
-            replies = self._inputs.pop(cycle, {})
-            self._awaited = cycle + 1
-            return replies
+        self._awaited = cycle
+        self._take_arrived()
+        if deadline is None:
+            self._wait_lockstep(cycle)
+        for old in [c for c in self._inputs if c < cycle]:
+            del self._inputs[old]
+        replies = self._inputs.pop(cycle, {})
+        self._awaited = cycle + 1
+        return replies
 
     def _wait_lockstep(self, cycle: int) -> None:
-        """Wait (condition held) until every live slave answered ``cycle``."""
+        """Wait until every live slave answered ``cycle``."""
         started = time.monotonic()
         last_send = started
         while True:
@@ -151,7 +160,10 @@ class ZenohBus:
             if now - last_send > RETRANSMIT_AFTER_S and self._last_frame is not None:
                 self._frame_publisher.put(self._last_frame)
                 last_send = now
-            self._condition.wait(0.05)
+            sample = self._inbox.wait(RETRANSMIT_AFTER_S)
+            if sample is not None:
+                self._take(sample)
+                self._take_arrived()
 
     def publish_telemetry(self, payload: bytes) -> None:
         self._telemetry_publisher.put(payload)
@@ -196,6 +208,5 @@ class ZenohBus:
 
     def close(self) -> None:
         self._watch.close()
-        for subscriber in self._subscribers:
-            subscriber.undeclare()
+        self._inbox.close()
         self._event_publisher.undeclare()

@@ -37,11 +37,17 @@ class DynamicsModel:
         self.model.armature = np.asarray(armature_kg_m2, dtype=float)
         self.data = self.model.createData()
         self._flange = self.model.getFrameId(FLANGE_FRAME)
+        self._lower = np.tril_indices(JOINT_COUNT, -1)
 
     def mass_matrix(self, position_rad: np.ndarray) -> np.ndarray:
         """M(q) [kg·m²], symmetric, armature on the diagonal."""
-        mass = pinocchio.crba(self.model, self.data, position_rad)
-        return np.triu(mass) + np.triu(mass, 1).T
+        # crba fills the upper triangle only. Mirrored by index rather than by two triu
+        # masks (a third of the time); the + 0.0 keeps the bits of triu(M) + triu(M, 1).T,
+        # which turns a -0.0 into 0.0.
+        mass = np.array(pinocchio.crba(self.model, self.data, position_rad))
+        mass[self._lower] = mass.T[self._lower]
+        mass += 0.0
+        return mass
 
     def bias(self, position_rad: np.ndarray, velocity_rad_s: np.ndarray) -> np.ndarray:
         """h(q, q̇) = C(q, q̇) q̇ + g(q) [N·m]."""
