@@ -93,9 +93,8 @@ class Inbox:
             key_expr, zenoh.handlers.FifoChannel(capacity)
         )
         self._handler = self._subscriber.handler
-        self._waker = session.declare_publisher(
-            wake_key or key_expr, allowed_destination=zenoh.Locality.SESSION_LOCAL
-        )
+        self._session = session
+        self._wake_key = wake_key or key_expr
         self.deadline: float | None = None
         """When the wait in progress gives up (monotonic clock [s]), for the alarm."""
         self._closed = False
@@ -124,13 +123,16 @@ class Inbox:
         """End the wait in progress, or the next one (any thread)."""
         if self._closed:
             return
+        # Put by the session, not by a publisher of the inbox's: wake-ups come from any
+        # thread, and a publisher undeclared by one while another puts on it raises.
         # A closing session refuses the put: nothing waits any more.
         with contextlib.suppress(zenoh.ZError):
-            self._waker.put(b"")
+            self._session.put(
+                self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL
+            )
 
     def close(self) -> None:
         """Stop receiving (the loop must not wait any more)."""
         self._closed = True
         ALARM.forget(self)
-        self._waker.undeclare()
         self._subscriber.undeclare()
