@@ -127,9 +127,7 @@ class Inbox:
         # thread, and a publisher undeclared by one while another puts on it raises.
         # A closing session refuses the put: nothing waits any more.
         with contextlib.suppress(zenoh.ZError):
-            self._session.put(
-                self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL
-            )
+            self._session.put(self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL)
 
     def close(self) -> None:
         """Stop receiving (the loop must not wait any more)."""

@@ -54,7 +54,14 @@ REPLY_CACHE_CYCLES = 8
 """Cycles of replies kept to answer a retransmitted frame identically."""
 
 PLANT_LOST_ERROR_CODE = 0x7300
-"""Error code (0x603F) when the encoder's source, the plant, vanishes: "sensor"."""
+"""Error code (0x603F) when the encoder's source, the plant, vanishes or falls behind:
+"sensor"."""
+
+STALE_STATE_S = 0.05
+"""Realtime: a plant state older than this at Sync0 is stale encoder data, and a drive
+that is enabled faults (:data:`PLANT_LOST_ERROR_CODE`) [s]. The plant then integrates the
+arm slower than the bus runs, and its delay would grow without bound: no controller's
+result would mean anything."""
 
 
 class DriveNode:
@@ -94,6 +101,7 @@ class DriveNode:
         self._replies: dict[int, list[tuple[object, bytes]]] = {}
         self._last_frame_wall = time.monotonic()
         self._plant_lost = False
+        self._said_stale: set[int] = set()
         if batch:
             self._input_publishers = [
                 session.declare_publisher(keys.input_batch(self.slaves[0]), express=True)
@@ -255,6 +263,8 @@ class DriveNode:
 
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
+        if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
+            self._stale_state(cycle - state.cycle, age_s)
         answers = []
         for drive in self.drives:
             index = drive.config.slave - 1
@@ -274,6 +284,23 @@ class DriveNode:
         self._replies.pop(cycle - REPLY_CACHE_CYCLES, None)
         for publisher, payload in replies:
             publisher.put(payload)
+
+    def _stale_state(self, cycles: int, age_s: float) -> None:
+        """The plant's latest state is too old to latch: fault every enabled drive (and
+        say so once per drive)."""
+        for drive in self.drives:
+            if drive.power.torque_enabled:
+                drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+                if drive.config.slave in self._said_stale:
+                    continue
+                self._said_stale.add(drive.config.slave)
+                print(
+                    f"drive {drive.config.slave}: the plant's latest state is {cycles} cycles "
+                    f"({age_s * 1e3:.0f} ms) old: the plant integrates the arm slower than the "
+                    "bus runs (see its log); fault 0x7300",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
     def _mailbox_handler(self, drive: Drive):
         slave = drive.config.slave

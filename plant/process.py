@@ -52,6 +52,9 @@ from plant.command import HOLD, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
 
+BEHIND_WARNING_S = 0.02
+"""Realtime: the plant says so when it integrates this far behind the wall clock [s]."""
+
 REPUBLISH_AFTER_S = 0.2
 """Lockstep: an idle plant publishes its latest state again after this long [s]."""
 
@@ -85,6 +88,12 @@ class PlantNode:
         self._latest: bytes | None = None
         self._last_publish = time.monotonic()
         self._publisher = session.declare_publisher(keys.plant_state, express=True)
+        self._pace: tuple[float, int] | None = None
+        """Realtime: (wall time [s], cycle) of the latest sync, what the pace is checked
+        against."""
+        self._behind_said = False
+        self._step_wall_s = 0.0
+        self._steps_timed = 0
         self._commands = Inbox(session, keys.all_plant_commands, wake_key=keys.plant_commands_wake)
         self._closed = False
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
@@ -172,13 +181,37 @@ class PlantNode:
                     last = self._last[joint]
                     joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
             self._last = joint_commands
+            started = time.perf_counter()
             result = step_with_faults(self.arm, self.injected, joint_commands)
+            if self.pacing is Pacing.REALTIME:
+                self._check_pace(time.perf_counter() - started)
             self._applied = result.applied_torques_nm
             self._cycle += 1
             self.cycles += 1
             self._publish(result.positions_rad, result.velocities_rad_s)
             if self.injected.active or self._injection.announced:
                 self._injection.announce_if_changed(self._cycle)
+
+    def _check_pace(self, step_s: float) -> None:
+        """Realtime: say once when the plant has fallen behind the bus's wall clock (the
+        drives fault on states that come too late)."""
+        self._step_wall_s += step_s
+        self._steps_timed += 1
+        if self._pace is None or self._behind_said:
+            return
+        origin_s, origin_cycle = self._pace
+        behind_s = time.monotonic() - origin_s - (self._cycle + 1 - origin_cycle) * self.arm.cycle_s
+        if behind_s > BEHIND_WARNING_S:
+            self._behind_said = True
+            print(
+                f"plant: integrating {behind_s * 1e3:.0f} ms behind the bus at cycle "
+                f"{self._cycle}: a step takes {1e3 * self._step_wall_s / self._steps_timed:.2f} "
+                f"ms of wall time here against a {self.arm.cycle_s * 1e3:g} ms cycle; this "
+                "machine cannot integrate the arm in real time at this cycle (try a longer "
+                "--cycle-ms, or lockstep)",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def _publish(self, positions, velocities) -> None:
         cycle_ns = round(self.arm.cycle_s * 1e9)
@@ -225,6 +258,7 @@ class PlantNode:
                     self._check_open()
                     self._cycle = cycle
                     self._pending.clear()
+                    self._pace = (time.monotonic(), cycle)
                     positions, velocities = self.arm.joint_state()
                     self._publish(positions, velocities)
                 reply = {"ok": True, "cycle": cycle}
@@ -310,6 +344,20 @@ class PlantNode:
         self._drive_watch.close()
 
 
+WARM_UP_CYCLES = 300
+"""Realtime: cycles integrated before the rig starts and then forgotten (the arm is reset)."""
+
+
+def warm_up(arm, home) -> None:
+    """Integrate the arm, braked at ``home``, for :data:`WARM_UP_CYCLES`: a cold plant's
+    first steps took 5 ms each here (first calls, memory first touched), enough to start a
+    realtime run behind the bus. Lockstep skips it: its bits must not depend on it."""
+    arm.reset(home)
+    braked = [JointCommand(0.0, 0.0, True)] * JOINT_COUNT
+    for _ in range(WARM_UP_CYCLES):
+        arm.step(braked)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the plant process."""
     add_common_arguments(parser)
@@ -351,9 +399,10 @@ def main(args: argparse.Namespace) -> int:
         for spec, q in zip(JOINTS, home, strict=True):
             if not spec.position_min_rad <= q <= spec.position_max_rad:
                 raise ConfigError(f"{spec.name}: home {np.degrees(q):.1f}° is outside its limits")
-        arm.reset(home)
         if Pacing(args.mode) is Pacing.REALTIME:
+            warm_up(arm, home)
             request_realtime_priority("plant")
+        arm.reset(home)
         session, keys = open_rig_session(args)
     except HilError as error:
         print(f"plant: {error}", file=sys.stderr)

@@ -379,8 +379,18 @@ class Master:
                     self._slaves(), self.al_states(), self.power_states(), strict=True
                 )
             )
+            short = self.stats.wkc_errors / max(1, self.stats.cycles)
+            hint = ""
+            if self.config.pacing is Pacing.REALTIME and short > 0.5:
+                hint = (
+                    f"; {100 * short:.0f} % of the cycles had a short working counter: the "
+                    f"slaves' replies did not come back within the {self.config.cycle_s * 1e3:g} "
+                    "ms cycle on this machine (measure what it holds with hil bench, or try a "
+                    "longer --cycle-ms)"
+                )
             self._fail(
                 f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})"
+                + hint
             )
             return
         self._hold(measured)

@@ -98,6 +98,7 @@ def test_a_wake_up_stays_in_its_session(two_sessions):
     inbox = Inbox(near, KEY, wake_key=WAKE)
     seen = far.declare_subscriber(KEY, zenoh.handlers.FifoChannel(16))
     try:
+
         def probe() -> bool:  # until the link is up
             far.put("inbox_test/ecat/in/1", b"probe")
             time.sleep(0.05)
