@@ -5,7 +5,7 @@ VENV ?= .venv
 PYTHON ?= python3
 BIN := $(VENV)/bin
 
-.PHONY: install browser up test unit integration bench lint format clean
+.PHONY: install browser rt-tests up test unit integration bench lint format clean
 
 $(BIN)/hil: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,7 +31,11 @@ unit: install
 integration: install browser
 	$(BIN)/python -m pytest -q -m integration
 
-bench: install
+# The benchmark measures the machine's own limit with Debian's cyclictest (rt-tests).
+rt-tests:
+	command -v cyclictest >/dev/null || (apt-get update -qq && apt-get install -y -qq rt-tests)
+
+bench: install rt-tests
 	$(BIN)/hil bench --json bench.json
 
 lint: install

@@ -73,6 +73,10 @@ ALARM = Alarm()
 """The process's alarm thread (started with the first inbox that is given a deadline)."""
 
 
+class _WokenInside(BaseException):
+    """A wake-up on the reader's own thread, raised inside its ``recv()`` to end it."""
+
+
 class Inbox:
     """A FIFO of the samples on ``key_expr``, for one reader thread.
 
@@ -98,6 +102,17 @@ class Inbox:
         self.deadline: float | None = None
         """When the wait in progress gives up (monotonic clock [s]), for the alarm."""
         self._closed = False
+        self._lock = threading.RLock()
+        """Guards the hand-over between the reader and a waker; re-entrant, because a
+        signal handler may run on the reader's thread while it holds it."""
+        self._receiving = False
+        """The reader is about to block, or blocks, in ``recv()``."""
+        self._in_recv = False
+        """The reader's thread is inside the ``recv()`` call itself."""
+        self._reader = 0
+        """The reader's thread."""
+        self._woken = False
+        """A wake-up came while the reader was not waiting."""
         ALARM.watch(self)
 
     def take(self) -> zenoh.Sample | None:
@@ -111,23 +126,55 @@ class Inbox:
         """The next message, or None when woken (:meth:`wake`) or after ``timeout_s`` [s]
         (to the alarm's resolution, :data:`ALARM_PERIOD_S`)."""
         sample = self._handler.try_recv()
-        if sample is None:
-            self.deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        if sample is not None:
+            return sample if len(sample.payload) > 0 else None
+        self.deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        try:
+            with self._lock:
+                if self._woken:
+                    self._woken = False
+                    return None
+                self._receiving = True
+                self._reader = threading.get_ident()
+            self._in_recv = True
             try:
                 sample = self._handler.recv()
             finally:
-                self.deadline = None
+                self._in_recv = False
+        except _WokenInside:
+            return None
+        finally:
+            with self._lock:
+                self._receiving = False
+            self.deadline = None
         return sample if len(sample.payload) > 0 else None
 
     def wake(self) -> None:
-        """End the wait in progress, or the next one (any thread)."""
-        if self._closed:
-            return
-        # Put by the session, not by a publisher of the inbox's: wake-ups come from any
-        # thread, and a publisher undeclared by one while another puts on it raises.
-        # A closing session refuses the put: nothing waits any more.
+        """End the wait in progress, or the next one (any thread).
+
+        A reader blocked in ``recv()`` is sent an empty message; one that is not waiting
+        finds a flag before it waits (a put to a full channel would block, and the caller
+        may be the reader itself with a full channel that only it empties). Called by a
+        signal handler inside the reader's own ``recv()`` (zenoh-python runs them there
+        every 100 ms), it ends the wait by raising there.
+        """
+        with self._lock:
+            if self._closed:
+                return
+            if not self._receiving:
+                self._woken = True
+                return
+            if self._in_recv and threading.get_ident() == self._reader:
+                raise _WokenInside
+        # Outside the lock: the reader takes it on its way out of recv(). A wake-up that
+        # comes after it left stays in the channel and ends its next wait early, which a
+        # reader takes as it takes any wake-up. Put by the session, not by a publisher of
+        # the inbox's: wake-ups come from any thread, and a publisher undeclared by one
+        # while another puts on it raises. A closing session refuses the put.
         with contextlib.suppress(zenoh.ZError):
-            self._session.put(self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL)
+            self._session.put(
+                self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL
+            )
 
     def close(self) -> None:
         """Stop receiving (the loop must not wait any more)."""

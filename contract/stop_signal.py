@@ -84,8 +84,16 @@ class StopSignal:
         if not self.event.is_set():
             self.reason = reason
             self.event.set()
+            # Every waker, even if one raises (an inbox ends its own wait that way when a
+            # signal handler runs inside it); the first exception afterwards.
+            raised: BaseException | None = None
             for wake in self._wakers:
-                wake()
+                try:
+                    wake()
+                except BaseException as error:
+                    raised = raised or error
+            if raised is not None:
+                raise raised
 
     def is_set(self) -> bool:
         return self.event.is_set()

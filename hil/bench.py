@@ -1,24 +1,31 @@
-"""``hil bench``: what the distributed rig costs, measured in one run.
+"""``hil bench``: what the distributed rig costs, and what it holds in real time, measured
+in one run, each figure beside its in-process or machine reference from the same run.
 
 Figures (JSON keys):
 
-* ``lockstep_cycles_per_s``: bus cycles per second of the full 8-process rig in
-  lockstep (master, six drive processes, plant), over the cycle loop;
-* ``inprocess_cycles_per_s``: the same master, drive and plant code in one process
-  with no zenoh between them (:mod:`hil.local_rig`);
-* ``ratio``: the first over the second;
-* ``lockstep_drive_host_cycles_per_s``: the rig with the six drives in one process that
-  batches its messages (3 processes: ``hil run --drive-host``);
-* ``realtime_full_wkc_fraction``: in a realtime run at 1 kHz, the fraction of cycles
-  whose working counter was complete;
-* ``realtime_lateness_us_p50/p99/max``: the master's wake-up lateness in that run;
+* ``inprocess_cycles_per_s``: the master, drive and plant code in one process with no
+  zenoh between them (:mod:`hil.local_rig`), the work alone: every other figure is to be
+  read beside it, because this machine's speed drifts from day to day;
+* ``lockstep_cycles_per_s`` (8 processes) and ``lockstep_drive_host_cycles_per_s`` (one
+  batching drive host, 3 processes), and ``ratio``, the first over the in-process rate;
+* ``messages``: the messaging micro-benchmark (:mod:`hil.message_bench`);
+* ``realtime``: per layout (``drive_host``, ``processes``) and cycle time [ms], a realtime
+  run that never safety-stops on short working counters, so that every cycle is measured:
+  ``short_wkc_fraction`` (cycles whose working counter was short), the master's wake-up
+  ``lateness_us`` (p50, p99, p99.9, max), its ``cpu_share`` (all its threads, as a share
+  of one CPU), ``error`` (a drive fault ends the run all the same), and from the same
+  run, the machine's own limit (:mod:`hil.machine_limit`): ``cyclictest`` (wake-up
+  lateness and ``late_fraction``, the share of wake-ups later than half a cycle) and
+  ``steal_share``; ``shortest_holding_cycle_ms`` per layout is the shortest cycle whose
+  run had at most :data:`HOLDING_SHORT_WKC` short working counters;
+* ``realtime_tracking``: NSC on case I, drive host, realtime at 1 ms against the same run
+  in lockstep (``mrmse_joint_deg`` of each and their ratio);
+* ``realtime_dashboard``: short working counters of a realtime drive-host run without and
+  with the dashboard and a page reader;
 * ``lockstep_without_dashboard_cycles_per_s``, ``lockstep_with_dashboard_cycles_per_s``:
   medians of interleaved lockstep runs without and with the dashboard running and a
   client reading its page (:class:`PageReader`), and ``dashboard_slowdown``, the
-  relative difference (the target: within 5 %).
-
-The realtime run never safety-stops on short working counters (so every cycle is
-measured); if it still ended in an error (a drive faulted), ``realtime_error`` says so.
+  relative difference.
 """
 
 from __future__ import annotations
@@ -34,11 +41,20 @@ import time
 from pathlib import Path
 
 from contract.pacing import Pacing
+from contract.process import REALTIME_PRIORITIES
 from contract.rig_layout import DASHBOARD_ROLE, ROLES, RigLayout
 from controller.experiments.run_record import MASTER_RESULT_FILE
 from controller.master.bus_cycle import MasterConfig
 from hil.launcher import Launcher, free_base_port
 from hil.local_rig import local_master
+from hil.machine_limit import (
+    cpu_times,
+    cyclictest_available,
+    read_cyclictest,
+    start_cyclictest,
+    steal_share,
+)
+from hil.message_bench import run_message_bench
 
 
 class PageReader:
@@ -112,40 +128,42 @@ def _camera_message() -> bytes:
     return msgspec.msgpack.encode(camera.as_serializable_dict())
 
 
+HOLDING_SHORT_WKC = 0.001
+"""A layout holds a cycle time when at most this share of its cycles had a short working
+counter."""
+
+
 def _rig_run(
     mode: Pacing,
     duration_s: float,
     directory: Path,
     drive_host: bool = False,
     dashboard: bool = False,
+    cycle_ms: float = 1.0,
+    experiment: tuple[str, ...] = (),
+    safety_stop: bool = False,
 ) -> dict:
-    """One run of the full rig; realtime runs never safety-stop, to measure every cycle.
+    """One run of the full rig; realtime runs never safety-stop on short working counters
+    (unless ``safety_stop``), so that every cycle is measured.
 
     With ``dashboard``, the dashboard runs beside it with a :class:`PageReader` connected
     from before the first cycle to after the last; the result gains ``page_bytes``.
+    ``experiment`` are further options of the master (law, case).
     """
     layout = RigLayout(base_port=free_base_port(count=len(ROLES) + 3), prefix="bench")
     reader = None
+    failures = "10" if mode is Pacing.LOCKSTEP or safety_stop else "0"
     with Launcher(layout, directory / "logs") as launcher:
-        launcher.start_peers(mode.value, 0, 1.0, drive_host=drive_host)
+        launcher.start_peers(mode.value, 0, cycle_ms, drive_host=drive_host)
         if dashboard:
             port = layout.base_port + len(ROLES) + 2
             launcher.start(DASHBOARD_ROLE, "dashboard", ["--mode", mode.value, "--port", str(port)])
             reader = PageReader(port)
-        master = launcher.start(
-            "master",
-            "controller",
-            [
-                "--mode",
-                mode.value,
-                "--duration",
-                repr(duration_s),
-                "--out",
-                str(directory),
-                "--max-consecutive-failures",
-                "0" if mode is Pacing.REALTIME else "10",
-            ],
-        )
+        arguments = ["--mode", mode.value, "--cycle-ms", repr(cycle_ms), "--out", str(directory)]
+        arguments += ["--max-consecutive-failures", failures, *experiment]
+        if "--case" not in experiment:
+            arguments += ["--duration", repr(duration_s)]
+        master = launcher.start("master", "controller", arguments)
         master.process.wait(timeout=duration_s * 20 + 120)
         if reader is not None:
             reader.close()
@@ -157,6 +175,105 @@ def _rig_run(
     if result["error"] and mode is Pacing.LOCKSTEP:
         raise RuntimeError(f"{mode.value} benchmark run failed: {result['error']}")
     return result
+
+
+def _realtime_point(drive_host: bool, cycle_ms: float, duration_s: float, root: Path) -> dict:
+    """A realtime run of one layout at one cycle time, with cyclictest beside it."""
+    interval_us = round(cycle_ms * 1e3)
+    name = f"{'drive_host' if drive_host else 'processes'}-{cycle_ms:g}ms"
+    directory = root / name
+    directory.mkdir(parents=True)
+    tester = None
+    histogram = directory / "cyclictest.json"
+    if cyclictest_available():
+        # From before the rig starts to after it stops: the whole run under the same load.
+        tester = start_cyclictest(
+            interval_us, duration_s + 15, REALTIME_PRIORITIES["master"] + 1, histogram
+        )
+    before = cpu_times()
+    result = _rig_run(Pacing.REALTIME, duration_s, directory, drive_host, cycle_ms=cycle_ms)
+    steal = steal_share(before, cpu_times())
+    machine: dict = {"cyclictest": None}
+    if tester is not None:
+        tester.terminate()
+        tester.wait(timeout=30)
+        with contextlib.suppress(OSError, ValueError, KeyError):
+            machine["cyclictest"] = read_cyclictest(histogram, interval_us).to_dict()
+    timing = result["timing"]
+    return {
+        "cycle_ms": cycle_ms,
+        "bus_cycles": result["bus_cycles"],
+        "short_wkc_fraction": round(result["wkc_errors"] / max(1, result["bus_cycles"]), 6),
+        "lateness_us": {k: round(v, 1) for k, v in timing["lateness_us"].items()},
+        "cpu_share": round(timing["cpu_share"], 3),
+        "error": result["error"],
+        "steal_share": round(steal, 4),
+        **machine,
+    }
+
+
+def _realtime(cycles_ms: list[float], duration_s: float, root: Path) -> dict:
+    """Every layout at every cycle time, and the shortest cycle each holds."""
+    figures: dict = {}
+    for drive_host in (True, False):
+        layout = "drive_host" if drive_host else "processes"
+        points = []
+        for cycle_ms in cycles_ms:
+            print(f"bench: realtime, {layout}, {cycle_ms:g} ms, {duration_s} s…", file=sys.stderr)
+            points.append(_realtime_point(drive_host, cycle_ms, duration_s, root))
+        holding = [
+            p["cycle_ms"]
+            for p in points
+            if p["short_wkc_fraction"] <= HOLDING_SHORT_WKC and not p["error"]
+        ]
+        figures[layout] = {
+            "runs": points,
+            "shortest_holding_cycle_ms": min(holding) if holding else None,
+        }
+    return figures
+
+
+def _realtime_tracking(root: Path) -> dict:
+    """NSC on case I, drive host, realtime at 1 ms (with the default safety stop) against
+    the same run in lockstep."""
+    experiment = ("--law", "nsc", "--case", "1")
+    print("bench: NSC on case I, realtime and lockstep…", file=sys.stderr)
+    realtime = _rig_run(
+        Pacing.REALTIME, 12.0, root / "nsc-realtime", True, experiment=experiment, safety_stop=True
+    )
+    lockstep = _rig_run(Pacing.LOCKSTEP, 12.0, root / "nsc-lockstep", True, experiment=experiment)
+    ratio = None
+    if realtime["mrmse_joint_deg"] is not None and lockstep["mrmse_joint_deg"]:
+        ratio = round(realtime["mrmse_joint_deg"] / lockstep["mrmse_joint_deg"], 3)
+    return {
+        "realtime_mrmse_joint_deg": realtime["mrmse_joint_deg"],
+        "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
+        "ratio": ratio,
+        "realtime_short_wkc_fraction": round(
+            realtime["wkc_errors"] / max(1, realtime["bus_cycles"]), 6
+        ),
+        "realtime_error": realtime["error"],
+    }
+
+
+def _realtime_dashboard(cycle_ms: float, duration_s: float, root: Path) -> dict:
+    """Short working counters of a realtime drive-host run without and with the dashboard."""
+    figures = {}
+    for dashboard in (False, True):
+        print(
+            f"bench: realtime, drive host, {cycle_ms:g} ms, dashboard {dashboard}…",
+            file=sys.stderr,
+        )
+        name = f"realtime-dashboard-{dashboard}"
+        result = _rig_run(
+            Pacing.REALTIME, duration_s, root / name, True, dashboard=dashboard, cycle_ms=cycle_ms
+        )
+        key = "with_dashboard" if dashboard else "without_dashboard"
+        figures[f"{key}_short_wkc_fraction"] = round(
+            result["wkc_errors"] / max(1, result["bus_cycles"]), 6
+        )
+    figures["cycle_ms"] = cycle_ms
+    return figures
 
 
 def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
@@ -191,41 +308,57 @@ def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
     }
 
 
-def run_bench(lockstep_s: float = 10.0, realtime_s: float = 30.0, dashboard_pairs: int = 5) -> dict:
-    """Run the measurements and return the figures."""
+def run_bench(
+    lockstep_s: float = 10.0,
+    realtime_s: float = 30.0,
+    dashboard_pairs: int = 5,
+    realtime_cycles_ms: tuple[float, ...] = (1.0, 2.0, 5.0),
+    messaging_s: float = 3.0,
+    dashboard_cycle_ms: float = 2.0,
+) -> dict:
+    """Run the measurements and return the figures (module docstring)."""
+    figures: dict = {}
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as scratch:
         root = Path(scratch)
-        dashboard = _dashboard_cost(lockstep_s, root, dashboard_pairs) if dashboard_pairs else {}
-        print(f"bench: lockstep, 8 processes, {lockstep_s} s of trajectory…", file=sys.stderr)
-        lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
-        print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
-        hosted = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "hosted", drive_host=True)
         print(f"bench: in-process reference, {lockstep_s} s…", file=sys.stderr)
         master, bus = local_master(MasterConfig(duration_s=lockstep_s))
         try:
             inprocess = master.run()
         finally:
             bus.arm.close()
-        print(f"bench: realtime at 1 kHz, {realtime_s} s…", file=sys.stderr)
-        realtime = _rig_run(Pacing.REALTIME, realtime_s, root / "realtime")
-    lockstep_rate = lockstep["timing"]["cycles_per_s"]
-    inprocess_rate = inprocess["timing"]["cycles_per_s"]
-    lateness = realtime["timing"]["lateness_us"]
-    return {
-        "lockstep_cycles_per_s": round(lockstep_rate, 1),
-        "inprocess_cycles_per_s": round(inprocess_rate, 1),
-        "ratio": round(lockstep_rate / inprocess_rate, 4),
-        "realtime_full_wkc_fraction": round(
-            1.0 - realtime["wkc_errors"] / max(1, realtime["bus_cycles"]), 6
-        ),
-        "realtime_lateness_us_p50": round(lateness["p50"], 1),
-        "realtime_lateness_us_p99": round(lateness["p99"], 1),
-        "realtime_lateness_us_max": round(lateness["max"], 1),
-        "lockstep_drive_host_cycles_per_s": round(hosted["timing"]["cycles_per_s"], 1),
-        "realtime_missed_cycles": realtime["missed_cycles"],
-        "realtime_bus_cycles": realtime["bus_cycles"],
-        "realtime_error": realtime["error"],
-        "realtime_mrmse_joint_deg": realtime["mrmse_joint_deg"],
-        "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
-        **dashboard,
-    }
+        figures["inprocess_cycles_per_s"] = round(inprocess["timing"]["cycles_per_s"], 1)
+        print(f"bench: lockstep, 8 processes, {lockstep_s} s of trajectory…", file=sys.stderr)
+        lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
+        print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
+        hosted = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "hosted", drive_host=True)
+        lockstep_rate = lockstep["timing"]["cycles_per_s"]
+        figures.update(
+            {
+                "lockstep_cycles_per_s": round(lockstep_rate, 1),
+                "lockstep_drive_host_cycles_per_s": round(hosted["timing"]["cycles_per_s"], 1),
+                "ratio": round(lockstep_rate / figures["inprocess_cycles_per_s"], 4),
+                "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
+            }
+        )
+        if messaging_s > 0:
+            print("bench: messaging micro-benchmark…", file=sys.stderr)
+            figures["messages"] = run_message_bench(messaging_s, repeats=3)
+        if realtime_s > 0 and realtime_cycles_ms:
+            figures["realtime"] = _realtime(list(realtime_cycles_ms), realtime_s, root)
+            figures["realtime_tracking"] = _realtime_tracking(root)
+            figures["realtime_dashboard"] = _realtime_dashboard(
+                dashboard_cycle_ms, realtime_s, root
+            )
+        if dashboard_pairs:
+            figures.update(_dashboard_cost(lockstep_s, root, dashboard_pairs))
+        figures["inprocess_cycles_per_s_after"] = round(_inprocess_rate(lockstep_s), 1)
+    return figures
+
+
+def _inprocess_rate(duration_s: float) -> float:
+    """The in-process rate again, at the end: how far the machine drifted meanwhile."""
+    master, bus = local_master(MasterConfig(duration_s=duration_s))
+    try:
+        return master.run()["timing"]["cycles_per_s"]
+    finally:
+        bus.arm.close()

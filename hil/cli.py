@@ -723,11 +723,33 @@ def cmd_status(args: argparse.Namespace) -> int:
     return 0 if report["processes"] else 1
 
 
+def _positive_numbers(text: str, option: str) -> list[float]:
+    """``1,2,5`` → [1.0, 2.0, 5.0]; ConfigError unless every one is a number > 0."""
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise ConfigError(f"{option} must be numbers separated by commas, got {text!r}") from None
+    if not values or any(not value > 0 for value in values):
+        raise ConfigError(f"{option} must be numbers > 0, got {text!r}")
+    return values
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from hil.bench import run_bench
 
+    cycles = tuple(_positive_numbers(args.realtime_cycles_ms, "--realtime-cycles-ms"))
+    for name in ("lockstep_s", "realtime_s", "messaging_s", "dashboard_cycle_ms"):
+        if getattr(args, name) < 0:
+            raise ConfigError(f"--{name.replace('_', '-')} must be ≥ 0, got {getattr(args, name)}")
+    if args.dashboard_pairs < 0:
+        raise ConfigError(f"--dashboard-pairs must be ≥ 0, got {args.dashboard_pairs}")
     figures = run_bench(
-        lockstep_s=args.lockstep_s, realtime_s=args.realtime_s, dashboard_pairs=args.dashboard_pairs
+        lockstep_s=args.lockstep_s,
+        realtime_s=args.realtime_s,
+        dashboard_pairs=args.dashboard_pairs,
+        realtime_cycles_ms=cycles,
+        messaging_s=args.messaging_s,
+        dashboard_cycle_ms=args.dashboard_cycle_ms,
     )
     text = json.dumps(figures, indent=2)
     print(text)
@@ -919,7 +941,27 @@ def build_parser() -> argparse.ArgumentParser:
         "--lockstep-s", type=float, default=10.0, help="length of the lockstep runs [s]"
     )
     bench.add_argument(
-        "--realtime-s", type=float, default=30.0, help="length of the realtime run [s]"
+        "--realtime-s",
+        type=float,
+        default=30.0,
+        help="length of each realtime run [s] (0 skips them; 600 for the 10-minute figures)",
+    )
+    bench.add_argument(
+        "--realtime-cycles-ms",
+        default="1,2,5",
+        help="cycle times of the realtime runs, for each layout [ms] (default 1,2,5)",
+    )
+    bench.add_argument(
+        "--messaging-s",
+        type=float,
+        default=3.0,
+        help="length of each run of the messaging micro-benchmark [s] (0 skips it)",
+    )
+    bench.add_argument(
+        "--dashboard-cycle-ms",
+        type=float,
+        default=2.0,
+        help="cycle of the realtime runs without and with the dashboard [ms] (default 2)",
     )
     bench.add_argument(
         "--dashboard-pairs",

@@ -158,13 +158,14 @@ class BusStatistics:
 
 
 def _percentiles_us(values: RecentValues) -> dict[str, float]:
-    """p50, p99 and max [µs] of the latest values [ns]."""
+    """p50, p99, p99.9 and max [µs] of the latest values [ns]."""
     if not len(values):
-        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
+        return {"p50": 0.0, "p99": 0.0, "p99.9": 0.0, "max": 0.0}
     array = values.values().astype(float) / 1e3
     return {
         "p50": float(np.percentile(array, 50)),
         "p99": float(np.percentile(array, 99)),
+        "p99.9": float(np.percentile(array, 99.9)),
         "max": float(array.max()),
     }
 

@@ -3,6 +3,8 @@ a wake-up stays in the session that made it."""
 
 from __future__ import annotations
 
+import os
+import signal
 import threading
 import time
 
@@ -128,3 +130,44 @@ def test_waking_a_closed_inbox_is_harmless(two_sessions):
     inbox = Inbox(near, KEY, wake_key=WAKE)
     inbox.close()
     inbox.wake()
+
+
+def test_a_stop_signal_ends_a_wait_of_the_main_thread(two_sessions):
+    """The handler runs inside recv() (zenoh-python checks for signals every 100 ms)."""
+    near, _ = two_sessions
+    inbox = Inbox(near, KEY, wake_key=WAKE)
+    stop = StopSignal()
+    previous = signal.getsignal(signal.SIGINT)
+    stop.install()
+    stop.add_waker(inbox.wake)
+    try:
+        threading.Timer(0.3, os.kill, args=(os.getpid(), signal.SIGINT)).start()
+        started = time.monotonic()
+        assert inbox.wait() is None
+        assert stop.reason == "SIGINT" and time.monotonic() - started < 5.0
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        inbox.close()
+
+
+def test_waking_a_reader_that_is_busy_never_blocks_on_a_full_channel(two_sessions):
+    near, far = two_sessions
+    inbox = Inbox(near, KEY, wake_key=WAKE, capacity=4)
+    try:
+
+        def probe() -> bool:  # until the link is up
+            far.put("inbox_test/ecat/in/1", b"probe")
+            time.sleep(0.05)
+            return inbox.take() is not None
+
+        until(probe)
+        for _ in range(8):  # more than the channel holds: it is full
+            far.put("inbox_test/ecat/in/1", b"x")
+        time.sleep(0.3)
+        done = threading.Event()
+        threading.Thread(target=lambda: (inbox.wake(), done.set()), daemon=True).start()
+        assert done.wait(2.0), "wake() blocked"
+        inbox.wake()  # on the reader's own thread, too
+        assert inbox.take() is not None  # the messages are still there
+    finally:
+        inbox.close()
