@@ -172,9 +172,7 @@ class Inbox:
         # the inbox's: wake-ups come from any thread, and a publisher undeclared by one
         # while another puts on it raises. A closing session refuses the put.
         with contextlib.suppress(zenoh.ZError):
-            self._session.put(
-                self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL
-            )
+            self._session.put(self._wake_key, b"", allowed_destination=zenoh.Locality.SESSION_LOCAL)
 
     def close(self) -> None:
         """Stop receiving (the loop must not wait any more)."""

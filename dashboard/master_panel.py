@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import html
 
+from contract.telemetry_window import TelemetryWindow
 from contract.wire import MasterPhase, Telemetry
 from dashboard.markup import (
     FAULT_COLOR,
@@ -86,17 +87,37 @@ def _telemetry_fields(
     ]
 
 
+def _recent_fields(recent: TelemetryWindow | None) -> list[Field]:
+    """Realtime (the master is ever late): how the last second went."""
+    late_us = recent.worst_lateness_us() if recent is not None else None
+    if not late_us:
+        return []
+    share = recent.short_wkc_share()
+    return [
+        Field(
+            "short WKC, last s",
+            "recent-short-wkc",
+            "—" if share is None else f"{100 * share:.1f} %",
+            FAULT_COLOR if share else OK_COLOR,
+        ),
+        Field("lateness, last s (max)", "recent-lateness-us", number(late_us, 0, "µs")),
+    ]
+
+
 def master_panel_html(
     telemetry: Telemetry | None,
     status: dict | None,
     telemetry_age_s: float | None,
     decode_errors: int,
+    recent: TelemetryWindow | None = None,
 ) -> str:
-    """The panel's HTML from the latest telemetry and status (either may be None)."""
+    """The panel's HTML from the latest telemetry and status (either may be None), and in
+    realtime the last second (``recent``)."""
     status = status or {}
     cycle_s = status.get("cycle_s")
     stale = telemetry_age_s is not None and telemetry_age_s > TELEMETRY_STALE_S
     fields = [_link(telemetry_age_s), *_telemetry_fields(telemetry, cycle_s, stale)]
+    fields += _recent_fields(recent)
     fields += [
         Field("law", "law", str(status.get("law") or "—")),
         Field("case", "case", str(status.get("case") or "—")),

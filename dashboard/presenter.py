@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contract.telemetry_window import TelemetryWindow
 from contract.wire import Telemetry
 from dashboard.drive_panel import drive_panel_html
 from dashboard.joint_panel import joint_panel_html
@@ -65,6 +66,7 @@ class Presenter:
         self._tracking_pending = False
         self._arm_pending = False
         self._shown_pose: np.ndarray | None = None
+        self._recent = TelemetryWindow(default_cycle_s)
 
     @staticmethod
     def _stale_for(update: FeedUpdate) -> float | None:
@@ -78,6 +80,7 @@ class Presenter:
         status, _ = self._status.latest()
         for message in update.telemetry:
             self._history.add(message)
+            self._recent.add(message)
         if update.telemetry:
             self._latest = update.telemetry[-1]
             self._tracking_pending = True
@@ -88,7 +91,13 @@ class Presenter:
             self._arm_pending = self._arm_pending or bool(update.telemetry)
             return RefreshCounts(len(update.telemetry), False, False)
         self._view.show_panels(
-            master_panel_html(self._latest, status, update.telemetry_age_s, update.decode_errors),
+            master_panel_html(
+                self._latest,
+                status,
+                update.telemetry_age_s,
+                update.decode_errors,
+                self._recent,
+            ),
             joint_panel_html(self._latest, self._joint_count),
             drive_panel_html(
                 update.slaves,

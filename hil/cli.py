@@ -288,6 +288,7 @@ def _supervise(
     stop: StopSignal,
     live: bool,
     out: Path | None = None,
+    cycle_s: float = 1e-3,
 ) -> int:
     """Show the status line until the master exits, a child dies, or Ctrl-C; then stop all.
 
@@ -298,7 +299,7 @@ def _supervise(
     from hil.monitor import TelemetryMonitor
 
     session = _client_session(layout, layout.dashboard_endpoint)
-    monitor = TelemetryMonitor(session, Keys(layout.prefix))
+    monitor = TelemetryMonitor(session, Keys(layout.prefix), cycle_s)
     status = 0
     last_line = time.monotonic()
     dashboard_reported = False
@@ -389,7 +390,9 @@ def cmd_up(args: argparse.Namespace) -> int:
             ],
         )
     out = getattr(args, "out", None)
-    return _supervise(launcher, master, layout, stop, live=True, out=out)
+    return _supervise(
+        launcher, master, layout, stop, live=True, out=out, cycle_s=args.cycle_ms * 1e-3
+    )
 
 
 def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | None]:
@@ -402,7 +405,9 @@ def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | N
     (args.out / MASTER_RESULT_FILE).unlink(missing_ok=True)
     layout = _layout(args)
     launcher, master = _launch(args, layout, args.out / "logs", duration=args.duration)
-    status = _supervise(launcher, master, layout, stop, live=False, out=args.out)
+    status = _supervise(
+        launcher, master, layout, stop, live=False, out=args.out, cycle_s=args.cycle_ms * 1e-3
+    )
     if not result_path.exists():
         print(f"hil: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
         return status or 1, None

@@ -9,15 +9,18 @@ import zenoh
 
 from contract.errors import WireError
 from contract.keys import Keys
+from contract.telemetry_window import TelemetryWindow
 from contract.wire import Telemetry
 
 
 class TelemetryMonitor:
     """Keeps the latest telemetry message; formats a status line."""
 
-    def __init__(self, session: zenoh.Session, keys: Keys) -> None:
+    def __init__(self, session: zenoh.Session, keys: Keys, cycle_s: float = 1e-3) -> None:
         self.latest: Telemetry | None = None
         self.dropped = 0
+        self.window = TelemetryWindow(cycle_s)
+        """The last second, for realtime runs."""
         self._lock = threading.Lock()
         self._subscriber = session.declare_subscriber(keys.telemetry, self._on_sample)
 
@@ -29,22 +32,30 @@ class TelemetryMonitor:
             return
         with self._lock:
             self.latest = message
+            self.window.add(message)
 
     def line(self) -> str:
-        """``cycle … | t … s | PHASE | wkc errors … | missed … | max |e| …°``."""
+        """``cycle … | t … s | PHASE | wkc errors … | missed … | max |e| …°``, and in
+        realtime ``| last s: short wkc …% late ≤ … µs``."""
         with self._lock:
             message = self.latest
+            share = self.window.short_wkc_share()
+            late_us = self.window.worst_lateness_us()
         if message is None:
             return "waiting for the master's telemetry…"
         error = max(
             (abs(m - r) for m, r in zip(message.measured_rad, message.reference_rad, strict=True)),
             default=0.0,
         )
-        return (
+        line = (
             f"cycle {message.cycle:>8d} | t {message.time_ns / 1e9:7.2f} s | "
             f"{message.phase.name:<12s} | wkc errors {message.wkc_errors} | "
             f"missed {message.missed_cycles} | max |e| {math.degrees(error):6.3f}°"
         )
+        if late_us:  # realtime: a lockstep master is never late
+            recent = "—" if share is None else f"{100 * share:.1f} %"
+            line += f" | last s: short wkc {recent}, late ≤ {late_us:.0f} µs"
+        return line
 
     def close(self) -> None:
         self._subscriber.undeclare()

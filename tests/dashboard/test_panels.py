@@ -178,3 +178,18 @@ def test_a_drive_card_shows_its_wkc_errors_and_injected_faults_and_the_plant_has
     # Before the master's status has answered, the counts are unknown, not zero.
     before = dict(re.findall(r'data-field="([^"]+)"[^>]*>([^<]*)<', drive_panel_html(slaves, 6)))
     assert before["drive-1-wkc-errors"] == "—"
+
+
+def test_a_realtime_master_panel_shows_the_last_second():
+    from contract.telemetry_window import TelemetryWindow
+
+    recent = TelemetryWindow(cycle_s=1e-3)
+    recent.add(telemetry(cycle=1000, wkc_errors=2, lateness_ns=40_000))
+    recent.add(telemetry(cycle=1500, wkc_errors=7, lateness_ns=12_000))
+    shown = fields(master_panel_html(telemetry(), {"cycle_s": 1e-3}, 0.1, 0, recent))
+    assert shown["recent-short-wkc"] == "1.0 %"
+    assert shown["recent-lateness-us"] == "40 µs"
+    # Lockstep: never late, nothing to show.
+    lockstep = TelemetryWindow(cycle_s=1e-3)
+    lockstep.add(telemetry(cycle=1000, lateness_ns=0))
+    assert "recent-short-wkc" not in fields(master_panel_html(telemetry(), {}, 0.1, 0, lockstep))
