@@ -5,6 +5,7 @@ hil dashboard               the web dashboard alone, for a rig already running
 hil run --out DIR           start the rig, run one experiment, write DIR/result.json, stop
 hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table and figures
 hil repeatability --out DIR experiment 2: stops at one target, their spread
+hil soak --out DIR          a long realtime run with jitter and the recorder; checks it
 hil identify [--out FILE]   identify the dynamics through the rig; write the model file
 hil status                  list the live processes and their states
 hil log FILE                summary of a recording (--record), --csv DIR exports it
@@ -289,12 +290,14 @@ def _supervise(
     live: bool,
     out: Path | None = None,
     cycle_s: float = 1e-3,
+    observe=None,
 ) -> int:
     """Show the status line until the master exits, a child dies, or Ctrl-C; then stop all.
 
     With ``out``, each run the master writes there (``out`` itself, or one directory per
     run when serving) is refereed against the plant's truth as soon as the master's record
     of it appears, and the last one after the master has stopped, before the plant does.
+    ``observe(launcher)`` is called every status period (``hil soak`` samples memory).
     """
     from hil.monitor import TelemetryMonitor
 
@@ -325,6 +328,8 @@ def _supervise(
                 break
             if stop.wait(STATUS_PERIOD_S):
                 break
+            if observe is not None:
+                observe(launcher)
             if out is not None:
                 _referee_runs(session, layout, out)
             # A terminal gets a live line; a log gets one line every few seconds.
@@ -395,7 +400,7 @@ def cmd_up(args: argparse.Namespace) -> int:
     )
 
 
-def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | None]:
+def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple[int, dict | None]:
     """Start a rig for one experiment into ``args.out``; return the status and result."""
     args.out.mkdir(parents=True, exist_ok=True)
     from controller.experiments.run_record import MASTER_RESULT_FILE, RESULT_FILE
@@ -406,7 +411,14 @@ def _run_once(args: argparse.Namespace, stop: StopSignal) -> tuple[int, dict | N
     layout = _layout(args)
     launcher, master = _launch(args, layout, args.out / "logs", duration=args.duration)
     status = _supervise(
-        launcher, master, layout, stop, live=False, out=args.out, cycle_s=args.cycle_ms * 1e-3
+        launcher,
+        master,
+        layout,
+        stop,
+        live=False,
+        out=args.out,
+        cycle_s=args.cycle_ms * 1e-3,
+        observe=observe,
     )
     if not result_path.exists():
         print(f"hil: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
@@ -618,6 +630,75 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         f"{args.out / 'table.md'}, {args.out / 'campaign.png'}",
         file=sys.stderr,
     )
+    return status
+
+
+def cmd_soak(args: argparse.Namespace) -> int:
+    from hil.soak import MemorySampler, recording_checks, trace_fill_s, verdict
+
+    stop = StopSignal()
+    stop.install()
+    if not args.duration > 0:
+        raise ConfigError(f"--duration must be > 0 s, got {args.duration}")
+    if not 0 < args.jitter_for_s <= args.duration / 2:
+        raise ConfigError(
+            f"--jitter-for-s must be in (0, duration/2 = {args.duration / 2:g}] s, "
+            f"got {args.jitter_for_s}"
+        )
+    slaves = [int(v) for v in _positive_numbers(args.jitter_slaves, "--jitter-slaves")]
+    start_s = (args.duration - args.jitter_for_s) / 2
+    run_args = _experiment_args(
+        args,
+        args.out,
+        duration=args.duration,
+        mode=Pacing.REALTIME.value,
+        drive_host=True,
+        record=args.out / "soak.mcap",
+        faults=[
+            f"{start_s:g} slave {slave} jitter model={args.injected_jitter} "
+            f"duration_s={args.jitter_for_s:g}"
+            for slave in slaves
+        ],
+    )
+    _resolve(run_args)
+    print(
+        f"hil soak: {args.duration:g} s realtime at {args.cycle_ms:g} ms, drive host, "
+        f"{args.law}; jitter {args.injected_jitter} on slaves {slaves} from "
+        f"{start_s:g} s for {args.jitter_for_s:g} s; recording to {run_args.record}",
+        file=sys.stderr,
+    )
+    memory = MemorySampler()
+    status, result = _run_once(run_args, stop, observe=memory.observe)
+    if result is None:
+        return status or 1
+    checks = recording_checks(run_args.record, result["bus_cycles"])
+    report = {
+        "result": {k: result[k] for k in ("cycles", "bus_cycles", "wkc_errors", "error")},
+        "short_wkc_fraction": result["wkc_errors"] / max(1, result["bus_cycles"]),
+        "mrmse_joint_deg": result["mrmse_joint_deg"],
+        "memory": memory.report({"master": trace_fill_s(args.cycle_ms * 1e-3)}),
+        "recording": checks,
+    }
+    report["problems"] = verdict(result, report["memory"], checks)
+    (args.out / "soak.json").write_text(json.dumps(report, indent=2) + "\n")
+    print(f"hil soak: {_summary(result)}", file=sys.stderr)
+    for role, figures in report["memory"].items():
+        first, last, largest = (figures[k] / 1024 for k in ("first_kb", "last_kb", "max_kb"))
+        print(
+            f"hil soak:   {role}: {first:.0f} → {last:.0f} MB (max {largest:.0f}), "
+            "growth "
+            + (
+                "not judged (the run is shorter than its buffers' fill time)"
+                if figures["growth_kb_per_min"] is None
+                else f"{figures['growth_kb_per_min']:g} kB/min"
+            ),
+            file=sys.stderr,
+        )
+    if report["problems"]:
+        for problem in report["problems"]:
+            print(f"hil soak: FAILED: {problem}", file=sys.stderr)
+        return 1
+    print(f"hil soak: passed; {args.out / 'soak.json'}", file=sys.stderr)
     return status
 
 
@@ -882,6 +963,32 @@ def build_parser() -> argparse.ArgumentParser:
     repeatability.add_argument("--n", type=int, default=6, help="stops (default 6; ISO 9283: 30)")
     repeatability.add_argument("--out", type=Path, required=True, help="directory for the result")
     repeatability.set_defaults(handler=cmd_repeatability)
+
+    soak = commands.add_parser(
+        "soak",
+        help="a long realtime run (drive host) with jitter injected and the recorder on; "
+        "checks the recording holds every cycle and memory stays flat",
+    )
+    _add_rig_options(soak, None)
+    soak.add_argument("--out", type=Path, required=True, help="directory for the run and soak.json")
+    soak.add_argument(
+        "--duration", type=float, default=600.0, help="how long the run is [s] (default 600)"
+    )
+    soak.add_argument(
+        "--jitter-slaves", default="2,5", help="slaves whose Sync0 gets jitter (default 2,5)"
+    )
+    soak.add_argument(
+        "--injected-jitter",
+        default="gaussian:std=100us",
+        help="the jitter injected on those slaves (default gaussian:std=100us)",
+    )
+    soak.add_argument(
+        "--jitter-for-s",
+        type=float,
+        default=60.0,
+        help="how long the jitter lasts, in the middle of the run [s] (default 60)",
+    )
+    soak.set_defaults(handler=cmd_soak, law="nsc")
 
     identify = commands.add_parser(
         "identify", help="identify the arm's dynamics through the rig; write a model file"

@@ -1,0 +1,38 @@
+"""A short soak as a user would run it (``hil soak``): realtime, drive host, jitter on two
+drives in the middle, the recorder on; the recording holds every cycle, memory stays flat.
+
+At a 5 ms cycle, which this kind of machine holds with room to spare (docs/benchmark.md):
+the test is of the soak's checks and of a realtime run end to end, not of how short a
+cycle the machine holds (that is ``hil bench``'s).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from hil.log import summarize
+from tests.integration.conftest import assert_nothing_left
+
+pytestmark = pytest.mark.integration
+
+
+def test_a_short_soak_keeps_every_cycle_and_its_memory(rig):
+    rig.start("soak", "--duration", "20", "--cycle-ms", "5", "--jitter-for-s", "6")
+    assert rig.wait() == 0, rig.output()
+    report = json.loads((rig.out / "soak.json").read_text())
+    assert report["problems"] == [], report
+    recording = report["recording"]
+    assert recording["every_frame_recorded"] and recording["clean_end"]
+    assert recording["missing_outside_the_inputs"] == {}
+    assert recording["master_frames"] == report["result"]["bus_cycles"] > 4000
+    for role in ("plant", "drive1", "recorder"):
+        assert report["memory"][role]["growth_kb_per_min"] is not None, role
+    # The jitter came and went on slaves 2 and 5, in the middle of the run.
+    summary = summarize(rig.out / "soak.mcap")
+    injections = [e for e in summary.events if e.kind == "injection"]
+    assert sorted(re.search(r"slave (\d+):", e.text)[1] for e in injections) == ["2", "5"]
+    assert all(6.0 <= e.cycle * 5e-3 <= 9.0 for e in injections), injections
+    assert_nothing_left(rig)
