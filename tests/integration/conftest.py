@@ -65,7 +65,10 @@ class RigRun:
     def command(self, verb: str, *arguments: str) -> list[str]:
         words = [sys.executable, "-m", "hil.cli", verb, "--prefix", self.prefix]
         words += ["--base-port", str(self.base_port), *arguments]
-        if verb in ("run", "up", "reproduce", "repeatability", "soak") and "--model" not in arguments:
+        if (
+            verb in ("run", "up", "reproduce", "repeatability", "soak")
+            and "--model" not in arguments
+        ):
             # Independent of an identified_model.json a developer may have made here.
             words += ["--model", "nominal"]
         if verb in ("run", "soak") and "--out" not in arguments:
