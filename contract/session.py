@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -116,3 +117,13 @@ def wait_for_links(session: zenoh.Session, count: int, timeout_s: float) -> int:
         if linked >= count or time.monotonic() >= deadline:
             return linked
         time.sleep(0.02)
+
+
+def close_session(session: zenoh.Session, who: str) -> None:
+    """Close ``session``; a close that zenoh gives up on (it has a timeout of its own,
+    reached after a heavily loaded realtime run) is said in one line, not a traceback:
+    the process is on its way out, and the operating system closes its sockets."""
+    try:
+        session.close()
+    except zenoh.ZError as error:
+        print(f"{who}: the zenoh session did not close cleanly ({error})", file=sys.stderr)

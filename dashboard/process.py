@@ -28,7 +28,7 @@ from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.process import add_common_arguments
 from contract.rig_layout import add_base_port_argument, client_endpoints
-from contract.session import SessionConfig, open_session
+from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
 from dashboard.master_status import MasterStatusPoller
@@ -160,7 +160,7 @@ def main(args: argparse.Namespace) -> int:
         if feed is not None:
             feed.close()
         if session is not None:
-            session.close()
+            close_session(session, "dashboard")
         server.stop()
     print(f"dashboard: stopped ({stop.reason or 'done'})", file=sys.stderr)
     return 0

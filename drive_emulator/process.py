@@ -42,6 +42,7 @@ from contract.process import (
     open_rig_session,
     request_realtime_priority,
 )
+from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
@@ -458,5 +459,5 @@ def main(args: argparse.Namespace) -> int:
         node.serve()
     finally:
         node.close()
-        session.close()
+        close_session(session, "drive")
     return 0

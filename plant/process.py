@@ -43,6 +43,7 @@ from contract.process import (
     open_rig_session,
     request_realtime_priority,
 )
+from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import MessageType, PlantCommand, PlantCommandBatch, PlantState
 
@@ -414,6 +415,6 @@ def main(args: argparse.Namespace) -> int:
         node.serve(stop)
     finally:
         node.close()
-        session.close()
+        close_session(session, "plant")
         arm.close()
     return 0

@@ -32,7 +32,7 @@ from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.process import PeerWatch, add_common_arguments
 from contract.rig_layout import add_base_port_argument, client_endpoints
-from contract.session import SessionConfig, open_session
+from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from contract.wire import WIRE_VERSION
 from recorder.log_writer import LogWriter
@@ -230,7 +230,7 @@ def main(args: argparse.Namespace) -> int:
             token.undeclare()
         finished = thread.stop(stop.reason or "stopped", FINISH_TIMEOUT_S)
         if session is not None:
-            session.close()
+            close_session(session, "recorder")
     counts = thread.counts
     if not finished or counts is None:
         print(f"recorder: {args.out} left without its footer ({thread.error})", file=sys.stderr)

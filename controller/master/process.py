@@ -33,6 +33,7 @@ from contract.process import (
     request_realtime_priority,
 )
 from contract.scenario import load_case
+from contract.session import close_session
 from contract.stop_signal import StopSignal
 from controller.experiments.master_report import master_report
 from controller.experiments.run_record import write_record
@@ -297,7 +298,7 @@ def main(args: argparse.Namespace) -> int:
         token.undeclare()
         queryable.undeclare()
         bus.close()
-        session.close()
+        close_session(session, "master")
     return status
 
 
