@@ -58,11 +58,13 @@ PLANT_LOST_ERROR_CODE = 0x7300
 """Error code (0x603F) when the encoder's source, the plant, vanishes or falls behind:
 "sensor"."""
 
-STALE_STATE_S = 0.05
+STALE_STATE_S = 0.2
 """Realtime: a plant state older than this at Sync0 is stale encoder data, and a drive
 that is enabled faults (:data:`PLANT_LOST_ERROR_CODE`) [s]. The plant then integrates the
-arm slower than the bus runs, and its delay would grow without bound: no controller's
-result would mean anything."""
+arm slower than the bus runs, and its delay grows without bound: no controller's result
+would mean anything. Not less: a 2 ms run here was stopped by one 52 ms stall of the
+machine (cyclictest, beside the rig, saw stalls of up to 36 ms), which the plant then
+made up."""
 
 
 class DriveNode:
