@@ -30,6 +30,26 @@ def two_sessions():
     near.close()
 
 
+@pytest.fixture
+def inbox(two_sessions):
+    """An inbox of the near session, closed after the test."""
+    near, _ = two_sessions
+    inbox = Inbox(near, KEY, wake_key=WAKE)
+    yield inbox
+    inbox.close()
+
+
+def linked(far, inbox: Inbox) -> None:
+    """Until a message of ``far``'s reaches ``inbox`` (the link is up), and that one read."""
+
+    def probe() -> bool:
+        far.put("inbox_test/ecat/in/1", b"probe")
+        time.sleep(0.05)
+        return inbox.take() is not None
+
+    until(probe)
+
+
 def until(predicate, timeout_s: float = 10.0) -> None:
     deadline = time.monotonic() + timeout_s
     while not predicate():
@@ -59,40 +79,25 @@ def test_messages_come_in_order_and_take_never_blocks(two_sessions):
         inbox.close()
 
 
-def test_a_wait_ends_when_woken_from_another_thread(two_sessions):
-    near, _ = two_sessions
-    inbox = Inbox(near, KEY, wake_key=WAKE)
-    try:
-        threading.Timer(0.2, inbox.wake).start()
-        started = time.monotonic()
-        assert inbox.wait() is None
-        assert 0.15 < time.monotonic() - started < 5.0
-    finally:
-        inbox.close()
+def test_a_wait_ends_when_woken_from_another_thread(inbox):
+    threading.Timer(0.2, inbox.wake).start()
+    started = time.monotonic()
+    assert inbox.wait() is None
+    assert 0.15 < time.monotonic() - started < 5.0
 
 
-def test_a_wait_ends_at_its_timeout(two_sessions):
-    near, _ = two_sessions
-    inbox = Inbox(near, KEY, wake_key=WAKE)
-    try:
-        started = time.monotonic()
-        assert inbox.wait(0.1) is None
-        took = time.monotonic() - started
-        assert 0.1 <= took < 0.1 + 10 * ALARM_PERIOD_S + 1.0
-    finally:
-        inbox.close()
+def test_a_wait_ends_at_its_timeout(inbox):
+    started = time.monotonic()
+    assert inbox.wait(0.1) is None
+    took = time.monotonic() - started
+    assert 0.1 <= took < 0.1 + 10 * ALARM_PERIOD_S + 1.0
 
 
-def test_a_stop_wakes_the_loop(two_sessions):
-    near, _ = two_sessions
-    inbox = Inbox(near, KEY, wake_key=WAKE)
+def test_a_stop_wakes_the_loop(inbox):
     stop = StopSignal()
     stop.add_waker(inbox.wake)
-    try:
-        threading.Timer(0.2, stop.set, args=("test",)).start()
-        assert inbox.wait() is None and stop.is_set()
-    finally:
-        inbox.close()
+    threading.Timer(0.2, stop.set, args=("test",)).start()
+    assert inbox.wait() is None and stop.is_set()
 
 
 def test_a_wake_up_stays_in_its_session(two_sessions):
@@ -100,13 +105,7 @@ def test_a_wake_up_stays_in_its_session(two_sessions):
     inbox = Inbox(near, KEY, wake_key=WAKE)
     seen = far.declare_subscriber(KEY, zenoh.handlers.FifoChannel(16))
     try:
-
-        def probe() -> bool:  # until the link is up
-            far.put("inbox_test/ecat/in/1", b"probe")
-            time.sleep(0.05)
-            return inbox.take() is not None
-
-        until(probe)
+        linked(far, inbox)
         time.sleep(0.3)
         while inbox.take() is not None:
             pass
@@ -154,13 +153,7 @@ def test_waking_a_reader_that_is_busy_never_blocks_on_a_full_channel(two_session
     near, far = two_sessions
     inbox = Inbox(near, KEY, wake_key=WAKE, capacity=4)
     try:
-
-        def probe() -> bool:  # until the link is up
-            far.put("inbox_test/ecat/in/1", b"probe")
-            time.sleep(0.05)
-            return inbox.take() is not None
-
-        until(probe)
+        linked(far, inbox)
         for _ in range(8):  # more than the channel holds: it is full
             far.put("inbox_test/ecat/in/1", b"x")
         time.sleep(0.3)
