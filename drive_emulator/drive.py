@@ -105,7 +105,10 @@ class DriveConfig:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
         if not 0.0 <= self.output_lead_s <= self.cycle_s:
             raise ConfigError(
-                f"output lead must be in [0, T = {self.cycle_s}] s, got {self.output_lead_s}"
+                f"the master sends each frame {self.output_lead_s * 1e3:g} ms before its "
+                f"Sync0 (the output lead), which must fit in the cycle: a "
+                f"{self.cycle_s * 1e3:g} ms cycle is too short (use a cycle of at least "
+                f"{self.output_lead_s * 1e3:g} ms)"
             )
         if not 0.0 <= self.bus_latency_s <= 1.0:
             raise ConfigError(f"bus latency must be in [0, 1] s, got {self.bus_latency_s}")

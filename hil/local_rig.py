@@ -92,6 +92,10 @@ class LocalBus:
     def lost_peers(self) -> list[str]:
         return []
 
+    def reply_statistics(self) -> None:
+        """None: every frame is answered in the call that sends it."""
+        return None
+
     def sync_plant(self, cycle: int, timeout_s: float) -> None:
         """Nothing to do: the plant's state is read directly."""
 

@@ -97,6 +97,9 @@ class PlantNode:
         self._steps_timed = 0
         self._commands = Inbox(session, keys.all_plant_commands, wake_key=keys.plant_commands_wake)
         self._closed = False
+        self._stopping = False
+        """A stop was asked: integrate no more (a realtime plant far behind the bus
+        would otherwise work through its backlog before it looks at the stop)."""
         self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
         self._injection = InjectionService(
             session, keys, PLANT, self._inject, self.injected.describe, self.dropped
@@ -105,7 +108,8 @@ class PlantNode:
         self._token = session.liveliness().declare_token(keys.plant_alive)
 
     def wake(self) -> None:
-        """End the main loop's wait, so that it looks at the stop."""
+        """Stop integrating and end the main loop's wait, so that it looks at the stop."""
+        self._stopping = True
         self._commands.wake()
 
     def serve(self, stop) -> None:
@@ -163,7 +167,7 @@ class PlantNode:
 
     def _step_ready_cycles(self) -> None:
         """Integrate every cycle whose commands are complete (lock held)."""
-        while True:
+        while not self._stopping:
             commands = self._pending.get(self._cycle, {})
             complete = self._live_joints <= commands.keys() and bool(self._live_joints)
             overtaken = self.pacing is Pacing.REALTIME and any(

@@ -8,10 +8,32 @@ which one it drives.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
+
+import numpy as np
 
 from contract.fault_request import FaultRequest, Target
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame
+
+
+@dataclass(frozen=True)
+class ReplyStatistics:
+    """How the slaves' replies came back, as the master took them (realtime)."""
+
+    taken: int
+    """Slave replies taken since the bus opened, in time or late (one per slave and cycle)."""
+    late: int
+    """Of those, replies that came after the cycle they were due in (dropped)."""
+    delay_cycles: np.ndarray
+    """For each of the latest replies: within how many cycles of its frame it was taken
+    (1: in time, before the next cycle's start; 3: after two more cycle starts)."""
+
+    def delay_percentile_cycles(self, percent: float) -> int:
+        """The ``percent``-th percentile of :attr:`delay_cycles` (0 with none)."""
+        if not len(self.delay_cycles):
+            return 0
+        return int(np.percentile(self.delay_cycles, percent, method="higher"))
 
 
 class Bus(Protocol):
@@ -35,6 +57,10 @@ class Bus(Protocol):
 
     def mailbox(self, slave: int, request: MailboxRequest, timeout_s: float) -> MailboxResponse:
         """An acyclic mailbox exchange with one slave (raises RigTimeoutError)."""
+        ...
+
+    def reply_statistics(self) -> ReplyStatistics | None:
+        """How the replies came back so far (None: this bus answers every frame at once)."""
         ...
 
     def lost_peers(self) -> list[str]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -168,6 +169,10 @@ def _percentiles_us(values: RecentValues) -> dict[str, float]:
         "p99.9": float(np.percentile(array, 99.9)),
         "max": float(array.max()),
     }
+
+
+def _cycles(count: int) -> str:
+    return f"{count} cycle" if count == 1 else f"{count} cycles"
 
 
 def _describe(law: ControlLaw) -> dict:
@@ -380,21 +385,41 @@ class Master:
                     self._slaves(), self.al_states(), self.power_states(), strict=True
                 )
             )
-            short = self.stats.wkc_errors / max(1, self.stats.cycles)
-            hint = ""
-            if self.config.pacing is Pacing.REALTIME and short > 0.5:
-                hint = (
-                    f"; {100 * short:.0f} % of the cycles had a short working counter: the "
-                    f"slaves' replies did not come back within the {self.config.cycle_s * 1e3:g} "
-                    "ms cycle on this machine (measure what it holds with hil bench, or try a "
-                    "longer --cycle-ms)"
-                )
             self._fail(
                 f"bring-up: drives not in Operation enabled after {cycles} cycles ({described})"
-                + hint
+                + self._too_slow_hint()
             )
             return
         self._hold(measured)
+
+    def _too_slow_hint(self) -> str:
+        """Realtime, most cycles short: what the replies measured, and a cycle to try."""
+        short = self.stats.wkc_errors / max(1, self.stats.cycles)
+        if self.config.pacing is not Pacing.REALTIME or short <= 0.5:
+            return ""
+        cycle_ms = self.config.cycle_s * 1e3
+        hint = (
+            f"; {100 * short:.0f} % of the cycles had a short working counter: the slaves' "
+            f"replies did not come back within the {cycle_ms:g} ms cycle on this machine"
+        )
+        replies = self.bus.reply_statistics()
+        loop_s = time.perf_counter() - self._loop_start if self._loop_start else 0.0
+        if replies is not None and replies.taken and loop_s > 0:
+            # The slaves answered this many cycles a second: a cycle at least that long
+            # is what they could keep up with (loaded as they were here).
+            answered_per_s = replies.taken / self.config.slave_count / loop_s
+            suggestion_ms = max(2 * cycle_ms, math.ceil(1e3 / max(answered_per_s, 1e-3)))
+            half, most = replies.delay_percentile_cycles(50), replies.delay_percentile_cycles(90)
+            hint += (
+                f" (half of them came within {_cycles(half)} of their frame, 90 % within "
+                f"{_cycles(most)}; the slaves "
+                f"answered {answered_per_s:.0f} cycles a second against the bus's "
+                f"{1e3 / cycle_ms:.0f}): try --cycle-ms {suggestion_ms:g}, or measure what this "
+                "machine holds with hil bench"
+            )
+        else:
+            hint += " (measure what it holds with hil bench, or try a longer --cycle-ms)"
+        return hint
 
     def _hold(self, measured: np.ndarray) -> None:
         """Hold the first measured pose while enabling, so releasing a brake drops nothing."""
@@ -722,5 +747,20 @@ class Master:
                 "lateness_us": _percentiles_us(self.stats.lateness_ns),
                 "scheduling": getattr(self.pacer, "scheduling", "lockstep"),
                 "skipped_deadlines": getattr(self.pacer, "skipped_deadlines", 0),
+                **self._reply_timing(),
+            },
+        }
+
+    def _reply_timing(self) -> dict:
+        """Realtime: how the replies came back (late ones are short working counters)."""
+        replies = self.bus.reply_statistics()
+        if self.config.pacing is not Pacing.REALTIME or replies is None:
+            return {}
+        return {
+            "replies_taken": replies.taken,
+            "late_replies": replies.late,
+            "reply_delay_cycles": {
+                f"p{percent:g}": replies.delay_percentile_cycles(percent)
+                for percent in (50, 99, 99.9, 100)
             },
         }

@@ -22,6 +22,8 @@ from contract.wire import (
     MessageType,
     OutputFrame,
 )
+from controller.master.bus import ReplyStatistics
+from controller.master.recent_values import RecentValues
 
 RETRANSMIT_AFTER_S = 0.25
 """Lockstep: resend a frame whose replies have not all come after this long. Replies
@@ -46,7 +48,9 @@ class ZenohBus:
         self.keys = keys
         self.slave_count = slave_count
         self.dropped = DropCounter("master")
-        self.late_replies = 0
+        self._replies_taken = 0
+        self._late_replies = 0
+        self._delay_cycles = RecentValues()
         self._inputs: dict[int, dict[int, InputFrame]] = {}
         self._awaited = 0
         self._lock = threading.Lock()
@@ -109,12 +113,22 @@ class ZenohBus:
             self.dropped.drop(what, error)
             return
         cycle = frames[0].cycle
+        # Taken at the start of cycle awaited + 1 (realtime), or while waiting for it.
+        delay = max(0, self._awaited + 1 - cycle)
+        for _ in frames:
+            self._delay_cycles.append(delay)
+        self._replies_taken += len(frames)
         if cycle < self._awaited:
-            self.late_replies += 1
+            self._late_replies += len(frames)
             return
         slot = self._inputs.setdefault(cycle, {})
         for inputs in frames:
             slot.setdefault(inputs.slave, inputs)
+
+    def reply_statistics(self) -> ReplyStatistics:
+        return ReplyStatistics(
+            self._replies_taken, self._late_replies, self._delay_cycles.values().copy()
+        )
 
     def _check_slave(self, slave: int) -> None:
         if not 1 <= slave <= self.slave_count:

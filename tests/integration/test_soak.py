@@ -28,6 +28,10 @@ def test_a_short_soak_keeps_every_cycle_and_its_memory(rig):
     assert recording["every_frame_recorded"] and recording["clean_end"]
     assert recording["missing_outside_the_inputs"] == {}
     assert recording["master_frames"] == report["result"]["bus_cycles"] > 4000
+    # The master took (nearly) every slave's reply of every cycle, most of them in time.
+    timing = rig.result()["timing"]
+    assert timing["replies_taken"] >= 0.99 * 6 * report["result"]["bus_cycles"], timing
+    assert timing["reply_delay_cycles"]["p50"] == 1, timing
     for role in ("plant", "drive1", "recorder"):
         assert report["memory"][role]["growth_kb_per_min"] is not None, role
     # The jitter came and went on slaves 2 and 5, in the middle of the run.

@@ -1,0 +1,71 @@
+"""The master's cycle: what a realtime bring-up that cannot get its replies says."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+
+from contract.pacing import Pacing
+from controller.master.bus import ReplyStatistics
+from controller.master.bus_cycle import MasterConfig
+from hil.local_rig import local_master
+
+ANSWERED_EVERY = 4
+"""The slow bus below answers one cycle in this many, each reply three cycles late."""
+
+
+class SlowBus:
+    """A local bus whose slaves answer too late for the cycle (a machine too slow)."""
+
+    def __init__(self, bus) -> None:
+        self._bus = bus
+        self.slave_count = bus.slave_count
+        self._taken = 0
+
+    def receive(self, cycle: int, deadline: float | None) -> dict:
+        self._bus.receive(cycle, deadline)  # the drives and the plant run; the reply is late
+        if cycle % ANSWERED_EVERY == 0:
+            self._taken += self.slave_count
+        return {}
+
+    def reply_statistics(self) -> ReplyStatistics:
+        return ReplyStatistics(self._taken, self._taken, np.full(self._taken, 3))
+
+    def __getattr__(self, name: str):
+        return getattr(self._bus, name)
+
+
+def test_a_realtime_bring_up_without_replies_names_what_it_measured_and_a_cycle_to_try():
+    config = MasterConfig(pacing=Pacing.REALTIME, enable_timeout_cycles=60, duration_s=1.0)
+    master, bus = local_master(config)
+    master.bus = SlowBus(bus)
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    error = result["error"]
+    assert error.startswith("bring-up: drives not in Operation enabled"), error
+    assert "did not come back within the 1 ms cycle" in error, error
+    assert "half of them came within 3 cycles of their frame, 90 % within 3 cycles" in error
+    answered = re.search(r"the slaves answered (\d+) cycles a second against the bus's 1000", error)
+    # About one cycle in ANSWERED_EVERY (a few more at the edges of a short run).
+    assert answered and 0.8 * 1000 / ANSWERED_EVERY < int(answered[1]) < 1000 / 2, error
+    # A cycle at least as long as the slaves' own pace.
+    suggested = re.search(r"try --cycle-ms (\d+)", error)
+    rate = int(answered[1])  # rounded to the unit: either side of it
+    pace_ms = {math.ceil(1000 / (rate + 0.5)), math.ceil(1000 / (rate - 0.5))}
+    assert suggested and int(suggested[1]) in pace_ms, error
+    assert result["timing"]["late_replies"] == result["timing"]["replies_taken"] > 0
+    assert result["timing"]["reply_delay_cycles"]["p50"] == 3
+
+
+def test_a_lockstep_run_reports_no_reply_figures_and_no_hint():
+    master, bus = local_master(MasterConfig(duration_s=0.05))
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    assert result["error"] is None
+    assert "late_replies" not in result["timing"]
