@@ -1,20 +1,23 @@
-"""Where each process of a one-machine rig listens, and whom it dials.
+"""Where each process of a rig listens, and whom it dials.
 
-Every process listens on its own loopback port, base port + its index in
-:data:`ROLES`; together they form a full mesh of zenoh peers with explicit endpoints (no
-router, no multicast, no gossip). Clients that join a running rig (the dashboard, a
-recorder, ``hil status``) dial every process at ``--base-port``. The launcher
-(``hil.launcher``) starts processes with these options; a client process reads them here.
+Every process listens on its own port, base port + its index in :data:`ROLES`, at its
+host's address (loopback on one machine; a deployment file, ``hil.deployment``, gives
+each process the address of the host it runs on); together they form a full mesh of
+zenoh peers with explicit endpoints (no router, no multicast, no gossip). Clients that
+join a running rig (the dashboard, a recorder, ``hil status``) dial every process at
+``--base-port``. The launcher (``hil.launcher``) starts processes with these options; a
+client process reads them here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import ipaddress
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
-from contract.session import loopback_endpoint
+from contract.session import LOOPBACK_ADDRESS, tcp_endpoint
 
 ROLES = ("master", "plant", *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)))
 """The rig's processes, in port order: base port + index."""
@@ -55,35 +58,59 @@ def client_endpoints(args) -> tuple[str, ...]:
     )
 
 
+LISTENING_ROLES = (*ROLES, RECORDER_ROLE)
+"""Every role that listens at an address of its own host: the rig's processes and a
+recorder. (The dashboard only dials; the launcher's own client listens on the loopback
+of the machine it runs on, :attr:`RigLayout.dashboard_endpoint`.)"""
+
+
 @dataclass(frozen=True)
 class RigLayout:
-    """Where each process of a one-machine rig listens."""
+    """Where each process of a rig listens."""
 
     base_port: int = DEFAULT_BASE_PORT
     """Port of the master; role i listens on base + i."""
     prefix: str = "hil"
     """Key-expression prefix."""
+    addresses: Mapping[str, str] = field(default_factory=dict)
+    """IP address of the host each role runs on (a role of :data:`LISTENING_ROLES`);
+    a role not named here runs on this machine's loopback."""
 
     def __post_init__(self) -> None:
         if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
             raise ConfigError(
                 f"base port must be in [1024, {65535 - len(ROLES) - 2}], got {self.base_port}"
             )
+        for role, address in self.addresses.items():
+            if role not in LISTENING_ROLES:
+                raise ConfigError(f"role must be one of {list(LISTENING_ROLES)}, got {role!r}")
+            try:
+                if not isinstance(address, str):
+                    raise TypeError(address)
+                ipaddress.ip_address(address)
+            except (ValueError, TypeError):
+                raise ConfigError(
+                    f"{role}: address must be an IPv4 or IPv6 address, got {address!r}"
+                ) from None
+
+    def address(self, role: str) -> str:
+        """The IP address of the host ``role`` runs on."""
+        return self.addresses.get(role, LOOPBACK_ADDRESS)
 
     def endpoint(self, role: str) -> str:
         """The endpoint ``role`` listens on."""
-        return loopback_endpoint(self.base_port + ROLES.index(role))
+        return tcp_endpoint(self.address(role), self.base_port + ROLES.index(role))
 
     @property
     def dashboard_endpoint(self) -> str:
         """Endpoint for a client joining the rig (the launcher's status line listens here; a
         recorder has :attr:`recorder_endpoint`)."""
-        return loopback_endpoint(self.base_port + len(ROLES))
+        return tcp_endpoint(LOOPBACK_ADDRESS, self.base_port + len(ROLES))
 
     @property
     def recorder_endpoint(self) -> str:
         """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
-        return loopback_endpoint(self.base_port + len(ROLES) + 1)
+        return tcp_endpoint(self.address(RECORDER_ROLE), self.base_port + len(ROLES) + 1)
 
     def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
         """A recorder's zenoh options: it listens on its own port (for its launcher) and,

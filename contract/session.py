@@ -98,11 +98,21 @@ def open_session(config: SessionConfig) -> zenoh.Session:
         ) from error
 
 
-def loopback_endpoint(port: int) -> str:
-    """The TCP endpoint on loopback for ``port``."""
+LOOPBACK_ADDRESS = "127.0.0.1"
+"""Where every process of a one-machine rig listens."""
+
+
+def tcp_endpoint(address: str, port: int) -> str:
+    """The TCP endpoint at IP ``address`` (v4 or v6) and ``port``."""
     if not 1 <= port <= 65535:
         raise ConfigError(f"port must be in [1, 65535], got {port}")
-    return f"tcp/127.0.0.1:{port}"
+    host = f"[{address}]" if ":" in address else address
+    return f"tcp/{host}:{port}"
+
+
+def loopback_endpoint(port: int) -> str:
+    """The TCP endpoint on loopback for ``port``."""
+    return tcp_endpoint(LOOPBACK_ADDRESS, port)
 
 
 def wait_for_links(session: zenoh.Session, count: int, timeout_s: float) -> int:

@@ -29,6 +29,7 @@ from contract.keys import Keys
 from contract.pacing import Pacing
 from contract.rig_layout import DASHBOARD_ROLE, DEFAULT_BASE_PORT, RECORDER_ROLE, RigLayout
 from contract.stop_signal import StopSignal
+from hil.deployment import add_client_options, client_layout
 from hil.launcher import Launcher, free_base_port
 from hil.one_shot import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
 
@@ -94,6 +95,13 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         help="host the six drives in one process that batches its messages (faster; the "
         "default is one process per drive, as on the real bus)",
     )
+    parser.add_argument(
+        "--deployment",
+        type=Path,
+        default=None,
+        help="a deployment file (TOML): the host, address and launch command of each "
+        "process (default: every process on this machine's loopback)",
+    )
 
 
 def _resolve(args: argparse.Namespace, build: bool = True) -> None:
@@ -142,8 +150,17 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 
 
 def _layout(args: argparse.Namespace) -> RigLayout:
+    deployment = _deployment(args)
+    if deployment is not None:
+        return deployment.layout(args.prefix)
     base = args.base_port if args.base_port is not None else free_base_port()
     return RigLayout(base_port=base, prefix=args.prefix)
+
+
+def _deployment(args: argparse.Namespace):
+    from hil.deployment import from_arguments
+
+    return from_arguments(args)
 
 
 def _client_session(layout: RigLayout, endpoint: str | None = None):
@@ -196,7 +213,8 @@ def _launch(
     duration: float | None,
     serve: bool = False,
 ):
-    launcher = Launcher(layout, log_dir)
+    deployment = _deployment(args)
+    launcher = Launcher(layout, log_dir, launch=deployment.launch_commands() if deployment else {})
     launcher.start_peers(
         args.mode,
         args.seed,
@@ -362,18 +380,30 @@ def cmd_up(args: argparse.Namespace) -> int:
     stop.install()
     args.duration = None
     _resolve(args)
+    from dashboard.web_server import DEFAULT_HOST
+
     layout = _layout(args)
+    deployment = _deployment(args)
+    dashboard_host = deployment.host_of(DASHBOARD_ROLE) if deployment else None
+    if dashboard_host is not None and args.dashboard_host == DEFAULT_HOST:
+        args.dashboard_host = dashboard_host.address  # where its host's browsers reach it
     dashboard = ""
     if args.dashboard:
         from dashboard.web_server import check_port_free, dashboard_url
 
-        # Before anything starts: the URL printed below must be the page's.
-        check_port_free(args.dashboard_host, args.dashboard_port)
+        if dashboard_host is None or not dashboard_host.launch:
+            # Before anything starts: the URL printed below must be the page's.
+            check_port_free(args.dashboard_host, args.dashboard_port)
         dashboard = f", dashboard {dashboard_url(args.dashboard_host, args.dashboard_port)}"
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
+    where = (
+        f"on {len(deployment.hosts)} hosts ({deployment.source})"
+        if deployment
+        else f"on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}"
+    )
     print(
-        f"hil: rig on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}, "
-        f"prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; Ctrl-C stops it",
+        f"hil: rig {where}, prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; "
+        "Ctrl-C stops it",
         file=sys.stderr,
     )
     launcher, master = _launch(args, layout, log_dir, duration=None, serve=True)
@@ -775,7 +805,7 @@ def cmd_master_request(args: argparse.Namespace) -> int:
             "model": args.model,
         }
         request.update({key: value for key, value in fields.items() if value is not None})
-    layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
+    layout = client_layout(args)
     keys = Keys(layout.prefix)
     shot = OneShot(
         f"hil {args.command}",
@@ -791,7 +821,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     from contract.session import wait_for_links
     from hil.status import rig_status
 
-    layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
+    layout = client_layout(args)
     # Each query below has its own timeout, but a zenoh session's open or close does
     # not: once in CI one never returned. A status command must end, so it gets a
     # budget of its worst case (links, tokens, 3 queries per slave, master, plant).
@@ -1004,8 +1034,7 @@ def build_parser() -> argparse.ArgumentParser:
     identify.set_defaults(handler=cmd_identify)
 
     status = commands.add_parser("status", help="list the live processes and their states")
-    status.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)
-    status.add_argument("--prefix", default="hil")
+    add_client_options(status)
     status.add_argument("--timeout", type=float, default=2.0, help="per query [s]")
     status.add_argument("--json", action="store_true", help="print JSON")
     status.set_defaults(handler=cmd_status)
@@ -1016,8 +1045,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("enable", "fault reset and re-enable the drives of a running rig; hold the pose"),
     ):
         sub = commands.add_parser(verb, help=text)
-        sub.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)
-        sub.add_argument("--prefix", default="hil")
+        add_client_options(sub)
         sub.add_argument(
             "--timeout", type=float, default=10.0, help="for the master's answer [s] (default 10)"
         )

@@ -38,7 +38,7 @@ from contract.fault_request import (
 from contract.fault_text import parse_words
 from contract.json_request import json_request
 from contract.keys import Keys
-from contract.rig_layout import DEFAULT_BASE_PORT, RigLayout
+from hil.deployment import add_client_options, client_layout
 from hil.one_shot import (
     EXIT_BAD_INPUT,
     OneShot,
@@ -61,8 +61,7 @@ def send_fault_request(
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options and operands of ``hil inject``."""
-    parser.add_argument("--prefix", default="hil", help="key-expression prefix (default: hil)")
-    parser.add_argument("--base-port", type=int, default=DEFAULT_BASE_PORT)
+    add_client_options(parser)
     parser.add_argument(
         "--timeout",
         type=float,
@@ -85,7 +84,7 @@ def main(args: argparse.Namespace) -> int:
     command = "hil inject"
     try:
         target, request = parse_words(args.target, args.words)
-        layout = RigLayout(base_port=args.base_port, prefix=args.prefix)
+        layout = client_layout(args)
         keys = Keys(layout.prefix)
         if not args.timeout > 0:
             raise FaultRequestError(f"--timeout must be > 0 s, got {args.timeout}")

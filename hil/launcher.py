@@ -119,6 +119,9 @@ class Launcher:
     """Directory for each process's log (None: inherit the terminal)."""
     children: list[Child] = field(default_factory=list)
     """Everything started so far."""
+    launch: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """For a process that runs on another host: the command that starts it there, in its
+    place (``hil.deployment``); a role not named here starts on this machine."""
 
     def start(
         self,
@@ -130,7 +133,14 @@ class Launcher:
         """Start ``python -m module`` as ``role`` with the rig's zenoh options (or those given)."""
         if zenoh_arguments is None:
             zenoh_arguments = self.layout.zenoh_arguments(role)
-        command = [sys.executable, "-m", module, *zenoh_arguments, *arguments]
+        command = [
+            *self.launch.get(role, ()),
+            sys.executable,
+            "-m",
+            module,
+            *zenoh_arguments,
+            *arguments,
+        ]
         log_path = None
         stderr = None
         if self.log_dir is not None:

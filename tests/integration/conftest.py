@@ -106,9 +106,12 @@ class RigRun:
     def output(self) -> str:
         return "\n".join(p.read_text() for p in sorted(self.out.rglob("*.log")))
 
-    def status(self) -> dict:
+    def status(self, *arguments: str, launch: tuple[str, ...] = ()) -> dict:
+        """``hil status --json`` of this rig (with ``arguments``; run through ``launch``,
+        e.g. in another host's network namespace)."""
         completed = subprocess.run(
             [
+                *launch,
                 sys.executable,
                 "-m",
                 "hil.cli",
@@ -120,6 +123,7 @@ class RigRun:
                 str(self.base_port),
                 "--timeout",
                 "1",
+                *arguments,
             ],
             capture_output=True,
             text=True,
