@@ -214,7 +214,22 @@ def _launch(
     serve: bool = False,
 ):
     deployment = _deployment(args)
-    launcher = Launcher(layout, log_dir, launch=deployment.launch_commands() if deployment else {})
+    host = getattr(args, "host", None)
+    if host is not None and deployment is None:
+        raise ConfigError("--host names a host of a deployment file: give --deployment too")
+    if host is not None:
+        # This launcher runs on that host: it starts its processes itself.
+        here = deployment.roles_on(host)
+        if not serve and "master" not in here:
+            raise ConfigError(
+                f"--host {host}: the master runs on {deployment.placement['master']!r}, and "
+                "a run is started where its master is; start the processes of the other "
+                f"hosts there with hil up --deployment {deployment.source} --host NAME"
+            )
+        launcher = Launcher(layout, log_dir, here=here)
+    else:
+        launch = deployment.launch_commands() if deployment else {}
+        launcher = Launcher(layout, log_dir, launch=launch)
     launcher.start_peers(
         args.mode,
         args.seed,
@@ -228,7 +243,7 @@ def _launch(
         drive_args=["--jitter", args.jitter],
         drive_host=args.drive_host,
     )
-    if getattr(args, "record", None) is not None:
+    if getattr(args, "record", None) is not None and launcher.starts(RECORDER_ROLE):
         _start_recorder(launcher, args, serve)
     master_args = [
         "--mode",
@@ -326,7 +341,8 @@ def _supervise(
     dashboard_reported = False
     recorder_reported = False
     try:
-        while master.process.poll() is None:
+        # A host without the master (hil up --host) serves until Ctrl-C or a death.
+        while master is None or master.process.poll() is None:
             exits = launcher.unexpected_exits()
             recorder_reported = _report_recorder_exit(exits, recorder_reported)
             dead = [(r, c) for r, c in exits if r not in (DASHBOARD_ROLE, RECORDER_ROLE)]
@@ -366,7 +382,7 @@ def _supervise(
         monitor.close()
         session.close()
         launcher.stop()
-    if master.process.returncode not in (0, None) and not stop.is_set():
+    if master is not None and master.process.returncode not in (0, None) and not stop.is_set():
         status = status or master.process.returncode
     for role, code in launcher.unexpected_exits():
         if role != "master" and code != 0:
@@ -384,6 +400,8 @@ def cmd_up(args: argparse.Namespace) -> int:
 
     layout = _layout(args)
     deployment = _deployment(args)
+    if args.dashboard and deployment and args.host is not None:
+        args.dashboard = DASHBOARD_ROLE in deployment.roles_on(args.host)
     dashboard_host = deployment.host_of(DASHBOARD_ROLE) if deployment else None
     if dashboard_host is not None and args.dashboard_host == DEFAULT_HOST:
         args.dashboard_host = dashboard_host.address  # where its host's browsers reach it
@@ -396,11 +414,13 @@ def cmd_up(args: argparse.Namespace) -> int:
             check_port_free(args.dashboard_host, args.dashboard_port)
         dashboard = f", dashboard {dashboard_url(args.dashboard_host, args.dashboard_port)}"
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
-    where = (
-        f"on {len(deployment.hosts)} hosts ({deployment.source})"
-        if deployment
-        else f"on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}"
-    )
+    if deployment is None:
+        where = f"on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}"
+    elif args.host is None:
+        where = f"on {len(deployment.hosts)} hosts ({deployment.source})"
+    else:
+        roles = sorted(deployment.roles_on(args.host))
+        where = f"host {args.host!r} of {deployment.source} ({', '.join(roles)})"
     print(
         f"hil: rig {where}, prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; "
         "Ctrl-C stops it",
@@ -912,6 +932,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     up = commands.add_parser("up", help="start the whole rig until Ctrl-C")
     _add_rig_options(up, DEFAULT_BASE_PORT)
+    up.add_argument(
+        "--host",
+        default=None,
+        help="with --deployment: start only the processes of this host (run it on each host)",
+    )
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
     _add_record_option(up)
     up.add_argument(
@@ -943,6 +968,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="start the rig, run one experiment, stop")
     _add_rig_options(run, None)
+    run.add_argument(
+        "--host",
+        default=None,
+        help="with --deployment: start only the processes of this host (run it on each host)",
+    )
     run.add_argument(
         "--duration",
         type=float,

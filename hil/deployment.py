@@ -105,6 +105,16 @@ class Deployment:
             base_port=self.base_port, prefix=self.prefix or prefix, addresses=addresses
         )
 
+    def roles_on(self, name: str) -> frozenset[str]:
+        """The processes that run on host ``name`` (``--host``); a recorder or dashboard
+        the file does not place goes with the master."""
+        if name not in self.hosts:
+            raise ConfigError(
+                f"deployment {self.source}: no host {name!r} (hosts: {sorted(self.hosts)})"
+            )
+        master = self.placement["master"]
+        return frozenset(r for r in PLACEABLE if self.placement.get(r, master) == name)
+
     def launch_commands(self) -> dict[str, tuple[str, ...]]:
         """For each placed process with one, the command that starts it on its host."""
         commands = {}

@@ -119,6 +119,8 @@ class Launcher:
     """Directory for each process's log (None: inherit the terminal)."""
     children: list[Child] = field(default_factory=list)
     """Everything started so far."""
+    here: frozenset[str] | None = None
+    """The roles this launcher starts (``--host``: one host's processes); None: all."""
     launch: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """For a process that runs on another host: the command that starts it there, in its
     place (``hil.deployment``); a role not named here starts on this machine."""
@@ -129,8 +131,11 @@ class Launcher:
         module: str,
         arguments: Sequence[str],
         zenoh_arguments: Sequence[str] | None = None,
-    ) -> Child:
-        """Start ``python -m module`` as ``role`` with the rig's zenoh options (or those given)."""
+    ) -> Child | None:
+        """Start ``python -m module`` as ``role`` with the rig's zenoh options (or those
+        given); None when ``role`` runs on another host (:attr:`here`)."""
+        if not self.starts(role):
+            return None
         if zenoh_arguments is None:
             zenoh_arguments = self.layout.zenoh_arguments(role)
         command = [
@@ -162,6 +167,10 @@ class Launcher:
         child = Child(role, process, log_path)
         self.children.append(child)
         return child
+
+    def starts(self, role: str) -> bool:
+        """Whether this launcher starts ``role`` (False: it runs on another host)."""
+        return self.here is None or role in self.here
 
     def start_peers(
         self,

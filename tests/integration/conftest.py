@@ -79,11 +79,14 @@ class RigRun:
                 words += ["--dashboard-port", str(self.dashboard_port)]
         return words
 
-    def start(self, verb: str, *arguments: str, env: dict | None = None) -> subprocess.Popen:
+    def start(
+        self, verb: str, *arguments: str, env: dict | None = None, launch: tuple[str, ...] = ()
+    ) -> subprocess.Popen:
+        """Start ``hil verb`` (through ``launch``, e.g. in another host's namespace)."""
         self.out.mkdir(parents=True, exist_ok=True)
         self.log = (self.out / f"{verb}.log").open("w")
         self.process = subprocess.Popen(
-            self.command(verb, *arguments),
+            [*launch, *self.command(verb, *arguments)],
             stdout=self.log,
             stderr=subprocess.STDOUT,
             env={**os.environ, **(env or {})},
@@ -96,8 +99,8 @@ class RigRun:
         self.log.close()
         return code
 
-    def run(self, *arguments: str, timeout: float = RUN_TIMEOUT_S, env=None) -> int:
-        self.start("run", *arguments, env=env)
+    def run(self, *arguments: str, timeout: float = RUN_TIMEOUT_S, env=None, launch=()) -> int:
+        self.start("run", *arguments, env=env, launch=launch)
         return self.wait(timeout)
 
     def result(self) -> dict:

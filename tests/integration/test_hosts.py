@@ -12,11 +12,14 @@ from __future__ import annotations
 
 import json
 import signal
+import subprocess
 import time
 import urllib.request
 
 import pytest
 
+from controller.master.bus_cycle import MasterConfig
+from hil.local_rig import local_experiment
 from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
 from tests.integration.network_namespaces import make_hosts
 
@@ -37,16 +40,15 @@ def hosts():
         assert network.leftovers() == [], "the test's namespaces or bridge were left behind"
 
 
-def write_deployment(path, hosts, rig) -> str:
-    """A deployment file placing each process in its namespace."""
+def write_deployment(path, hosts, rig, launch: bool = True) -> str:
+    """A deployment file placing each process in its namespace (``launch``: with the
+    command that starts it there from this one)."""
     lines = [f'prefix = "{rig.prefix}"', f"base_port = {rig.base_port}", ""]
     for name in HOSTS:
-        lines += [
-            f"[hosts.{name}]",
-            f'address = "{hosts.addresses[name]}"',
-            f"launch = {json.dumps(hosts.launch(name))}",
-            "",
-        ]
+        lines += [f"[hosts.{name}]", f'address = "{hosts.addresses[name]}"']
+        if launch:
+            lines.append(f"launch = {json.dumps(hosts.launch(name))}")
+        lines.append("")
     lines += [
         "[processes]",
         'master = "controller"',
@@ -114,6 +116,49 @@ def test_up_across_hosts_serves_the_dashboard_at_its_host_and_status_sees_every_
     while rig_processes(rig.prefix) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert rig_processes(rig.prefix) == []
+
+
+def test_each_host_starts_its_own_processes_and_the_run_gives_the_same_bits(rig, hosts, tmp_path):
+    """As a user deploys it: ``hil up --host NAME`` on each host, the run on the master's."""
+    deployment = write_deployment(tmp_path / "rig.toml", hosts, rig, launch=False)
+    same = ("--seed", "7")  # what describes the rig is given alike on every host
+    servers = {}
+    for name in ("arm", "drives", "observer"):
+        log = (tmp_path / f"{name}.log").open("w")
+        command = rig.command("up", "--deployment", deployment, "--host", name, *same)
+        command[command.index("--log-dir") + 1] = str(tmp_path / f"{name}-logs")
+        servers[name] = (
+            subprocess.Popen([*hosts.launch(name), *command], stdout=log, stderr=subprocess.STDOUT),
+            log,
+        )
+    try:
+        code = rig.run(
+            "--duration",
+            "2",
+            *same,
+            "--deployment",
+            deployment,
+            "--host",
+            "controller",
+            launch=tuple(hosts.launch("controller")),
+        )
+        assert code == 0, rig.output()
+        local = local_experiment(MasterConfig(duration_s=2.0, seed=7))
+        assert without_timing(rig.result()) == without_timing(local)
+        for name, (server, _) in servers.items():
+            assert server.poll() is None, f"hil up --host {name} exited with {server.returncode}"
+    finally:
+        for server, _ in servers.values():
+            server.send_signal(signal.SIGINT)
+        codes = {name: server.wait(60) for name, (server, _) in servers.items()}
+        for _, log in servers.values():
+            log.close()
+    logs = "\n".join((tmp_path / f"{n}.log").read_text() for n in servers)
+    assert codes == {"arm": 0, "drives": 0, "observer": 0}, logs
+    # Each launcher said which of the file's processes are its host's.
+    assert "host 'arm' of" in logs and "(plant)" in logs, logs
+    assert "host 'observer' of" in logs and "(recorder)" in logs, logs
+    assert_nothing_left(rig)
 
 
 def _fetch(url: str) -> str | None:
