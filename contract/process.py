@@ -20,7 +20,7 @@ import zenoh
 
 from contract.keys import Keys
 from contract.pacing import Pacing
-from contract.session import SessionConfig, open_session
+from contract.session import SessionConfig, TlsIdentity, open_session
 from contract.stop_signal import StopSignal, ignore_stop_signals
 
 DEFAULT_CYCLE_S = 1e-3
@@ -54,6 +54,13 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     group.add_argument(
         "--cycle-ms", type=float, default=DEFAULT_CYCLE_S * 1e3, help="bus cycle T [ms]"
+    )
+    group.add_argument(
+        "--tls",
+        default=None,
+        metavar="DIR",
+        help="run over TLS with mutual authentication, with the CA and this process's "
+        "certificate and key from DIR (made by hil certs); the endpoints must be tls/…",
     )
     group.add_argument(
         "--no-low-latency",
@@ -119,10 +126,19 @@ def run_process(prog: str, description: str | None, add_arguments, main) -> int:
         ignore_stop_signals()
 
 
-def session_config(args: argparse.Namespace) -> SessionConfig:
-    """The zenoh settings the common options describe."""
+def tls_identity(args: argparse.Namespace, identity: str) -> TlsIdentity | None:
+    """``--tls DIR``: the files of ``identity`` (None without the option)."""
+    return None if args.tls is None else TlsIdentity.from_directory(args.tls, identity)
+
+
+def session_config(args: argparse.Namespace, identity: str) -> SessionConfig:
+    """The zenoh settings the common options describe, for the process ``identity``
+    (its certificate's name with ``--tls``)."""
     return SessionConfig(
-        listen=tuple(args.listen), connect=tuple(args.connect), low_latency=not args.no_low_latency
+        listen=tuple(args.listen),
+        connect=tuple(args.connect),
+        low_latency=not args.no_low_latency,
+        tls=tls_identity(args, identity),
     )
 
 
@@ -194,6 +210,6 @@ class PeerWatch:
         self._subscriber.undeclare()
 
 
-def open_rig_session(args: argparse.Namespace) -> tuple[zenoh.Session, Keys]:
-    """Open the session and the keys the common options describe."""
-    return open_session(session_config(args)), Keys(args.prefix)
+def open_rig_session(args: argparse.Namespace, identity: str) -> tuple[zenoh.Session, Keys]:
+    """Open the session of the process ``identity`` and the keys the common options describe."""
+    return open_session(session_config(args, identity)), Keys(args.prefix)

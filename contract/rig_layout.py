@@ -53,8 +53,9 @@ def add_base_port_argument(group) -> None:
 def client_endpoints(args) -> tuple[str, ...]:
     """Where a client process dials: its ``--connect`` endpoints, or every process of
     the local rig at ``--base-port``."""
+    transport = "tls" if getattr(args, "tls", None) else "tcp"
     return tuple(args.connect) or tuple(
-        RigLayout(base_port=args.base_port, prefix=args.prefix).all_endpoints()
+        RigLayout(base_port=args.base_port, prefix=args.prefix, transport=transport).all_endpoints()
     )
 
 
@@ -75,12 +76,16 @@ class RigLayout:
     addresses: Mapping[str, str] = field(default_factory=dict)
     """IP address of the host each role runs on (a role of :data:`LISTENING_ROLES`);
     a role not named here runs on this machine's loopback."""
+    transport: str = "tcp"
+    """``"tcp"``, or ``"tls"`` for a secure rig (every process with ``--tls DIR``)."""
 
     def __post_init__(self) -> None:
         if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
             raise ConfigError(
                 f"base port must be in [1024, {65535 - len(ROLES) - 2}], got {self.base_port}"
             )
+        if self.transport not in ("tcp", "tls"):
+            raise ConfigError(f"transport must be 'tcp' or 'tls', got {self.transport!r}")
         for role, address in self.addresses.items():
             if role not in LISTENING_ROLES:
                 raise ConfigError(f"role must be one of {list(LISTENING_ROLES)}, got {role!r}")
@@ -99,18 +104,20 @@ class RigLayout:
 
     def endpoint(self, role: str) -> str:
         """The endpoint ``role`` listens on."""
-        return tcp_endpoint(self.address(role), self.base_port + ROLES.index(role))
+        return tcp_endpoint(self.address(role), self.base_port + ROLES.index(role), self.transport)
 
     @property
     def dashboard_endpoint(self) -> str:
         """Endpoint for a client joining the rig (the launcher's status line listens here; a
         recorder has :attr:`recorder_endpoint`)."""
-        return tcp_endpoint(LOOPBACK_ADDRESS, self.base_port + len(ROLES))
+        return tcp_endpoint(LOOPBACK_ADDRESS, self.base_port + len(ROLES), self.transport)
 
     @property
     def recorder_endpoint(self) -> str:
         """Endpoint a recorder launched with the rig listens on (for its launcher only)."""
-        return tcp_endpoint(self.address(RECORDER_ROLE), self.base_port + len(ROLES) + 1)
+        return tcp_endpoint(
+            self.address(RECORDER_ROLE), self.base_port + len(ROLES) + 1, self.transport
+        )
 
     def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
         """A recorder's zenoh options: it listens on its own port (for its launcher) and,

@@ -32,6 +32,57 @@ import zenoh  # noqa: E402  (must come after ZENOH_RUNTIME is set)
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|unixsock-stream|ws)/.+$")
 
 
+TLS_CA_FILE = "ca.pem"
+"""In a TLS directory (``hil certs``): the certificate of the rig's CA."""
+
+
+@dataclass(frozen=True)
+class TlsIdentity:
+    """What a process needs to run over TLS with mutual authentication: the CA that
+    signs every identity of the rig, and its own certificate and private key (PEM)."""
+
+    ca_certificate: str
+    """The CA's certificate: peers whose certificates it did not sign are refused."""
+    certificate: str
+    """This process's certificate (its common name is its identity)."""
+    private_key: str
+    """Its private key (readable by its owner only)."""
+
+    @classmethod
+    def from_directory(cls, directory: str, identity: str) -> TlsIdentity:
+        """``directory/ca.pem``, ``directory/{identity}.pem`` and ``.key`` (made by
+        ``hil certs``); ConfigError naming what is missing or unreadable."""
+        files = cls(
+            os.path.join(directory, TLS_CA_FILE),
+            os.path.join(directory, f"{identity}.pem"),
+            os.path.join(directory, f"{identity}.key"),
+        )
+        for path in (files.ca_certificate, files.certificate, files.private_key):
+            try:
+                with open(path, "rb") as file:
+                    head = file.read(64)
+            except OSError as error:
+                raise ConfigError(
+                    f"TLS identity {identity!r}: cannot read {path} ({error.strerror}); "
+                    "make the rig's certificates with hil certs --out DIR"
+                ) from None
+            if b"-----BEGIN" not in head:
+                raise ConfigError(f"TLS identity {identity!r}: {path} is not a PEM file")
+        return files
+
+    def to_zenoh(self) -> dict:
+        """zenoh's ``transport/link/tls`` settings: mutual TLS, names verified."""
+        return {
+            "root_ca_certificate": self.ca_certificate,
+            "listen_certificate": self.certificate,
+            "listen_private_key": self.private_key,
+            "connect_certificate": self.certificate,
+            "connect_private_key": self.private_key,
+            "enable_mtls": True,
+            "verify_name_on_connect": True,
+        }
+
+
 @dataclass(frozen=True)
 class SessionConfig:
     """Where a process listens and whom it connects to."""
@@ -43,6 +94,8 @@ class SessionConfig:
     low_latency: bool = True
     """Zenoh's low-latency transport (every peer must agree): measured 177 µs against
     219 µs p50 round trip between two Python peers on loopback."""
+    tls: TlsIdentity | None = None
+    """Run over TLS with mutual authentication as this identity (``tls/`` endpoints)."""
     extra: dict = field(default_factory=dict)
     """Further zenoh configuration, as ``{"path/to/key": value}``."""
 
@@ -52,6 +105,8 @@ class SessionConfig:
                 raise ConfigError(
                     f"zenoh endpoint must look like 'tcp/127.0.0.1:7447', got {endpoint!r}"
                 )
+            if endpoint.startswith("tls/") and self.tls is None:
+                raise ConfigError(f"endpoint {endpoint} is TLS: give the process --tls DIR")
 
     def to_zenoh(self) -> zenoh.Config:
         """The zenoh configuration these settings describe."""
@@ -80,6 +135,7 @@ class SessionConfig:
             "scouting/gossip/enabled": False,
             "transport/unicast/lowlatency": self.low_latency,
             "transport/unicast/qos/enabled": not self.low_latency,
+            **({"transport/link/tls": self.tls.to_zenoh()} if self.tls else {}),
             **self.extra,
         }
         for key, value in settings.items():
@@ -102,12 +158,14 @@ LOOPBACK_ADDRESS = "127.0.0.1"
 """Where every process of a one-machine rig listens."""
 
 
-def tcp_endpoint(address: str, port: int) -> str:
-    """The TCP endpoint at IP ``address`` (v4 or v6) and ``port``."""
+def tcp_endpoint(address: str, port: int, transport: str = "tcp") -> str:
+    """The endpoint at IP ``address`` (v4 or v6) and ``port``, over TCP (or ``"tls"``)."""
     if not 1 <= port <= 65535:
         raise ConfigError(f"port must be in [1, 65535], got {port}")
+    if transport not in ("tcp", "tls"):
+        raise ConfigError(f"transport must be 'tcp' or 'tls', got {transport!r}")
     host = f"[{address}]" if ":" in address else address
-    return f"tcp/{host}:{port}"
+    return f"{transport}/{host}:{port}"
 
 
 def loopback_endpoint(port: int) -> str:

@@ -26,8 +26,8 @@ import time
 from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINT_NAMES, URDF_PATH
 from contract.errors import ConfigError
 from contract.keys import Keys
-from contract.process import add_common_arguments
-from contract.rig_layout import add_base_port_argument, client_endpoints
+from contract.process import add_common_arguments, tls_identity
+from contract.rig_layout import DASHBOARD_ROLE, add_base_port_argument, client_endpoints
 from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
@@ -111,7 +111,10 @@ def main(args: argparse.Namespace) -> int:
         keys = Keys(args.prefix)
         connect = client_endpoints(args)
         config = SessionConfig(
-            listen=tuple(args.listen), connect=connect, low_latency=not args.no_low_latency
+            listen=tuple(args.listen),
+            connect=connect,
+            low_latency=not args.no_low_latency,
+            tls=tls_identity(args, DASHBOARD_ROLE),
         )
         priority = _lower_priority()
         kinematics = FlangeKinematics(URDF_PATH, FLANGE_FRAME, JOINT_NAMES)

@@ -447,7 +447,7 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError(f"each slave once, got {args.slave}")
         if Pacing(args.mode) is Pacing.REALTIME:
             request_realtime_priority("drive")
-        session, keys = open_rig_session(args)
+        session, keys = open_rig_session(args, f"drive{min(args.slave)}")
     except HilError as error:
         print(f"drive: {error}", file=sys.stderr)
         return 2

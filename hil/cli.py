@@ -29,7 +29,7 @@ from contract.keys import Keys
 from contract.pacing import Pacing
 from contract.rig_layout import DASHBOARD_ROLE, DEFAULT_BASE_PORT, RECORDER_ROLE, RigLayout
 from contract.stop_signal import StopSignal
-from hil.deployment import add_client_options, client_layout
+from hil.deployment import add_client_options, add_tls_option, client_layout
 from hil.launcher import Launcher, free_base_port
 from hil.one_shot import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
 
@@ -102,6 +102,7 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         help="a deployment file (TOML): the host, address and launch command of each "
         "process (default: every process on this machine's loopback)",
     )
+    add_tls_option(parser)
 
 
 def _resolve(args: argparse.Namespace, build: bool = True) -> None:
@@ -151,10 +152,11 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 
 def _layout(args: argparse.Namespace) -> RigLayout:
     deployment = _deployment(args)
+    transport = "tls" if args.tls else "tcp"
     if deployment is not None:
-        return deployment.layout(args.prefix)
+        return deployment.layout(args.prefix, transport)
     base = args.base_port if args.base_port is not None else free_base_port()
-    return RigLayout(base_port=base, prefix=args.prefix)
+    return RigLayout(base_port=base, prefix=args.prefix, transport=transport)
 
 
 def _deployment(args: argparse.Namespace):
@@ -163,12 +165,11 @@ def _deployment(args: argparse.Namespace):
     return from_arguments(args)
 
 
-def _client_session(layout: RigLayout, endpoint: str | None = None):
-    from contract.session import SessionConfig, open_session
+def _client_session(layout: RigLayout, endpoint: str | None = None, tls: str | None = None):
+    from contract.session import open_session
+    from hil.deployment import client_session_config
 
-    return open_session(
-        SessionConfig(listen=(endpoint,) if endpoint else (), connect=tuple(layout.all_endpoints()))
-    )
+    return open_session(client_session_config(layout, tls, endpoint))
 
 
 def _recording_config(args: argparse.Namespace, serve: bool) -> str:
@@ -226,10 +227,10 @@ def _launch(
                 "a run is started where its master is; start the processes of the other "
                 f"hosts there with hil up --deployment {deployment.source} --host NAME"
             )
-        launcher = Launcher(layout, log_dir, here=here)
+        launcher = Launcher(layout, log_dir, here=here, tls=args.tls)
     else:
         launch = deployment.launch_commands() if deployment else {}
-        launcher = Launcher(layout, log_dir, launch=launch)
+        launcher = Launcher(layout, log_dir, launch=launch, tls=args.tls)
     launcher.start_peers(
         args.mode,
         args.seed,
@@ -334,7 +335,7 @@ def _supervise(
     """
     from hil.monitor import TelemetryMonitor
 
-    session = _client_session(layout, layout.dashboard_endpoint)
+    session = _client_session(layout, layout.dashboard_endpoint, launcher.tls)
     monitor = TelemetryMonitor(session, Keys(layout.prefix), cycle_s)
     status = 0
     last_line = time.monotonic()
@@ -834,7 +835,28 @@ def cmd_master_request(args: argparse.Namespace) -> int:
         keys.master_command,
         request,
     )
-    return one_shot(lambda: _client_session(layout), shot, args.timeout)
+    return one_shot(lambda: _client_session(layout, tls=args.tls), shot, args.timeout)
+
+
+def cmd_certs(args: argparse.Namespace) -> int:
+    from hil.certificates import IDENTITIES, make_certificates
+
+    deployment = _deployment(args)
+    addresses = {}
+    if deployment is not None:
+        for identity in IDENTITIES:
+            host = deployment.host_of(identity)
+            if host is not None:
+                addresses[identity] = [host.address]
+    written = make_certificates(args.out, addresses, days=args.days, replace=args.replace)
+    print(
+        f"hil certs: a CA and {len(IDENTITIES)} identities ({', '.join(IDENTITIES)}) in "
+        f"{args.out}, valid {args.days} days; {len(written)} files, keys readable by their "
+        "owner only. Start the rig with --tls "
+        f"{args.out}; keep ca.key away from the rig's hosts once the files are handed out",
+        file=sys.stderr,
+    )
+    return 0
 
 
 def cmd_status(args: argparse.Namespace) -> int:
@@ -846,7 +868,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     # not: once in CI one never returned. A status command must end, so it gets a
     # budget of its worst case (links, tokens, 3 queries per slave, master, plant).
     client_watchdog("hil status", (STATUS_QUERIES + 2) * args.timeout + STATUS_MARGIN_S)
-    session = _client_session(layout)
+    session = _client_session(layout, tls=args.tls)
     try:
         wait_for_links(session, len(layout.all_endpoints()), args.timeout)
         report = rig_status(session, Keys(layout.prefix), timeout_s=args.timeout)
@@ -1062,6 +1084,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_drive_processes_option(identify)
     identify.set_defaults(handler=cmd_identify)
+
+    certs = commands.add_parser(
+        "certs", help="make a secure rig's CA and one certificate per process (for --tls)"
+    )
+    certs.add_argument("--out", type=Path, required=True, help="directory for the files")
+    certs.add_argument(
+        "--deployment",
+        type=Path,
+        default=None,
+        help="name each process's host address in its certificate (default: loopback only)",
+    )
+    certs.add_argument("--base-port", type=int, default=None, help=argparse.SUPPRESS)
+    certs.add_argument(
+        "--days", type=int, default=365, help="validity of the certificates (default 365)"
+    )
+    certs.add_argument("--replace", action="store_true", help="make a new CA over an existing one")
+    certs.set_defaults(handler=cmd_certs)
 
     status = commands.add_parser("status", help="list the live processes and their states")
     add_client_options(status)

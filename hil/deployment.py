@@ -49,6 +49,7 @@ from contract.rig_layout import (
     ROLES,
     RigLayout,
 )
+from contract.session import SessionConfig, TlsIdentity
 
 DRIVES = "drives"
 """The key that places all six drives (or the drive host) at once."""
@@ -94,7 +95,7 @@ class Deployment:
         name = self.placement.get(role)
         return None if name is None else self.hosts[name]
 
-    def layout(self, prefix: str) -> RigLayout:
+    def layout(self, prefix: str, transport: str = "tcp") -> RigLayout:
         """The rig's endpoints: every listening process at its host's address."""
         addresses = {}
         for role in LISTENING_ROLES:
@@ -102,7 +103,10 @@ class Deployment:
             if host is not None:
                 addresses[role] = host.address
         return RigLayout(
-            base_port=self.base_port, prefix=self.prefix or prefix, addresses=addresses
+            base_port=self.base_port,
+            prefix=self.prefix or prefix,
+            addresses=addresses,
+            transport=transport,
         )
 
     def roles_on(self, name: str) -> frozenset[str]:
@@ -233,6 +237,33 @@ def from_arguments(args) -> Deployment | None:
     return deployment
 
 
+OPERATOR_IDENTITY = "operator"
+"""The TLS identity of the ``hil`` command's own sessions (status, start, stop, inject, the
+launcher's status line): the operator's."""
+
+
+def client_session_config(
+    layout: RigLayout, tls: str | None, listen: str | None = None
+) -> SessionConfig:
+    """A client's session: dialling every process of ``layout``, as the operator over TLS
+    when ``tls`` (a ``hil certs`` directory) is given."""
+    return SessionConfig(
+        listen=(listen,) if listen else (),
+        connect=tuple(layout.all_endpoints()),
+        tls=TlsIdentity.from_directory(tls, OPERATOR_IDENTITY) if tls else None,
+    )
+
+
+def add_tls_option(parser) -> None:
+    """``--tls DIR`` of a command that starts or dials the rig."""
+    parser.add_argument(
+        "--tls",
+        default=None,
+        metavar="DIR",
+        help="a secure rig: TLS with mutual authentication, certificates from DIR (hil certs)",
+    )
+
+
 def add_client_options(parser) -> None:
     """Where a one-shot client (``hil status``, ``hil stop``, ``hil inject``…) finds the rig."""
     parser.add_argument(
@@ -248,12 +279,14 @@ def add_client_options(parser) -> None:
         default=None,
         help="the rig's deployment file (TOML): dial each process at its host's address",
     )
+    add_tls_option(parser)
 
 
 def client_layout(args) -> RigLayout:
     """The endpoints a one-shot client dials (:func:`add_client_options`)."""
     deployment = from_arguments(args)
+    transport = "tls" if getattr(args, "tls", None) else "tcp"
     if deployment is not None:
-        return deployment.layout(args.prefix)
+        return deployment.layout(args.prefix, transport)
     base_port = DEFAULT_BASE_PORT if args.base_port is None else args.base_port
-    return RigLayout(base_port=base_port, prefix=args.prefix)
+    return RigLayout(base_port=base_port, prefix=args.prefix, transport=transport)

@@ -38,7 +38,7 @@ from contract.fault_request import (
 from contract.fault_text import parse_words
 from contract.json_request import json_request
 from contract.keys import Keys
-from hil.deployment import add_client_options, client_layout
+from hil.deployment import add_client_options, client_layout, client_session_config
 from hil.one_shot import (
     EXIT_BAD_INPUT,
     OneShot,
@@ -79,7 +79,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Send one injection request and print the reply; the exit status (module docstring)."""
-    from contract.session import SessionConfig, open_session
+    from contract.session import open_session
 
     command = "hil inject"
     try:
@@ -99,7 +99,7 @@ def main(args: argparse.Namespace) -> int:
         request.to_json(),
     )
     return one_shot(
-        lambda: open_session(SessionConfig(connect=tuple(layout.all_endpoints()))),
+        lambda: open_session(client_session_config(layout, args.tls)),
         shot,
         args.timeout,
     )

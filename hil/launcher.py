@@ -121,6 +121,9 @@ class Launcher:
     """Everything started so far."""
     here: frozenset[str] | None = None
     """The roles this launcher starts (``--host``: one host's processes); None: all."""
+    tls: str | None = None
+    """A secure rig: every process runs over TLS with its certificate from this directory
+    (``hil certs``), the launcher's own sessions as the operator."""
     launch: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """For a process that runs on another host: the command that starts it there, in its
     place (``hil.deployment``); a role not named here starts on this machine."""
@@ -144,6 +147,7 @@ class Launcher:
             "-m",
             module,
             *zenoh_arguments,
+            *(("--tls", self.tls) if self.tls else ()),
             *arguments,
         ]
         log_path = None
@@ -209,7 +213,8 @@ class Launcher:
         """
         from contract.keys import Keys
         from contract.process import PeerWatch
-        from contract.session import SessionConfig, open_session
+        from contract.session import SessionConfig, TlsIdentity, open_session
+        from hil.deployment import OPERATOR_IDENTITY
 
         # The master and the processes started so far: a drive host leaves five drives'
         # ports unused, and the recorder dials a missing one every 20 ms.
@@ -225,7 +230,8 @@ class Launcher:
         )
         child.recording = path
         key = Keys(self.layout.prefix).recorder_alive
-        session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,)))
+        tls = TlsIdentity.from_directory(self.tls, OPERATOR_IDENTITY) if self.tls else None
+        session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,), tls=tls))
         try:
             watch = PeerWatch(session, key)
             deadline = time.monotonic() + timeout_s

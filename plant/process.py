@@ -408,7 +408,7 @@ def main(args: argparse.Namespace) -> int:
             warm_up(arm, home)
             request_realtime_priority("plant")
         arm.reset(home)
-        session, keys = open_rig_session(args)
+        session, keys = open_rig_session(args, "plant")
     except HilError as error:
         print(f"plant: {error}", file=sys.stderr)
         return 2

@@ -30,8 +30,8 @@ from contract import __version__ as hil_version
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
 from contract.keys import Keys
-from contract.process import PeerWatch, add_common_arguments
-from contract.rig_layout import add_base_port_argument, client_endpoints
+from contract.process import PeerWatch, add_common_arguments, tls_identity
+from contract.rig_layout import RECORDER_ROLE, add_base_port_argument, client_endpoints
 from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from contract.wire import WIRE_VERSION
@@ -174,6 +174,7 @@ def main(args: argparse.Namespace) -> int:
             listen=tuple(args.listen),
             connect=connect,
             low_latency=not args.no_low_latency,
+            tls=tls_identity(args, RECORDER_ROLE),
             extra=FAST_RETRY,
         )
         args.out.parent.mkdir(parents=True, exist_ok=True)

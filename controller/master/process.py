@@ -222,7 +222,7 @@ def main(args: argparse.Namespace) -> int:
         scheduling = "default"
         if config.pacing is Pacing.REALTIME:
             scheduling = request_realtime_priority("master")
-        session, keys = open_rig_session(args)
+        session, keys = open_rig_session(args, "master")
     except HilError as error:
         print(f"master: {error}", file=sys.stderr)
         return 2
