@@ -8,6 +8,8 @@ Figures (JSON keys):
   read beside it, because this machine's speed drifts from day to day;
 * ``lockstep_cycles_per_s`` (8 processes) and ``lockstep_drive_host_cycles_per_s`` (one
   batching drive host, 3 processes), and ``ratio``, the first over the in-process rate;
+  ``lockstep_tls_cycles_per_s``: the 8 processes as a secure rig (``--tls``, certificates
+  of a throw-away CA), the price of TLS with mutual authentication;
 * ``messages``: the messaging micro-benchmark (:mod:`hil.message_bench`);
 * ``realtime``: per layout (``drive_host``, ``processes``) and cycle time [ms], a realtime
   run that never safety-stops on short working counters, so that every cycle is measured:
@@ -142,18 +144,24 @@ def _rig_run(
     cycle_ms: float = 1.0,
     experiment: tuple[str, ...] = (),
     safety_stop: bool = False,
+    tls: str | None = None,
 ) -> dict:
     """One run of the full rig; realtime runs never safety-stop on short working counters
     (unless ``safety_stop``), so that every cycle is measured.
 
     With ``dashboard``, the dashboard runs beside it with a :class:`PageReader` connected
     from before the first cycle to after the last; the result gains ``page_bytes``.
-    ``experiment`` are further options of the master (law, case).
+    ``experiment`` are further options of the master (law, case); ``tls``, a ``hil certs``
+    directory for a secure rig.
     """
-    layout = RigLayout(base_port=free_base_port(count=len(ROLES) + 3), prefix="bench")
+    layout = RigLayout(
+        base_port=free_base_port(count=len(ROLES) + 3),
+        prefix="bench",
+        transport="tls" if tls else "tcp",
+    )
     reader = None
     failures = "10" if mode is Pacing.LOCKSTEP or safety_stop else "0"
-    with Launcher(layout, directory / "logs") as launcher:
+    with Launcher(layout, directory / "logs", tls=tls) as launcher:
         launcher.start_peers(mode.value, 0, cycle_ms, drive_host=drive_host)
         if dashboard:
             port = layout.base_port + len(ROLES) + 2
@@ -331,11 +339,17 @@ def run_bench(
         lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
         print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
         hosted = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "hosted", drive_host=True)
+        print(f"bench: lockstep, 8 processes over TLS, {lockstep_s} s…", file=sys.stderr)
+        from hil.certificates import make_certificates
+
+        make_certificates(root / "tls", days=1)
+        secure = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "secure", tls=str(root / "tls"))
         lockstep_rate = lockstep["timing"]["cycles_per_s"]
         figures.update(
             {
                 "lockstep_cycles_per_s": round(lockstep_rate, 1),
                 "lockstep_drive_host_cycles_per_s": round(hosted["timing"]["cycles_per_s"], 1),
+                "lockstep_tls_cycles_per_s": round(secure["timing"]["cycles_per_s"], 1),
                 "ratio": round(lockstep_rate / figures["inprocess_cycles_per_s"], 4),
                 "lockstep_mrmse_joint_deg": lockstep["mrmse_joint_deg"],
             }

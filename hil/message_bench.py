@@ -15,7 +15,9 @@ for each way a process of the rig could receive:
 * ``poll``: the same channel read with ``try_recv()`` in a loop that never sleeps;
 
 and for each way over TCP on loopback and over a unix socket (``unixsock-stream``; for
-peers on one host only). Figures per variant: round trips per second, each side's CPU per
+peers on one host only); the rig's way (``channel``) also over TLS with mutual
+authentication on loopback (``tls``, with certificates of a throw-away CA), the price
+of a secure rig (``--tls``). Figures per variant: round trips per second, each side's CPU per
 round trip [µs] (one message received and one sent), and the round trip's p50 and p99
 [µs]. Each variant runs ``repeats`` times in rotation with the others, and the medians
 are given, because this machine's speed drifts within minutes.
@@ -38,13 +40,23 @@ from pathlib import Path
 
 import zenoh
 
-from contract.session import SessionConfig, loopback_endpoint, open_session
+from contract.session import (
+    LOOPBACK_ADDRESS,
+    TLS_CA_FILE,
+    SessionConfig,
+    TlsIdentity,
+    open_session,
+    tcp_endpoint,
+)
 
 VARIANTS = ("callback", "native_callback", "channel", "poll")
 """Ways of receiving, as the module docstring describes them."""
 
 TRANSPORTS = ("tcp", "unixsock-stream")
 """Links between the two processes."""
+
+SECURE_VARIANTS = ("channel/tls",)
+"""Measured over TLS too (each costs a rotation of its own)."""
 
 PAYLOAD = bytes(64)
 """What each message carries (a frame of six RxPDOs is 80 bytes)."""
@@ -75,9 +87,13 @@ def _callback_handler(variant: str, callback):
     return callback
 
 
-def echo(endpoint: str, variant: str) -> None:
+def _tls(directory: str | None, identity: str) -> TlsIdentity | None:
+    return None if directory is None else TlsIdentity.from_directory(directory, identity)
+
+
+def echo(endpoint: str, variant: str, tls: str | None = None) -> None:
     """Answer every ping with a pong until the stop message; print the CPU it took."""
-    session = open_session(SessionConfig(connect=(endpoint,)))
+    session = open_session(SessionConfig(connect=(endpoint,), tls=_tls(tls, "plant")))
     publisher = session.declare_publisher(PONG_KEY, express=True)
     done = threading.Event()
     started: list[float] = []
@@ -213,17 +229,24 @@ def _wait_for_echo(session: zenoh.Session, child: subprocess.Popen, what: str) -
 
 def measure(transport: str, variant: str, seconds: float, directory: Path) -> dict:
     """One variant over one transport: the figures of the module docstring."""
-    if transport == "tcp":
+    tls = None
+    if transport in ("tcp", "tls"):
         from hil.launcher import free_base_port
 
-        endpoint = loopback_endpoint(free_base_port(count=1))
+        endpoint = tcp_endpoint(LOOPBACK_ADDRESS, free_base_port(count=1), transport)
+        if transport == "tls":
+            certificates = directory / "message-bench-tls"
+            tls = str(certificates)
+            if not (certificates / TLS_CA_FILE).exists():
+                from hil.certificates import make_certificates
+
+                make_certificates(certificates, days=1)
     else:
         endpoint = f"unixsock-stream/{directory / f'bench-{os.getpid()}-{time.monotonic_ns()}'}"
-    session = open_session(SessionConfig(listen=(endpoint,)))
+    session = open_session(SessionConfig(listen=(endpoint,), tls=_tls(tls, "master")))
+    command = [sys.executable, "-m", "hil.message_bench", "--echo", endpoint, variant]
     child = subprocess.Popen(
-        [sys.executable, "-m", "hil.message_bench", "--echo", endpoint, variant],
-        stdout=subprocess.PIPE,
-        text=True,
+        [*command, *(("--tls", tls) if tls else ())], stdout=subprocess.PIPE, text=True
     )
     try:
         publisher, round_trip, forget, _subscriber = _round_trip(variant, session)
@@ -265,14 +288,14 @@ def run_message_bench(seconds: float = 3.0, repeats: int = 3, progress=None) -> 
     runs: dict[str, list[dict]] = {}
     with tempfile.TemporaryDirectory(prefix="hil-bench-") as directory:
         for _ in range(repeats):
-            for transport in TRANSPORTS:
-                for variant in VARIANTS:
-                    name = f"{variant}/{transport}"
-                    if progress is not None:
-                        progress(name)
-                    runs.setdefault(name, []).append(
-                        measure(transport, variant, seconds, Path(directory))
-                    )
+            names = [f"{v}/{t}" for t in TRANSPORTS for v in VARIANTS] + list(SECURE_VARIANTS)
+            for name in names:
+                variant, transport = name.split("/", 1)
+                if progress is not None:
+                    progress(name)
+                runs.setdefault(name, []).append(
+                    measure(transport, variant, seconds, Path(directory))
+                )
     figures = {
         name: {key: round(statistics.median(r[key] for r in results), 1) for key in results[0]}
         for name, results in runs.items()
@@ -284,11 +307,12 @@ def run_message_bench(seconds: float = 3.0, repeats: int = 3, progress=None) -> 
 def main() -> int:
     parser = argparse.ArgumentParser(prog="python -m hil.message_bench", description=__doc__)
     parser.add_argument("--echo", nargs=2, metavar=("ENDPOINT", "VARIANT"))
+    parser.add_argument("--tls", default=None, help="the echo's TLS directory")
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     if args.echo:
-        echo(*args.echo)
+        echo(*args.echo, tls=args.tls)
         return 0
     print(json.dumps(run_message_bench(args.seconds, args.repeats), indent=2))
     return 0
