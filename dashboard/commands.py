@@ -77,9 +77,19 @@ class RigCommands:
     """Sends the page's commands; one at a time, so that clicks cannot pile up."""
 
     def __init__(
-        self, session: zenoh.Session, keys: Keys, timeout_s: float = COMMAND_TIMEOUT_S
+        self,
+        session: zenoh.Session,
+        keys: Keys,
+        timeout_s: float = COMMAND_TIMEOUT_S,
+        identity: str | None = None,
     ) -> None:
+        """``identity``: the TLS identity the session authenticates as (None: plain TCP)."""
         self._session = session
+        self.identity = (
+            f"{identity} (TLS, mutual authentication)"
+            if identity
+            else "no identity (plain TCP: anyone who reaches the rig can command it)"
+        )
         self._keys = keys
         self._timeout_s = timeout_s
         self._busy = threading.Lock()

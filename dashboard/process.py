@@ -127,7 +127,12 @@ def main(args: argparse.Namespace) -> int:
     poller = None
     try:
         session = open_session(config)
-        view = DashboardView(server, URDF_PATH, JOINT_COUNT, RigCommands(session, keys))
+        view = DashboardView(
+            server,
+            URDF_PATH,
+            JOINT_COUNT,
+            RigCommands(session, keys, identity=DASHBOARD_ROLE if args.tls else None),
+        )
         feed = TelemetryFeed(session, keys)
         poller = MasterStatusPoller(session, keys)
         poller.start()

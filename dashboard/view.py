@@ -99,6 +99,8 @@ class Controls(Protocol):
     """Where a fault can be injected, as labelled on the page."""
     faults: dict[str, str]
     """Faults to choose from, each with its parameters' default text."""
+    identity: str
+    """Whom the rig takes the commands from, as shown on the page."""
 
     def start(self, law: str, case: str): ...
     def stop(self): ...
@@ -208,6 +210,7 @@ class DashboardView:
             self._set_html(self._outcome, "outcome", outcome.html())
 
         with gui.add_folder("Run"):
+            gui.add_html(f'<p style="font-size: 0.85em">Commands sent as: {controls.identity}</p>')
             law = gui.add_dropdown("law", controls.laws, initial_value=controls.laws[0])
             case = gui.add_dropdown("reference", controls.cases, initial_value=controls.cases[0])
             start = gui.add_button("Start", color="green", icon=viser.Icon.PLAYER_PLAY)
