@@ -59,6 +59,16 @@ def client_endpoints(args) -> tuple[str, ...]:
     )
 
 
+def check_address(what: str, address: object) -> None:
+    """ConfigError unless ``address`` is an IPv4 or IPv6 address (``what`` names it)."""
+    try:
+        if not isinstance(address, str):
+            raise TypeError(address)
+        ipaddress.ip_address(address)
+    except (ValueError, TypeError):
+        raise ConfigError(f"{what} must be an IPv4 or IPv6 address, got {address!r}") from None
+
+
 LISTENING_ROLES = (*ROLES, RECORDER_ROLE)
 """Every role that listens at an address of its own host: the rig's processes and a
 recorder. (The dashboard only dials; the launcher's own client listens on the loopback
@@ -89,14 +99,7 @@ class RigLayout:
         for role, address in self.addresses.items():
             if role not in LISTENING_ROLES:
                 raise ConfigError(f"role must be one of {list(LISTENING_ROLES)}, got {role!r}")
-            try:
-                if not isinstance(address, str):
-                    raise TypeError(address)
-                ipaddress.ip_address(address)
-            except (ValueError, TypeError):
-                raise ConfigError(
-                    f"{role}: address must be an IPv4 or IPv6 address, got {address!r}"
-                ) from None
+            check_address(role, address)
 
     def address(self, role: str) -> str:
         """The IP address of the host ``role`` runs on."""

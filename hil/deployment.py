@@ -30,7 +30,6 @@ processes start here, as for a host that is this machine.
 
 from __future__ import annotations
 
-import ipaddress
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,6 +47,7 @@ from contract.rig_layout import (
     RECORDER_ROLE,
     ROLES,
     RigLayout,
+    check_address,
 )
 from contract.session import SessionConfig, TlsIdentity
 
@@ -174,14 +174,7 @@ def _hosts(table, where: str) -> dict[str, Host]:
                 f"expected {sorted(_HOST_KEYS)}"
             )
         address = entry.get("address")
-        try:
-            if not isinstance(address, str):
-                raise TypeError(address)
-            ipaddress.ip_address(address)
-        except (ValueError, TypeError):
-            raise ConfigError(
-                f"{where}: hosts.{name}.address must be an IPv4 or IPv6 address, got {address!r}"
-            ) from None
+        check_address(f"{where}: hosts.{name}.address", address)
         launch = entry.get("launch", [])
         if not isinstance(launch, list) or not all(isinstance(w, str) and w for w in launch):
             raise ConfigError(

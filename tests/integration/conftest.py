@@ -181,6 +181,17 @@ def assert_nothing_left(slot: RigRun) -> None:
     assert bound_ports(slot.base_port, ports) == []
 
 
+def all_enabled(report: dict) -> dict | None:
+    """A ``hil status`` report in which eight processes run, the six slaves are in OP and
+    Operation enabled and the master runs (None otherwise)."""
+    slaves = report.get("slaves", [])
+    ok = len(slaves) == 6 and all(
+        s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED" for s in slaves
+    )
+    running = (report.get("master") or {}).get("phase") == "RUNNING"
+    return report if ok and running and len(report["processes"]) == 8 else None
+
+
 def without_timing(result: dict) -> dict:
     """The parts of a result that a lockstep seed determines."""
     return {key: value for key, value in result.items() if key != "timing"}

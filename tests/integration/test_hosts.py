@@ -20,7 +20,12 @@ import pytest
 
 from controller.master.bus_cycle import MasterConfig
 from hil.local_rig import local_experiment
-from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
+from tests.integration.conftest import (
+    all_enabled,
+    assert_nothing_left,
+    rig_processes,
+    without_timing,
+)
 from tests.integration.network_namespaces import make_hosts
 
 pytestmark = pytest.mark.integration
@@ -92,14 +97,8 @@ def test_up_across_hosts_serves_the_dashboard_at_its_host_and_status_sees_every_
 
     def enabled():
         # Asked from another host than any of the rig's: the observer's namespace.
-        report = rig.status("--deployment", deployment, launch=tuple(hosts.launch("observer")))
-        slaves = report.get("slaves", [])
-        ok = len(slaves) == 6 and all(
-            s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED"
-            for s in slaves
-        )
-        running = (report.get("master") or {}).get("phase") == "RUNNING"
-        return report if ok and running and len(report["processes"]) == 8 else None
+        observer = tuple(hosts.launch("observer"))
+        return all_enabled(rig.status("--deployment", deployment, launch=observer))
 
     try:
         report = rig.wait_for(enabled, 90, "eight processes on three hosts, six slaves enabled")

@@ -14,7 +14,12 @@ import pytest
 
 from controller.master.bus_cycle import MasterConfig
 from hil.local_rig import local_experiment
-from tests.integration.conftest import assert_nothing_left, rig_processes, without_timing
+from tests.integration.conftest import (
+    all_enabled,
+    assert_nothing_left,
+    rig_processes,
+    without_timing,
+)
 
 pytestmark = pytest.mark.integration
 
@@ -59,17 +64,11 @@ def test_a_batching_drive_host_gives_the_same_bits_as_six_drive_processes(rig):
 def test_up_brings_every_slave_to_op_and_operation_enabled_and_stops_cleanly(rig):
     rig.start("up")
 
-    def enabled():
-        report = rig.status()
-        slaves = report.get("slaves", [])
-        ok = len(slaves) == 6 and all(
-            s.get("al_state") == "OP" and s.get("cia402_state") == "OPERATION_ENABLED"
-            for s in slaves
-        )
-        running = (report.get("master") or {}).get("phase") == "RUNNING"
-        return report if ok and running and len(report["processes"]) == 8 else None
-
-    report = rig.wait_for(enabled, 60, "eight processes, six slaves in OP and Operation enabled")
+    report = rig.wait_for(
+        lambda: all_enabled(rig.status()),
+        60,
+        "eight processes, six slaves in OP and Operation enabled",
+    )
     assert report["plant"]["live_joints"] == [1, 2, 3, 4, 5, 6]
     rig.process.send_signal(signal.SIGINT)
     assert rig.wait(60) == 0, rig.output()
