@@ -50,6 +50,21 @@ def add_base_port_argument(group) -> None:
     )
 
 
+def add_router_argument(group) -> None:
+    """``--via-router`` of a client process (dashboard, recorder)."""
+    group.add_argument(
+        "--via-router",
+        action="store_true",
+        help="the --connect endpoint is the rig's router (hil up --router): dial it as a "
+        "zenoh client, which the router serves",
+    )
+
+
+def client_mode(args) -> str:
+    """zenoh's mode for a client process: a client of the router, or a peer of the rig."""
+    return "client" if getattr(args, "via_router", False) else "peer"
+
+
 def client_endpoints(args) -> tuple[str, ...]:
     """Where a client process dials: its ``--connect`` endpoints, or every process of
     the local rig at ``--base-port``."""
@@ -69,7 +84,12 @@ def check_address(what: str, address: object) -> None:
         raise ConfigError(f"{what} must be an IPv4 or IPv6 address, got {address!r}") from None
 
 
-LISTENING_ROLES = (*ROLES, RECORDER_ROLE)
+ROUTER_ROLE = "router"
+"""A zenoh router for clients that come and go (``hil up --router``): the rig's processes
+dial it besides each other (the cycle path stays peer to peer), and a client dials it
+alone instead of every process."""
+
+LISTENING_ROLES = (*ROLES, RECORDER_ROLE, ROUTER_ROLE)
 """Every role that listens at an address of its own host: the rig's processes and a
 recorder. (The dashboard only dials; the launcher's own client listens on the loopback
 of the machine it runs on, :attr:`RigLayout.dashboard_endpoint`.)"""
@@ -88,6 +108,8 @@ class RigLayout:
     a role not named here runs on this machine's loopback."""
     transport: str = "tcp"
     """``"tcp"``, or ``"tls"`` for a secure rig (every process with ``--tls DIR``)."""
+    router: bool = False
+    """The rig has a router (:data:`ROUTER_ROLE`) at :attr:`router_endpoint`."""
 
     def __post_init__(self) -> None:
         if not 1024 <= self.base_port <= 65535 - len(ROLES) - 2:
@@ -122,6 +144,17 @@ class RigLayout:
             self.address(RECORDER_ROLE), self.base_port + len(ROLES) + 1, self.transport
         )
 
+    @property
+    def router_endpoint(self) -> str:
+        """Endpoint of the rig's router, the one a client dials (``hil up --router``)."""
+        return tcp_endpoint(
+            self.address(ROUTER_ROLE), self.base_port + len(ROLES) + 3, self.transport
+        )
+
+    def client_endpoints(self) -> tuple[str, ...]:
+        """What a client joining the rig dials: its router if it has one, else every process."""
+        return (self.router_endpoint,) if self.router else tuple(self.all_endpoints())
+
     def recorder_arguments(self, roles: Sequence[str]) -> list[str]:
         """A recorder's zenoh options: it listens on its own port (for its launcher) and,
         like a late joiner, dials ``roles``; none of them dials it."""
@@ -144,12 +177,16 @@ class RigLayout:
         if role == RECORDER_ROLE:
             return self.recorder_arguments(ROLES)
         if role == DASHBOARD_ROLE:
-            # A late joiner like ``hil status``: it dials every process of the rig.
-            arguments = ["--prefix", self.prefix]
-            for other in ROLES:
-                arguments += ["--connect", self.endpoint(other)]
+            # A late joiner like ``hil status``: it dials the router, or every process.
+            arguments = ["--prefix", self.prefix, *(["--via-router"] if self.router else [])]
+            for endpoint in self.client_endpoints():
+                arguments += ["--connect", endpoint]
             return arguments
+        if role == ROUTER_ROLE:
+            return ["--prefix", self.prefix, "--listen", self.router_endpoint]
         arguments = ["--prefix", self.prefix, "--listen", self.endpoint(role)]
         for other in ROLES[: ROLES.index(role)]:
             arguments += ["--connect", self.endpoint(other)]
+        if self.router:
+            arguments += ["--connect", self.router_endpoint]
         return arguments

@@ -96,6 +96,9 @@ class SessionConfig:
     219 µs p50 round trip between two Python peers on loopback."""
     tls: TlsIdentity | None = None
     """Run over TLS with mutual authentication as this identity (``tls/`` endpoints)."""
+    mode: str = "peer"
+    """zenoh's mode: ``peer`` (the rig's processes), ``client`` (a client that dials a
+    router) or ``router``."""
     extra: dict = field(default_factory=dict)
     """Further zenoh configuration, as ``{"path/to/key": value}``."""
 
@@ -107,12 +110,14 @@ class SessionConfig:
                 )
             if endpoint.startswith("tls/") and self.tls is None:
                 raise ConfigError(f"endpoint {endpoint} is TLS: give the process --tls DIR")
+        if self.mode not in ("peer", "client", "router"):
+            raise ConfigError(f"mode must be peer, client or router, got {self.mode!r}")
 
     def to_zenoh(self) -> zenoh.Config:
         """The zenoh configuration these settings describe."""
         config = zenoh.Config()
         settings: dict[str, object] = {
-            "mode": "peer",
+            "mode": self.mode,
             "listen/endpoints": list(self.listen),
             "connect/endpoints": list(self.connect),
             # Keep retrying peers that are not up yet, quickly, in the background (with
@@ -174,14 +179,15 @@ def loopback_endpoint(port: int) -> str:
 
 
 def wait_for_links(session: zenoh.Session, count: int, timeout_s: float) -> int:
-    """Wait until ``session`` has links to ``count`` peers or ``timeout_s`` passes.
+    """Wait until ``session`` has links to ``count`` peers (or routers) or ``timeout_s`` passes.
 
     ``open_session`` returns before its connections are up; a short-lived client
     (``hil status``) calls this before asking anything. Returns the peers linked.
     """
     deadline = time.monotonic() + timeout_s
     while True:
-        linked = len(list(session.info.peers_zid()))
+        info = session.info
+        linked = len(list(info.peers_zid())) + len(list(info.routers_zid()))
         if linked >= count or time.monotonic() >= deadline:
             return linked
         time.sleep(0.02)

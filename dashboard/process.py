@@ -27,7 +27,13 @@ from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINT_NAMES, URDF_PATH
 from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.process import add_common_arguments, tls_identity
-from contract.rig_layout import DASHBOARD_ROLE, add_base_port_argument, client_endpoints
+from contract.rig_layout import (
+    DASHBOARD_ROLE,
+    add_base_port_argument,
+    add_router_argument,
+    client_endpoints,
+    client_mode,
+)
 from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
@@ -57,6 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common_arguments(parser)
     group = parser.add_argument_group("dashboard")
     add_base_port_argument(group)
+    add_router_argument(group)
     group.add_argument(
         "--port",
         type=int,
@@ -111,6 +118,7 @@ def main(args: argparse.Namespace) -> int:
         keys = Keys(args.prefix)
         connect = client_endpoints(args)
         config = SessionConfig(
+            mode=client_mode(args),
             listen=tuple(args.listen),
             connect=connect,
             low_latency=not args.no_low_latency,

@@ -6,7 +6,7 @@ accepts only peers whose certificates the same CA signed. So a machine on the ne
 without a certificate of this CA cannot connect to any process, let alone publish a
 set-point, answer as a drive or send the master a command. The identity is the
 certificate's common name: ``master``, ``plant``, ``drive1`` … ``drive6`` (a drive host
-is ``drive1``), ``recorder``, ``dashboard``, ``operator`` (the ``hil`` command's own
+is ``drive1``), ``recorder``, ``dashboard``, ``router``, ``operator`` (the ``hil`` command's own
 sessions) and ``observer`` (a read-only client).
 
 Keys are ECDSA P-256, made with the ``cryptography`` package. The directory is made
@@ -41,6 +41,7 @@ IDENTITIES = (
     *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)),
     "recorder",
     "dashboard",
+    "router",
     "operator",
     "observer",
 )

@@ -27,7 +27,13 @@ from pathlib import Path
 from contract.errors import ConfigError, HilError
 from contract.keys import Keys
 from contract.pacing import Pacing
-from contract.rig_layout import DASHBOARD_ROLE, DEFAULT_BASE_PORT, RECORDER_ROLE, RigLayout
+from contract.rig_layout import (
+    DASHBOARD_ROLE,
+    DEFAULT_BASE_PORT,
+    RECORDER_ROLE,
+    ROUTER_ROLE,
+    RigLayout,
+)
 from contract.stop_signal import StopSignal
 from hil.deployment import add_client_options, add_tls_option, client_layout
 from hil.launcher import Launcher, free_base_port
@@ -153,10 +159,11 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 def _layout(args: argparse.Namespace) -> RigLayout:
     deployment = _deployment(args)
     transport = "tls" if args.tls else "tcp"
+    router = bool(getattr(args, "router", False))
     if deployment is not None:
-        return deployment.layout(args.prefix, transport)
+        return deployment.layout(args.prefix, transport, router)
     base = args.base_port if args.base_port is not None else free_base_port()
-    return RigLayout(base_port=base, prefix=args.prefix, transport=transport)
+    return RigLayout(base_port=base, prefix=args.prefix, transport=transport, router=router)
 
 
 def _deployment(args: argparse.Namespace):
@@ -231,6 +238,9 @@ def _launch(
     else:
         launch = deployment.launch_commands() if deployment else {}
         launcher = Launcher(layout, log_dir, launch=launch, tls=args.tls)
+    if layout.router:
+        # First: every process of the rig dials it.
+        launcher.start(ROUTER_ROLE, "hil.router", [])
     launcher.start_peers(
         args.mode,
         args.seed,
@@ -346,7 +356,10 @@ def _supervise(
         while master is None or master.process.poll() is None:
             exits = launcher.unexpected_exits()
             recorder_reported = _report_recorder_exit(exits, recorder_reported)
-            dead = [(r, c) for r, c in exits if r not in (DASHBOARD_ROLE, RECORDER_ROLE)]
+            # Views and their router: the rig goes on without them.
+            dead = [
+                (r, c) for r, c in exits if r not in (DASHBOARD_ROLE, RECORDER_ROLE, ROUTER_ROLE)
+            ]
             if not dashboard_reported and any(r == DASHBOARD_ROLE for r, _ in exits):
                 # Only a view: the rig goes on without it.
                 print(
@@ -422,8 +435,9 @@ def cmd_up(args: argparse.Namespace) -> int:
     else:
         roles = sorted(deployment.roles_on(args.host))
         where = f"host {args.host!r} of {deployment.source} ({', '.join(roles)})"
+    router = f", router for clients at {layout.router_endpoint}" if layout.router else ""
     print(
-        f"hil: rig {where}, prefix {layout.prefix!r}{dashboard}, logs in {log_dir}; "
+        f"hil: rig {where}, prefix {layout.prefix!r}{dashboard}{router}, logs in {log_dir}; "
         "Ctrl-C stops it",
         file=sys.stderr,
     )
@@ -870,7 +884,7 @@ def cmd_status(args: argparse.Namespace) -> int:
     client_watchdog("hil status", (STATUS_QUERIES + 2) * args.timeout + STATUS_MARGIN_S)
     session = _client_session(layout, tls=args.tls)
     try:
-        wait_for_links(session, len(layout.all_endpoints()), args.timeout)
+        wait_for_links(session, len(layout.client_endpoints()), args.timeout)
         report = rig_status(session, Keys(layout.prefix), timeout_s=args.timeout)
     finally:
         session.close()
@@ -954,6 +968,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     up = commands.add_parser("up", help="start the whole rig until Ctrl-C")
     _add_rig_options(up, DEFAULT_BASE_PORT)
+    up.add_argument(
+        "--router",
+        action="store_true",
+        help="also start a zenoh router for clients that come and go (dashboards, recorders, "
+        "hil status --router): the rig's processes dial it and each other",
+    )
     up.add_argument(
         "--host",
         default=None,

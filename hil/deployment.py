@@ -46,6 +46,7 @@ from contract.rig_layout import (
     LISTENING_ROLES,
     RECORDER_ROLE,
     ROLES,
+    ROUTER_ROLE,
     RigLayout,
     check_address,
 )
@@ -54,7 +55,7 @@ from contract.session import SessionConfig, TlsIdentity
 DRIVES = "drives"
 """The key that places all six drives (or the drive host) at once."""
 
-PLACEABLE = (*ROLES, RECORDER_ROLE, DASHBOARD_ROLE)
+PLACEABLE = (*ROLES, RECORDER_ROLE, DASHBOARD_ROLE, ROUTER_ROLE)
 """Every process a deployment may place."""
 
 _TOP_KEYS = {"prefix", "base_port", "hosts", "processes"}
@@ -95,7 +96,7 @@ class Deployment:
         name = self.placement.get(role)
         return None if name is None else self.hosts[name]
 
-    def layout(self, prefix: str, transport: str = "tcp") -> RigLayout:
+    def layout(self, prefix: str, transport: str = "tcp", router: bool = False) -> RigLayout:
         """The rig's endpoints: every listening process at its host's address."""
         addresses = {}
         for role in LISTENING_ROLES:
@@ -107,6 +108,7 @@ class Deployment:
             prefix=self.prefix or prefix,
             addresses=addresses,
             transport=transport,
+            router=router,
         )
 
     def roles_on(self, name: str) -> frozenset[str]:
@@ -240,10 +242,14 @@ def client_session_config(
 ) -> SessionConfig:
     """A client's session: dialling every process of ``layout``, as the operator over TLS
     when ``tls`` (a ``hil certs`` directory) is given."""
+    tls_files = TlsIdentity.from_directory(tls, OPERATOR_IDENTITY) if tls else None
+    if layout.router and listen is None:
+        # A client that comes and goes: one link, to the router.
+        return SessionConfig(connect=layout.client_endpoints(), tls=tls_files, mode="client")
     return SessionConfig(
         listen=(listen,) if listen else (),
         connect=tuple(layout.all_endpoints()),
-        tls=TlsIdentity.from_directory(tls, OPERATOR_IDENTITY) if tls else None,
+        tls=tls_files,
     )
 
 
@@ -273,13 +279,19 @@ def add_client_options(parser) -> None:
         help="the rig's deployment file (TOML): dial each process at its host's address",
     )
     add_tls_option(parser)
+    parser.add_argument(
+        "--router",
+        action="store_true",
+        help="dial the rig's router (hil up --router) instead of every process",
+    )
 
 
 def client_layout(args) -> RigLayout:
     """The endpoints a one-shot client dials (:func:`add_client_options`)."""
     deployment = from_arguments(args)
     transport = "tls" if getattr(args, "tls", None) else "tcp"
+    router = bool(getattr(args, "router", False))
     if deployment is not None:
-        return deployment.layout(args.prefix, transport)
+        return deployment.layout(args.prefix, transport, router)
     base_port = DEFAULT_BASE_PORT if args.base_port is None else args.base_port
-    return RigLayout(base_port=base_port, prefix=args.prefix, transport=transport)
+    return RigLayout(base_port=base_port, prefix=args.prefix, transport=transport, router=router)

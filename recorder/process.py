@@ -31,7 +31,13 @@ from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.process import PeerWatch, add_common_arguments, tls_identity
-from contract.rig_layout import RECORDER_ROLE, add_base_port_argument, client_endpoints
+from contract.rig_layout import (
+    RECORDER_ROLE,
+    add_base_port_argument,
+    add_router_argument,
+    client_endpoints,
+    client_mode,
+)
 from contract.session import SessionConfig, close_session, open_session
 from contract.stop_signal import StopSignal
 from contract.wire import WIRE_VERSION
@@ -80,6 +86,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("recorder")
     group.add_argument("--out", type=Path, required=True, help="MCAP file to write")
     add_base_port_argument(group)
+    add_router_argument(group)
     group.add_argument(
         "--config-json",
         default="{}",
@@ -171,6 +178,7 @@ def main(args: argparse.Namespace) -> int:
             raise ConfigError(f"--wait-for-rig-s must be ≥ 0, got {args.wait_for_rig_s}")
         connect = client_endpoints(args)
         session_config = SessionConfig(
+            mode=client_mode(args),
             listen=tuple(args.listen),
             connect=connect,
             low_latency=not args.no_low_latency,

@@ -40,7 +40,7 @@ def rig_processes(prefix: str) -> list[tuple[int, str]]:
 def bound_ports(base_port: int, others: tuple[int, ...] = ()) -> list[int]:
     """Ports of the rig's range (and ``others``) that something still listens on."""
     bound = []
-    for port in (*range(base_port, base_port + len(ROLES) + 2), *others):
+    for port in (*range(base_port, base_port + len(ROLES) + 4), *others):
         with socket.socket() as probe:
             probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
@@ -56,7 +56,8 @@ class RigRun:
     def __init__(self, tmp_path: Path) -> None:
         self.prefix = f"t{uuid.uuid4().hex[:10]}"
         # The rig's range and one more port after it, for the dashboard's page.
-        self.base_port = free_base_port(count=len(ROLES) + 3)
+        # … and one after that for a router (hil up --router).
+        self.base_port = free_base_port(count=len(ROLES) + 4)
         self.dashboard_port = self.base_port + len(ROLES) + 2
         """HTTP port of ``hil up``'s dashboard (never the default 8080 a user may run)."""
         self.out = tmp_path / self.prefix

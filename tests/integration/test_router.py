@@ -1,0 +1,71 @@
+"""``hil up --router``: clients that come and go dial one router instead of every
+process, and the router is never on the rig's cycle path."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from contract.rig_layout import ROLES
+from hil.log import summarize
+from tests.integration.conftest import all_enabled, assert_nothing_left, rig_processes
+
+pytestmark = pytest.mark.integration
+
+
+def test_clients_join_through_the_router_and_the_rig_goes_on_without_it(rig, tmp_path):
+    rig.start("up", "--router", "--no-dashboard", "--trajectory", "hold")
+    router = f"tcp/127.0.0.1:{rig.base_port + len(ROLES) + 3}"
+    try:
+        report = rig.wait_for(
+            lambda: all_enabled(rig.status("--router")),
+            60,
+            "eight processes and six enabled slaves, seen through the router",
+        )
+        assert report["plant"]["live_joints"] == [1, 2, 3, 4, 5, 6]
+
+        # A recorder that dials the router alone records the rig's traffic.
+        recording = tmp_path / "via-router.mcap"
+        command = [sys.executable, "-m", "recorder", "--prefix", rig.prefix]
+        recorder = subprocess.Popen(
+            [*command, "--via-router", "--connect", router, "--out", str(recording)],
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        frames = rig.wait_for(
+            lambda: _frames(recording) if recording.exists() else None,
+            30,
+            "frames recorded through the router",
+        )
+        recorder.send_signal(signal.SIGINT)
+        assert recorder.wait(30) == 0, recorder.stderr.read()
+        assert frames > 100
+
+        # Without its router the rig runs on: the cycle path never went through it.
+        (pid,) = [p for p, command in rig_processes(rig.prefix) if "hil.router" in command]
+        cycles_before = rig.status()["master"]["cycle"]
+        subprocess.run(["kill", "-9", str(pid)], check=True)
+        later = rig.wait_for(
+            lambda: (
+                (r := rig.status()).get("master", {}).get("cycle", 0) > cycles_before + 500 and r
+            ),
+            30,
+            "the master's cycles going on without the router",
+        )
+        assert later["master"]["phase"] == "RUNNING" and rig.process.poll() is None
+    finally:
+        rig.process.send_signal(signal.SIGINT)
+    assert rig.wait(60) == 0, rig.output()
+    assert_nothing_left(rig)
+
+
+def _frames(recording) -> int | None:
+    try:
+        summary = summarize(recording)
+    except Exception:  # a file still being written may not be readable yet
+        return None
+    counts = [c.messages for c in summary.channels if c.topic == "ecat/out"]
+    return counts[0] if counts and counts[0] > 100 else None
