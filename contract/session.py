@@ -83,6 +83,12 @@ class TlsIdentity:
         }
 
 
+CLIENT_CONNECT_TIMEOUT_S = 10.0
+"""How long a client of a router (mode ``client``) tries to reach it before it gives up
+with the reason [s]: a client session that cannot connect (no router, or one that
+refuses its certificate) would otherwise never return from opening."""
+
+
 @dataclass(frozen=True)
 class SessionConfig:
     """Where a process listens and whom it connects to."""
@@ -141,6 +147,11 @@ class SessionConfig:
             "transport/unicast/lowlatency": self.low_latency,
             "transport/unicast/qos/enabled": not self.low_latency,
             **({"transport/link/tls": self.tls.to_zenoh()} if self.tls else {}),
+            **(
+                {"connect/timeout_ms": round(CLIENT_CONNECT_TIMEOUT_S * 1e3)}
+                if self.mode == "client"
+                else {}
+            ),
             **self.extra,
         }
         for key, value in settings.items():
@@ -153,6 +164,12 @@ def open_session(config: SessionConfig) -> zenoh.Session:
     try:
         return zenoh.open(config.to_zenoh())
     except zenoh.ZError as error:
+        if config.mode == "client":
+            raise ConfigError(
+                f"could not reach the rig's router at {list(config.connect)} within "
+                f"{CLIENT_CONNECT_TIMEOUT_S:g} s: is the rig served with hil up --router, "
+                "and (with --tls) are the certificates of its CA?"
+            ) from error
         raise ConfigError(
             f"could not open a zenoh session listening on {list(config.listen)} "
             f"and connecting to {list(config.connect)}: {error}"
