@@ -69,13 +69,7 @@ class CertificateAuthority:
         subject = _name(name)
         now = _now()
         certificate = (
-            x509.CertificateBuilder()
-            .subject_name(subject)
-            .issuer_name(subject)
-            .public_key(key.public_key())
-            .serial_number(x509.random_serial_number())
-            .not_valid_before(now - datetime.timedelta(minutes=5))
-            .not_valid_after(now + datetime.timedelta(days=days))
+            _builder(subject, subject, key, now - _SKEW, now + datetime.timedelta(days=days))
             .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
             .add_extension(
                 x509.KeyUsage(
@@ -124,13 +118,13 @@ class CertificateAuthority:
         for address in dict.fromkeys((*_LOOPBACK, *addresses)):
             names.append(x509.IPAddress(ipaddress.ip_address(address)))
         certificate = (
-            x509.CertificateBuilder()
-            .subject_name(_name(identity))
-            .issuer_name(self.certificate.subject)
-            .public_key(key.public_key())
-            .serial_number(x509.random_serial_number())
-            .not_valid_before(valid_from or now - datetime.timedelta(minutes=5))
-            .not_valid_after(valid_until or self.certificate.not_valid_after_utc)
+            _builder(
+                _name(identity),
+                self.certificate.subject,
+                key,
+                valid_from or now - _SKEW,
+                valid_until or self.certificate.not_valid_after_utc,
+            )
             .add_extension(x509.SubjectAlternativeName(names), critical=False)
             .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
             .add_extension(
@@ -213,6 +207,29 @@ def _key_pem(key: ec.EllipticCurvePrivateKey) -> bytes:
         serialization.Encoding.PEM,
         serialization.PrivateFormat.PKCS8,
         serialization.NoEncryption(),
+    )
+
+
+_SKEW = datetime.timedelta(minutes=5)
+"""Certificates are valid from this long before they are made: hosts' clocks differ."""
+
+
+def _builder(
+    subject: x509.Name,
+    issuer: x509.Name,
+    key: ec.EllipticCurvePrivateKey,
+    valid_from: datetime.datetime,
+    valid_until: datetime.datetime,
+) -> x509.CertificateBuilder:
+    """A certificate of ``subject``'s ``key``, by ``issuer``, valid over that interval."""
+    return (
+        x509.CertificateBuilder()
+        .subject_name(subject)
+        .issuer_name(issuer)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(valid_from)
+        .not_valid_after(valid_until)
     )
 
 

@@ -26,8 +26,9 @@ class ReplyStatistics:
     late: int
     """Of those, replies that came after the cycle they were due in (dropped)."""
     delay_cycles: np.ndarray
-    """For each of the latest replies: within how many cycles of its frame it was taken
-    (1: in time, before the next cycle's start; 3: after two more cycle starts)."""
+    """For each of the latest reply messages (a slave's frame, or a drive host's batch):
+    within how many cycles of its frame it was taken (1: in time, before the next cycle's
+    start; 3: after two more cycle starts)."""
 
     def delay_percentile_cycles(self, percent: float) -> int:
         """The ``percent``-th percentile of :attr:`delay_cycles` (0 with none)."""

@@ -113,10 +113,9 @@ class ZenohBus:
             self.dropped.drop(what, error)
             return
         cycle = frames[0].cycle
-        # Taken at the start of cycle awaited + 1 (realtime), or while waiting for it.
-        delay = max(0, self._awaited + 1 - cycle)
-        for _ in frames:
-            self._delay_cycles.append(delay)
+        # Taken at the start of cycle awaited + 1 (realtime), or while waiting for it; a
+        # batch's frames share one delay, so one value per message.
+        self._delay_cycles.append(max(0, self._awaited + 1 - cycle))
         self._replies_taken += len(frames)
         if cycle < self._awaited:
             self._late_replies += len(frames)
