@@ -73,8 +73,13 @@ class Keys:
         return f"{self.prefix}/plant/cmds/{first_joint}"
 
     def mailbox(self, slave: int) -> str:
-        """Queryable of a slave: SDO and application-layer requests."""
+        """Queryable of a slave: SDO and application-layer requests (the master's)."""
         return f"{self.prefix}/ecat/sdo/{slave}"
+
+    def mailbox_read(self, slave: int) -> str:
+        """Queryable of a slave for anyone who may read it: SDO uploads and the AL
+        status only (:data:`~contract.wire.READ_SERVICES`)."""
+        return f"{self.prefix}/ecat/sdo/{slave}/read"
 
     def slave_alive(self, slave: int) -> str:
         """Liveliness token of a slave."""
@@ -132,8 +137,14 @@ class Keys:
 
     @property
     def plant_control(self) -> str:
-        """Queryable of the plant: start-of-run synchronisation, status (JSON)."""
+        """Queryable of the plant: start-of-run synchronisation, status, history (JSON);
+        the master's (see :mod:`contract.access_control`)."""
         return f"{self.prefix}/plant/control"
+
+    @property
+    def plant_status(self) -> str:
+        """Queryable of the plant for anyone who may read it: its status and history."""
+        return f"{self.prefix}/plant/status"
 
     @property
     def telemetry(self) -> str:
@@ -152,8 +163,14 @@ class Keys:
 
     @property
     def master_command(self) -> str:
-        """Queryable of the master: status and run control (JSON)."""
+        """Queryable of the master: status and run control (JSON), the operator's."""
         return f"{self.prefix}/master/cmd"
+
+    @property
+    def master_status(self) -> str:
+        """Master → displays: its status (JSON, as ``{"op": "status"}`` answers), once a
+        second and when its phase changes."""
+        return f"{self.prefix}/master/status"
 
     @property
     def inject(self) -> str:

@@ -18,9 +18,10 @@ from collections.abc import Callable
 
 import zenoh
 
+from contract.access_control import AccessControl
 from contract.keys import Keys
 from contract.pacing import Pacing
-from contract.session import SessionConfig, TlsIdentity, open_session
+from contract.session import SessionConfig, TlsIdentity, log_refusals, open_session
 from contract.stop_signal import StopSignal, ignore_stop_signals
 
 DEFAULT_CYCLE_S = 1e-3
@@ -131,14 +132,27 @@ def tls_identity(args: argparse.Namespace, identity: str) -> TlsIdentity | None:
     return None if args.tls is None else TlsIdentity.from_directory(args.tls, identity)
 
 
-def session_config(args: argparse.Namespace, identity: str) -> SessionConfig:
+def session_config(
+    args: argparse.Namespace,
+    identity: str,
+    mode: str = "peer",
+    connect: tuple[str, ...] | None = None,
+    extra: dict | None = None,
+) -> SessionConfig:
     """The zenoh settings the common options describe, for the process ``identity``
-    (its certificate's name with ``--tls``)."""
+    (its certificate's name with ``--tls``, which also brings the rig's access control
+    by role and the log of what zenoh refuses); ``connect`` replaces ``--connect``."""
+    tls = tls_identity(args, identity)
+    if tls is not None:
+        log_refusals()
     return SessionConfig(
         listen=tuple(args.listen),
-        connect=tuple(args.connect),
+        connect=tuple(args.connect) if connect is None else connect,
         low_latency=not args.no_low_latency,
-        tls=tls_identity(args, identity),
+        tls=tls,
+        access=AccessControl(args.prefix) if tls else None,
+        mode=mode,
+        extra=extra or {},
     )
 
 

@@ -8,6 +8,7 @@ the dashboard) connects to every process's endpoint.
 
 from __future__ import annotations
 
+import datetime
 import json
 import os
 import re
@@ -16,6 +17,12 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from cryptography import x509
+from cryptography.exceptions import InvalidSignature
+from cryptography.hazmat.primitives import serialization
+from cryptography.x509.oid import NameOID
+
+from contract.access_control import SECURE_LOG_FILTER, AccessControl
 from contract.errors import ConfigError
 
 # Two cores host eight processes: zenoh's default thread pools, sized per core, make
@@ -51,24 +58,72 @@ class TlsIdentity:
     @classmethod
     def from_directory(cls, directory: str, identity: str) -> TlsIdentity:
         """``directory/ca.pem``, ``directory/{identity}.pem`` and ``.key`` (made by
-        ``hil certs``); ConfigError naming what is missing or unreadable."""
+        ``hil certs``), checked as :meth:`check` does."""
         files = cls(
             os.path.join(directory, TLS_CA_FILE),
             os.path.join(directory, f"{identity}.pem"),
             os.path.join(directory, f"{identity}.key"),
         )
-        for path in (files.ca_certificate, files.certificate, files.private_key):
+        files.check(identity)
+        return files
+
+    def check(self, identity: str) -> None:
+        """ConfigError, at once, for what would otherwise leave a process dialling peers
+        that refuse it until some timeout: a file missing, unreadable or not PEM, a
+        certificate that the CA did not sign, one expired or not yet valid, one of
+        another identity, a key that is not the certificate's."""
+        contents = {}
+        for path in (self.ca_certificate, self.certificate, self.private_key):
             try:
                 with open(path, "rb") as file:
-                    head = file.read(64)
+                    contents[path] = file.read()
             except OSError as error:
                 raise ConfigError(
                     f"TLS identity {identity!r}: cannot read {path} ({error.strerror}); "
                     "make the rig's certificates with hil certs --out DIR"
                 ) from None
-            if b"-----BEGIN" not in head:
+            if b"-----BEGIN" not in contents[path][:64]:
                 raise ConfigError(f"TLS identity {identity!r}: {path} is not a PEM file")
-        return files
+        authority = _certificate(contents[self.ca_certificate], self.ca_certificate, identity)
+        certificate = _certificate(contents[self.certificate], self.certificate, identity)
+        try:
+            certificate.verify_directly_issued_by(authority)
+        except (ValueError, TypeError, InvalidSignature):
+            raise ConfigError(
+                f"TLS identity {identity!r}: {self.certificate} was not signed by the CA "
+                f"of {self.ca_certificate}; its peers would refuse it (certificates of "
+                "another hil certs run?)"
+            ) from None
+        now = datetime.datetime.now(datetime.timezone.utc)
+        if not certificate.not_valid_before_utc <= now <= certificate.not_valid_after_utc:
+            raise ConfigError(
+                f"TLS identity {identity!r}: {self.certificate} is valid from "
+                f"{certificate.not_valid_before_utc:%Y-%m-%d %H:%M} to "
+                f"{certificate.not_valid_after_utc:%Y-%m-%d %H:%M} UTC, not now; "
+                "make new ones with hil certs"
+            )
+        names = certificate.subject.get_attributes_for_oid(NameOID.COMMON_NAME)
+        if [n.value for n in names] != [identity]:
+            raise ConfigError(
+                f"TLS identity {identity!r}: {self.certificate} is the certificate of "
+                f"{', '.join(str(n.value) for n in names) or 'no common name'}"
+            )
+        try:
+            key = serialization.load_pem_private_key(contents[self.private_key], password=None)
+        except (ValueError, TypeError) as error:
+            raise ConfigError(
+                f"TLS identity {identity!r}: {self.private_key} is not a readable private "
+                f"key without a password ({error})"
+            ) from None
+        public = serialization.PublicFormat.SubjectPublicKeyInfo
+        encoding = serialization.Encoding.DER
+        if key.public_key().public_bytes(encoding, public) != (
+            certificate.public_key().public_bytes(encoding, public)
+        ):
+            raise ConfigError(
+                f"TLS identity {identity!r}: {self.private_key} is not the key of "
+                f"{self.certificate}"
+            )
 
     def to_zenoh(self) -> dict:
         """zenoh's ``transport/link/tls`` settings: mutual TLS, names verified."""
@@ -102,6 +157,9 @@ class SessionConfig:
     219 µs p50 round trip between two Python peers on loopback."""
     tls: TlsIdentity | None = None
     """Run over TLS with mutual authentication as this identity (``tls/`` endpoints)."""
+    access: AccessControl | None = None
+    """With ``tls``: the rig's access control by role (:mod:`contract.access_control`),
+    enforced on what every peer sends to this process."""
     mode: str = "peer"
     """zenoh's mode: ``peer`` (the rig's processes), ``client`` (a client that dials a
     router) or ``router``."""
@@ -116,6 +174,8 @@ class SessionConfig:
                 )
             if endpoint.startswith("tls/") and self.tls is None:
                 raise ConfigError(f"endpoint {endpoint} is TLS: give the process --tls DIR")
+        if self.access is not None and self.tls is None:
+            raise ConfigError("access control by role needs TLS identities: give --tls DIR")
         if self.mode not in ("peer", "client", "router"):
             raise ConfigError(f"mode must be peer, client or router, got {self.mode!r}")
 
@@ -147,6 +207,7 @@ class SessionConfig:
             "transport/unicast/lowlatency": self.low_latency,
             "transport/unicast/qos/enabled": not self.low_latency,
             **({"transport/link/tls": self.tls.to_zenoh()} if self.tls else {}),
+            **({"access_control": self.access.to_zenoh()} if self.access else {}),
             **(
                 {"connect/timeout_ms": round(CLIENT_CONNECT_TIMEOUT_S * 1e3)}
                 if self.mode == "client"
@@ -174,6 +235,27 @@ def open_session(config: SessionConfig) -> zenoh.Session:
             f"could not open a zenoh session listening on {list(config.listen)} "
             f"and connecting to {list(config.connect)}: {error}"
         ) from error
+
+
+_logging: list[bool] = []
+
+
+def _certificate(pem: bytes, path: str, identity: str) -> x509.Certificate:
+    try:
+        return x509.load_pem_x509_certificate(pem)
+    except ValueError as error:
+        raise ConfigError(
+            f"TLS identity {identity!r}: {path} is not a readable certificate ({error})"
+        ) from None
+
+
+def log_refusals() -> None:
+    """Have zenoh log, on standard output, what it refuses a secure process
+    (:data:`~contract.access_control.SECURE_LOG_FILTER`); once per process. Not for a
+    command whose standard output is its answer (``hil status --json``)."""
+    if not _logging:
+        zenoh.init_log_from_env_or(SECURE_LOG_FILTER)
+        _logging.append(True)
 
 
 LOOPBACK_ADDRESS = "127.0.0.1"

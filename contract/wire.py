@@ -505,6 +505,10 @@ class MailboxService(IntEnum):
     """Read the AL status register 0x0130 and AL status code 0x0134."""
 
 
+READ_SERVICES = frozenset({MailboxService.SDO_UPLOAD, MailboxService.AL_STATUS})
+"""The mailbox services that change nothing in a slave."""
+
+
 def _check_mailbox(message: MailboxRequest | MailboxResponse) -> None:
     """The fields both mailbox messages share."""
     if message.service not in MailboxService._value2member_map_:

@@ -1,9 +1,9 @@
-"""The master's status (law, case, model, mode, cycle time), asked for once a second.
+"""The master's status (law, case, model, mode, cycle time), as the master publishes it.
 
-What does not change within a run is not in the telemetry; the master answers it on
-its command queryable (``{"op": "status"}``, see ``controller/master/process.py``). The query
-runs on a thread of its own, with a timeout, so a master that is slow to answer or
-absent never holds up the dashboard's refresh loop.
+What does not change within a run is not in the telemetry; the master publishes it
+once a second on :attr:`~contract.keys.Keys.master_status`
+(``controller/master/status_publisher.py``). Subscribing, not asking, is what a
+read-only dashboard may do on a secure rig; the callback only stores the latest.
 """
 
 from __future__ import annotations
@@ -16,72 +16,36 @@ import zenoh
 
 from contract.keys import Keys
 
-STATUS_PERIOD_S = 1.0
-"""How often the master is asked [s]."""
 
-STATUS_TIMEOUT_S = 0.5
-"""How long one query waits for the master's answer [s]."""
+class MasterStatusFeed:
+    """Keeps the master's latest published status (a dict)."""
 
-STOP_TIMEOUT_S = 2.0
-"""How long :meth:`MasterStatusPoller.stop` waits for the thread to end [s]."""
-
-
-class MasterStatusPoller:
-    """Keeps the master's latest status answer (a dict), refreshed every ``period_s``."""
-
-    def __init__(
-        self,
-        session: zenoh.Session,
-        keys: Keys,
-        period_s: float = STATUS_PERIOD_S,
-        timeout_s: float = STATUS_TIMEOUT_S,
-    ) -> None:
-        self._session = session
-        self._key = keys.master_command
-        self._period_s = period_s
-        self._timeout_s = timeout_s
+    def __init__(self, session: zenoh.Session, keys: Keys) -> None:
         self._lock = threading.Lock()
         self._latest: dict | None = None
-        self._answered_at: float | None = None
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="master-status", daemon=True)
+        self._received_at: float | None = None
+        self.dropped = 0
+        """Status messages that were not a JSON object with ``ok``."""
+        self._subscriber = session.declare_subscriber(keys.master_status, self._on_sample)
 
-    def start(self) -> None:
-        self._thread.start()
-
-    def _ask(self) -> dict | None:
-        request = json.dumps({"op": "status"}).encode()
-        for reply in self._session.get(self._key, payload=request, timeout=self._timeout_s):
-            if reply.ok is None:
-                continue
-            try:
-                answer = json.loads(reply.ok.payload.to_bytes())
-            except (ValueError, UnicodeDecodeError):
-                continue
-            if isinstance(answer, dict) and answer.get("ok"):
-                return answer
-        return None
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                answer = self._ask()
-            except zenoh.ZError:
-                answer = None  # the session is closing
-            if answer is not None:
-                with self._lock:
-                    self._latest = answer
-                    self._answered_at = time.monotonic()
-            self._stop.wait(self._period_s)
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            status = json.loads(sample.payload.to_bytes())
+        except (ValueError, UnicodeDecodeError):
+            status = None
+        if not (isinstance(status, dict) and status.get("ok")):
+            self.dropped += 1
+            return
+        with self._lock:
+            self._latest = status
+            self._received_at = time.monotonic()
 
     def latest(self) -> tuple[dict | None, float | None]:
-        """The latest answer and its age [s] (None, None: the master never answered)."""
+        """The latest status and its age [s] (None, None: the master never published)."""
         with self._lock:
-            if self._answered_at is None:
+            if self._received_at is None:
                 return None, None
-            return self._latest, time.monotonic() - self._answered_at
+            return self._latest, time.monotonic() - self._received_at
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=STOP_TIMEOUT_S)
+    def close(self) -> None:
+        self._subscriber.undeclare()

@@ -19,7 +19,7 @@ from contract.wire import Telemetry
 from dashboard.drive_panel import drive_panel_html
 from dashboard.joint_panel import joint_panel_html
 from dashboard.master_panel import TELEMETRY_STALE_S, master_panel_html
-from dashboard.master_status import MasterStatusPoller
+from dashboard.master_status import MasterStatusFeed
 from dashboard.results_panel import results_panel_html
 from dashboard.telemetry_feed import FeedUpdate, TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
@@ -47,7 +47,7 @@ class Presenter:
     def __init__(
         self,
         feed: TelemetryFeed,
-        status: MasterStatusPoller,
+        status: MasterStatusFeed,
         history: TrackingHistory,
         view: DashboardView,
         joint_count: int,

@@ -2,12 +2,12 @@
 
 Joins the rig's zenoh session as a client (it dials every process, like ``hil status``;
 nobody dials it, it declares no liveliness token), subscribes to the master's decimated
-telemetry and the slaves' states beside it, asks the master for its status once a
+telemetry, the slaves' states beside it and the status the master publishes once a
 second, and serves the page with viser. It never reads a drive's mailbox (acyclic
 traffic on the bus): what the page shows of the drives comes from the master. The
-page's controls send the CLI's requests (``hil start``, ``hil stop``, ``hil enable``,
-``hil inject``) to the queryables of the processes that serve them
-(:mod:`dashboard.commands`).
+page's controls (none with ``--read-only``) send the CLI's requests (``hil start``,
+``hil stop``, ``hil enable``, ``hil inject``) to the queryables of the processes that
+serve them (:mod:`dashboard.commands`).
 
 So that it cannot disturb the rig: the zenoh callbacks only store messages; the page is
 refreshed from the main loop at most ``--refresh-hz`` times a second; the process runs
@@ -23,21 +23,21 @@ import os
 import sys
 import time
 
+from contract.access_control import OBSERVER_IDENTITY, OPERATOR_IDENTITY
 from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINT_NAMES, URDF_PATH
 from contract.errors import ConfigError
 from contract.keys import Keys
-from contract.process import add_common_arguments, tls_identity
+from contract.process import add_common_arguments, session_config
 from contract.rig_layout import (
-    DASHBOARD_ROLE,
     add_base_port_argument,
     add_router_argument,
     client_endpoints,
     client_mode,
 )
-from contract.session import SessionConfig, close_session, open_session
+from contract.session import close_session, open_session
 from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
-from dashboard.master_status import MasterStatusPoller
+from dashboard.master_status import MasterStatusFeed
 from dashboard.presenter import Presenter
 from dashboard.telemetry_feed import TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
@@ -74,6 +74,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--host",
         default=DEFAULT_HOST,
         help=f"address to serve the page on (default {DEFAULT_HOST}; 0.0.0.0 for every interface)",
+    )
+    group.add_argument(
+        "--read-only",
+        action="store_true",
+        help="a page without controls; with --tls it authenticates as the observer, "
+        "which the rig lets subscribe and nothing else (default: controls, as the operator)",
     )
     group.add_argument(
         "--refresh-hz",
@@ -117,13 +123,8 @@ def main(args: argparse.Namespace) -> int:
     try:
         keys = Keys(args.prefix)
         connect = client_endpoints(args)
-        config = SessionConfig(
-            mode=client_mode(args),
-            listen=tuple(args.listen),
-            connect=connect,
-            low_latency=not args.no_low_latency,
-            tls=tls_identity(args, DASHBOARD_ROLE),
-        )
+        identity = OBSERVER_IDENTITY if args.read_only else OPERATOR_IDENTITY
+        config = session_config(args, identity, client_mode(args), connect)
         priority = _lower_priority()
         kinematics = FlangeKinematics(URDF_PATH, FLANGE_FRAME, JOINT_NAMES)
         server = start_web_server(args.host, args.port)
@@ -132,21 +133,20 @@ def main(args: argparse.Namespace) -> int:
         return 2
     session = None
     feed = None
-    poller = None
+    status = None
     try:
         session = open_session(config)
         view = DashboardView(
             server,
             URDF_PATH,
             JOINT_COUNT,
-            RigCommands(session, keys, identity=DASHBOARD_ROLE if args.tls else None),
+            None if args.read_only else RigCommands(session, keys, identity if args.tls else None),
         )
         feed = TelemetryFeed(session, keys)
-        poller = MasterStatusPoller(session, keys)
-        poller.start()
+        status = MasterStatusFeed(session, keys)
         presenter = Presenter(
             feed,
-            poller,
+            status,
             TrackingHistory(kinematics.flange_position),
             view,
             JOINT_COUNT,
@@ -171,8 +171,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"dashboard: {error}", file=sys.stderr)
         return 2
     finally:
-        if poller is not None:
-            poller.stop()
+        if status is not None:
+            status.close()
         if feed is not None:
             feed.close()
         if session is not None:

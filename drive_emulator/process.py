@@ -44,7 +44,15 @@ from contract.process import (
 )
 from contract.session import close_session
 from contract.stop_signal import StopSignal
-from contract.wire import InputBatch, MailboxRequest, OutputFrame, PlantCommandBatch, PlantState
+from contract.wire import (
+    READ_SERVICES,
+    InputBatch,
+    MailboxRequest,
+    MailboxService,
+    OutputFrame,
+    PlantCommandBatch,
+    PlantState,
+)
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 
 WATCH_S = 0.01
@@ -124,11 +132,15 @@ class DriveNode:
         self._frames = Inbox(session, keys.output_frame)
         self._states = Inbox(session, keys.plant_state)
         stop.add_waker(self.wake)
+        # Writes on one key, reads on another: the rig's access control lets only the
+        # master write a slave's mailbox (contract.access_control).
         self._queryables = [
-            session.declare_queryable(
-                keys.mailbox(drive.config.slave), self._mailbox_handler(drive)
-            )
+            session.declare_queryable(key, self._mailbox_handler(drive, read_only))
             for drive in drives
+            for key, read_only in (
+                (keys.mailbox(drive.config.slave), False),
+                (keys.mailbox_read(drive.config.slave), True),
+            )
         ]
         self._injections = [
             InjectionService(
@@ -305,8 +317,9 @@ class DriveNode:
                     flush=True,
                 )
 
-    def _mailbox_handler(self, drive: Drive):
+    def _mailbox_handler(self, drive: Drive, read_only: bool):
         slave = drive.config.slave
+        key = self.keys.mailbox_read(slave) if read_only else self.keys.mailbox(slave)
 
         def on_query(query: zenoh.Query) -> None:
             try:
@@ -314,6 +327,11 @@ class DriveNode:
                 if payload is None:
                     raise WireError("mailbox request without payload")
                 request = MailboxRequest.decode(payload.to_bytes())
+                if read_only and request.service not in READ_SERVICES:
+                    raise WireError(
+                        f"{key} only reads (SDO upload, AL status), got "
+                        f"{MailboxService(request.service).name}"
+                    )
             except (WireError, ValueError) as error:
                 self.dropped.drop("mailbox request", error)
                 query.reply_err(f"slave {slave}: {error}")
@@ -321,7 +339,7 @@ class DriveNode:
                 return
             with self._lock:
                 response = drive.mailbox(request)
-            query.reply(self.keys.mailbox(slave), response.encode())
+            query.reply(key, response.encode())
             query.drop()
 
         return on_query

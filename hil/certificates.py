@@ -6,8 +6,9 @@ accepts only peers whose certificates the same CA signed. So a machine on the ne
 without a certificate of this CA cannot connect to any process, let alone publish a
 set-point, answer as a drive or send the master a command. The identity is the
 certificate's common name: ``master``, ``plant``, ``drive1`` … ``drive6`` (a drive host
-is ``drive1``), ``recorder``, ``dashboard``, ``router``, ``operator`` (the ``hil`` command's own
-sessions) and ``observer`` (a read-only client).
+is ``drive1``), ``recorder``, ``router``, ``operator`` (the ``hil`` command's own sessions
+and a dashboard with controls) and ``observer`` (a read-only dashboard); what each may do
+is :mod:`contract.access_control`'s table.
 
 Keys are ECDSA P-256, made with the ``cryptography`` package. The directory is made
 readable by its owner only and each private key file mode 0600; the CA's private key
@@ -31,20 +32,11 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-from contract.arm import JOINT_COUNT
+from contract.access_control import ROLE_OF_IDENTITY
 from contract.errors import ConfigError
 from contract.session import TLS_CA_FILE
 
-IDENTITIES = (
-    "master",
-    "plant",
-    *(f"drive{slave}" for slave in range(1, JOINT_COUNT + 1)),
-    "recorder",
-    "dashboard",
-    "router",
-    "operator",
-    "observer",
-)
+IDENTITIES = tuple(ROLE_OF_IDENTITY)
 """Every identity ``hil certs`` makes, one certificate each."""
 
 CA_KEY_FILE = "ca.key"

@@ -38,6 +38,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib
 
+from contract.access_control import OPERATOR_IDENTITY, AccessControl
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
 from contract.rig_layout import (
@@ -232,24 +233,27 @@ def from_arguments(args) -> Deployment | None:
     return deployment
 
 
-OPERATOR_IDENTITY = "operator"
-"""The TLS identity of the ``hil`` command's own sessions (status, start, stop, inject, the
-launcher's status line): the operator's."""
-
-
 def client_session_config(
-    layout: RigLayout, tls: str | None, listen: str | None = None
+    layout: RigLayout,
+    tls: str | None,
+    listen: str | None = None,
+    connect: tuple[str, ...] | None = None,
 ) -> SessionConfig:
-    """A client's session: dialling every process of ``layout``, as the operator over TLS
-    when ``tls`` (a ``hil certs`` directory) is given."""
-    tls_files = TlsIdentity.from_directory(tls, OPERATOR_IDENTITY) if tls else None
+    """A client's session: dialling every process of ``layout`` (or ``connect``), as the
+    operator over TLS when ``tls`` (a ``hil certs`` directory) is given."""
+    secure: dict = {}
+    if tls:
+        secure = {
+            "tls": TlsIdentity.from_directory(tls, OPERATOR_IDENTITY),
+            "access": AccessControl(layout.prefix),
+        }
+    if connect is not None:
+        return SessionConfig(connect=connect, **secure)
     if layout.router and listen is None:
         # A client that comes and goes: one link, to the router.
-        return SessionConfig(connect=layout.client_endpoints(), tls=tls_files, mode="client")
+        return SessionConfig(connect=layout.client_endpoints(), mode="client", **secure)
     return SessionConfig(
-        listen=(listen,) if listen else (),
-        connect=tuple(layout.all_endpoints()),
-        tls=tls_files,
+        listen=(listen,) if listen else (), connect=tuple(layout.all_endpoints()), **secure
     )
 
 

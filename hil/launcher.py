@@ -213,8 +213,8 @@ class Launcher:
         """
         from contract.keys import Keys
         from contract.process import PeerWatch
-        from contract.session import SessionConfig, TlsIdentity, open_session
-        from hil.deployment import OPERATOR_IDENTITY
+        from contract.session import open_session
+        from hil.deployment import client_session_config
 
         # The master and the processes started so far: a drive host leaves five drives'
         # ports unused, and the recorder dials a missing one every 20 ms.
@@ -230,8 +230,9 @@ class Launcher:
         )
         child.recording = path
         key = Keys(self.layout.prefix).recorder_alive
-        tls = TlsIdentity.from_directory(self.tls, OPERATOR_IDENTITY) if self.tls else None
-        session = open_session(SessionConfig(connect=(self.layout.recorder_endpoint,), tls=tls))
+        session = open_session(
+            client_session_config(self.layout, self.tls, connect=(self.layout.recorder_endpoint,))
+        )
         try:
             watch = PeerWatch(session, key)
             deadline = time.monotonic() + timeout_s

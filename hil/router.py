@@ -15,9 +15,9 @@ import argparse
 import sys
 
 from contract.errors import HilError
-from contract.process import add_common_arguments, tls_identity
+from contract.process import add_common_arguments, session_config
 from contract.rig_layout import ROUTER_ROLE
-from contract.session import SessionConfig, close_session, open_session
+from contract.session import close_session, open_session
 from contract.stop_signal import StopSignal
 
 
@@ -30,13 +30,7 @@ def main(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     try:
-        config = SessionConfig(
-            listen=tuple(args.listen),
-            connect=tuple(args.connect),
-            low_latency=not args.no_low_latency,
-            tls=tls_identity(args, ROUTER_ROLE),
-            mode="router",
-        )
+        config = session_config(args, ROUTER_ROLE, "router")
         session = open_session(config)
     except HilError as error:
         print(f"router: {error}", file=sys.stderr)

@@ -25,7 +25,7 @@ def _query(session: zenoh.Session, key: str, payload: bytes, timeout_s: float) -
 
 
 def _mailbox(session, keys: Keys, slave: int, request: MailboxRequest, timeout_s: float):
-    payload = _query(session, keys.mailbox(slave), request.encode(), timeout_s)
+    payload = _query(session, keys.mailbox_read(slave), request.encode(), timeout_s)
     return MailboxResponse.decode(payload) if payload is not None else None
 
 
@@ -89,7 +89,7 @@ def rig_status(
         chunks = key.split("/")
         if chunks[-2:-1] == ["alive"] and chunks[-1].isdigit():
             report["slaves"].append(_slave_status(session, keys, int(chunks[-1]), timeout_s))
-    for name, key in (("master", keys.master_command), ("plant", keys.plant_control)):
+    for name, key in (("master", keys.master_command), ("plant", keys.plant_status)):
         if any(key.rsplit("/", 1)[0] + "/alive" == token for token in alive):
             payload = _query(session, key, json.dumps({"op": "status"}).encode(), timeout_s)
             report[name] = json.loads(payload) if payload else {"error": "no answer"}

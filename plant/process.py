@@ -100,7 +100,12 @@ class PlantNode:
         self._stopping = False
         """A stop was asked: integrate no more (a realtime plant far behind the bus
         would otherwise work through its backlog before it looks at the stop)."""
-        self._queryable = session.declare_queryable(keys.plant_control, self._on_control)
+        # The master's start of run on one key, what others may read on another: the
+        # rig's access control lets only the master ask the first (contract.access_control).
+        self._queryables = [
+            session.declare_queryable(keys.plant_control, self._on_control),
+            session.declare_queryable(keys.plant_status, self._on_control),
+        ]
         self._injection = InjectionService(
             session, keys, PLANT, self._inject, self.injected.describe, self.dropped
         )
@@ -247,11 +252,16 @@ class PlantNode:
                 self._last_publish = time.monotonic()
 
     def _on_control(self, query: zenoh.Query) -> None:
+        """``sync`` (on :attr:`~contract.keys.Keys.plant_control` only), ``status``,
+        ``history``."""
+        key = str(query.key_expr)
         try:
             request = json.loads(query.payload.to_bytes()) if query.payload else {}
             if not isinstance(request, dict):
                 raise ValueError("request must be a JSON object")
             operation = request.get("op")
+            if operation == "sync" and key != self.keys.plant_control:
+                raise ValueError(f"sync is asked on {self.keys.plant_control}, not on {key}")
             if operation == "history":
                 self._reply_history(query, request)
                 return
@@ -288,7 +298,7 @@ class PlantNode:
         except (ValueError, TypeError) as error:
             self.dropped.drop("control request", error)
             reply = {"ok": False, "error": str(error)}
-        query.reply(self.keys.plant_control, json.dumps(reply))
+        query.reply(key, json.dumps(reply))
         query.drop()
 
     def _check_open(self) -> None:
@@ -318,7 +328,7 @@ class PlantNode:
                 )
             with self._lock:
                 rows = self.history.window(first, last)
-            query.reply(self.keys.plant_control, encode_window(rows))
+            query.reply(query.key_expr, encode_window(rows))
         except HistoryUnavailableError as error:
             self.dropped.drop("history request", error)
             query.reply_err(str(error))
@@ -343,7 +353,8 @@ class PlantNode:
         with self._lock:
             self._closed = True
         self._token.undeclare()
-        self._queryable.undeclare()
+        for queryable in self._queryables:
+            queryable.undeclare()
         self._injection.close()
         self._commands.close()
         self._drive_watch.close()

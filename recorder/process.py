@@ -30,7 +30,7 @@ from contract import __version__ as hil_version
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
 from contract.keys import Keys
-from contract.process import PeerWatch, add_common_arguments, tls_identity
+from contract.process import PeerWatch, add_common_arguments, session_config
 from contract.rig_layout import (
     RECORDER_ROLE,
     add_base_port_argument,
@@ -38,7 +38,7 @@ from contract.rig_layout import (
     client_endpoints,
     client_mode,
 )
-from contract.session import SessionConfig, close_session, open_session
+from contract.session import close_session, open_session
 from contract.stop_signal import StopSignal
 from contract.wire import WIRE_VERSION
 from recorder.log_writer import LogWriter
@@ -177,14 +177,7 @@ def main(args: argparse.Namespace) -> int:
         if args.wait_for_rig_s < 0:
             raise ConfigError(f"--wait-for-rig-s must be ≥ 0, got {args.wait_for_rig_s}")
         connect = client_endpoints(args)
-        session_config = SessionConfig(
-            mode=client_mode(args),
-            listen=tuple(args.listen),
-            connect=connect,
-            low_latency=not args.no_low_latency,
-            tls=tls_identity(args, RECORDER_ROLE),
-            extra=FAST_RETRY,
-        )
+        zenoh_config = session_config(args, RECORDER_ROLE, client_mode(args), connect, FAST_RETRY)
         args.out.parent.mkdir(parents=True, exist_ok=True)
         stream = args.out.open("wb")
     except (ConfigError, OSError) as error:
@@ -200,7 +193,7 @@ def main(args: argparse.Namespace) -> int:
     watch = None
     token = None
     try:
-        session = open_session(session_config)
+        session = open_session(zenoh_config)
         on_sample = _callback(queue)
         subscribers = [
             session.declare_subscriber(k, on_sample) for k in recorded_key_expressions(keys)

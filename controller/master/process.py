@@ -41,6 +41,7 @@ from controller.experiments.spec import ExperimentSpec, prepare
 from controller.laws.registry import GAIN_PRESETS
 from controller.master.bus_cycle import Master, MasterConfig
 from controller.master.run_control import RunControl
+from controller.master.status_publisher import StatusPublisher
 from controller.master.zenoh_bus import ZenohBus
 from controller.references.trajectory import TRAJECTORIES
 
@@ -237,6 +238,9 @@ def main(args: argparse.Namespace) -> int:
         cycle_s=cycle_s,
     )
     queryable = session.declare_queryable(keys.master_command, _command_handler(control, keys))
+    status_publisher = StatusPublisher(
+        session, keys.master_status, lambda: control.handle({"op": "status"})
+    )
     token = session.liveliness().declare_token(keys.master_alive)
     status = 0
     try:
@@ -296,6 +300,7 @@ def main(args: argparse.Namespace) -> int:
             config = _master_config(args, prepared, request.spec.duration_s)
     finally:
         token.undeclare()
+        status_publisher.close()
         queryable.undeclare()
         bus.close()
         close_session(session, "master")

@@ -47,7 +47,7 @@ class PlantHistoryClient:
 
     def _chunk(self, first: int, last: int) -> np.ndarray:
         replies = self.session.get(
-            self.keys.plant_control,
+            self.keys.plant_status,
             payload=json.dumps({"op": "history", "first": first, "last": last}),
             timeout=self.timeout_s,
         )

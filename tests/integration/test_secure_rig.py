@@ -1,20 +1,26 @@
 """A secure rig (``hil certs``, ``--tls DIR``): TLS with mutual authentication between
-every process. It must give the bits of a plain rig, and shut out whoever has no
-certificate of its CA: no connection, so no set-point, no drive's answer, no injected
-fault and no command reaches any process, and the run's bits do not move.
+every process and access control by role. It must give the bits of a plain rig, and
+shut out everyone who is not the rig's: whoever has no certificate of its CA gets no
+connection; whoever has one gets what its role allows (an observer reads, an identity
+without a role nothing, a drive cannot command the master), so no set-point, no
+drive's or plant's answer, no injected fault and no command of theirs reaches any
+process, and the run's bits do not move.
 """
 
 from __future__ import annotations
 
 import datetime
 import json
+import os
 import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
+from contract.access_control import AccessControl
 from contract.rig_layout import ROLES
 from contract.session import SessionConfig, TlsIdentity, open_session
 from contract.wire import InputFrame, OutputFrame, RxPdo
@@ -25,64 +31,104 @@ from tests.integration.conftest import assert_nothing_left, without_timing
 
 pytestmark = pytest.mark.integration
 
+STRANGER = "mallory"
+"""An identity the rig's CA signed but the access control gives no role."""
+
+SET_POINTS, INPUTS, COMMANDS, ANSWERS = "set-points", "inputs", "commands", "answers"
+ATTACKS = (SET_POINTS, INPUTS, COMMANDS, ANSWERS)
+"""What an intruder tries: full-torque set-points on the master's frame key, a drive's
+inputs, the master's ``stop`` and a fault injection, and answering as slave 1's mailbox
+and as the plant's control."""
+
 
 @pytest.fixture(scope="module")
 def certificates(tmp_path_factory):
-    """The rig's certificates, and those of three intruders: none of this CA (another
-    CA's), an expired one of this CA, and none at all (plain TCP, or TLS without one)."""
+    """The rig's certificates, and those of the intruders: another CA's, an expired one
+    of this CA, one of this CA for an identity without a role."""
     root = tmp_path_factory.mktemp("tls")
     make_certificates(root / "rig")
     make_certificates(root / "other")  # another CA, same identities
+    authority = CertificateAuthority.load(root / "rig")
     past = datetime.datetime.now(datetime.timezone.utc) - datetime.timedelta(days=10)
-    expired = root / "expired"
-    expired.mkdir()
-    (expired / "ca.pem").write_bytes((root / "rig" / "ca.pem").read_bytes())
     write_identity(
-        expired,
-        CertificateAuthority.load(root / "rig"),
-        "operator",
+        root / "rig",
+        authority,
+        "expired",
         valid_from=past - datetime.timedelta(days=1),
         valid_until=past,
     )
+    write_identity(root / "rig", authority, STRANGER)
     return root
 
 
-class Intruder(threading.Thread):
-    """Dials every process of the rig and, until stopped, does what an attacker would:
-    publishes full-torque set-points and a drive's answers, and asks to inject a fault
-    and to stop the master. Counts the answers it got."""
+def _files(directory: Path, identity: str, ca: Path | None = None) -> TlsIdentity:
+    """An intruder's files as they are: no check (an attacker runs no such check)."""
+    return TlsIdentity(
+        str(ca or directory / "ca.pem"),
+        str(directory / f"{identity}.pem"),
+        str(directory / f"{identity}.key"),
+    )
 
-    def __init__(self, config: SessionConfig, prefix: str) -> None:
+
+class Intruder(threading.Thread):
+    """Dials every process of the rig and, until stopped, does what an attacker would
+    (``attacks``, of :data:`ATTACKS`). Counts the answers it got, the queries that
+    reached its own queryables and the telemetry it received."""
+
+    def __init__(self, config: SessionConfig, prefix: str, attacks=ATTACKS) -> None:
         super().__init__(daemon=True)
         self.config = config
         self.prefix = prefix
+        self.attacks = attacks
         self.answers: list[str] = []
+        self.asked: list[str] = []
+        """Queries of the rig that reached the intruder's queryables."""
+        self.telemetry = 0
         self.attempts = 0
         """Rounds of attempts made (so that a refusal is not an intruder that never ran)."""
         self.halt = threading.Event()
 
+    def _answer(self, query) -> None:
+        self.asked.append(str(query.key_expr))
+        query.reply(query.key_expr, b"\x00" * 16)
+        query.drop()
+
     def run(self) -> None:
         session = open_session(self.config)
+        p = self.prefix
+        declared = [session.declare_subscriber(f"{p}/telemetry/master", self._on_telemetry)]
+        if ANSWERS in self.attacks:
+            declared += [
+                session.declare_queryable(f"{p}/ecat/sdo/1", self._answer),
+                session.declare_queryable(f"{p}/plant/control", self._answer),
+            ]
         try:
-            frame_key, inputs_key = f"{self.prefix}/ecat/out", f"{self.prefix}/ecat/in/1"
             cycle = 0
             while not self.halt.is_set():
-                outputs = tuple(RxPdo(0x0F, 10, 1000) for _ in range(6))
-                session.put(frame_key, OutputFrame(cycle, cycle * 1_000_000, outputs).encode())
-                session.put(
-                    inputs_key, InputFrame(cycle, 1, 8, 0, 0x27, 10, 0, 0, 0, 0, 3, 0, 0).encode()
-                )
-                for key, request in (
-                    (f"{self.prefix}/master/cmd", {"op": "stop"}),
-                    (f"{self.prefix}/inject/slave/1", {"fault": "drive_fault", "code": 0x5530}),
-                ):
-                    for _reply in session.get(key, payload=json.dumps(request), timeout=0.2):
-                        self.answers.append(key)
+                if SET_POINTS in self.attacks:
+                    outputs = tuple(RxPdo(0x0F, 10, 1000) for _ in range(6))
+                    frame = OutputFrame(cycle, cycle * 1_000_000, outputs)
+                    session.put(f"{p}/ecat/out", frame.encode())
+                if INPUTS in self.attacks:
+                    inputs = InputFrame(cycle, 1, 8, 0, 0x27, 10, 0, 0, 0, 0, 3, 0, 0)
+                    session.put(f"{p}/ecat/in/1", inputs.encode())
+                if COMMANDS in self.attacks:
+                    for key, request in (
+                        (f"{p}/master/cmd", {"op": "stop"}),
+                        (f"{p}/inject/slave/1", {"fault": "drive_fault", "code": 0x5530}),
+                    ):
+                        for _reply in session.get(key, payload=json.dumps(request), timeout=0.2):
+                            self.answers.append(key)
                 cycle += 1
                 self.attempts += 1
                 time.sleep(0.01)
         finally:
+            for declaration in declared:
+                declaration.undeclare()
             session.close()
+
+    def _on_telemetry(self, _sample) -> None:
+        self.telemetry += 1
 
 
 def _endpoints(rig, transport: str) -> tuple[str, ...]:
@@ -90,25 +136,42 @@ def _endpoints(rig, transport: str) -> tuple[str, ...]:
 
 
 def _intruders(rig, certificates) -> dict[str, Intruder]:
-    tls = lambda directory: TlsIdentity.from_directory(str(directory), "operator")  # noqa: E731
-    no_certificate = TlsIdentity(str(certificates / "rig" / "ca.pem"), "", "")
+    rig_files = certificates / "rig"
+    no_certificate = TlsIdentity(str(rig_files / "ca.pem"), "", "")
+
+    def tls(files: TlsIdentity, **extra) -> SessionConfig:
+        return SessionConfig(connect=_endpoints(rig, "tls"), tls=files, extra=extra)
+
     configs = {
-        "plain TCP": SessionConfig(connect=_endpoints(rig, "tcp")),
-        "another CA": SessionConfig(
-            connect=_endpoints(rig, "tls"), tls=tls(certificates / "other")
+        "plain TCP": (SessionConfig(connect=_endpoints(rig, "tcp")), ATTACKS),
+        "another CA": (tls(_files(certificates / "other", "operator")), ATTACKS),
+        "expired": (tls(_files(rig_files, "expired")), ATTACKS),
+        "TLS, no certificate": (
+            tls(
+                no_certificate,
+                **{"transport/link/tls": {"root_ca_certificate": no_certificate.ca_certificate}},
+            ),
+            ATTACKS,
         ),
-        "expired": SessionConfig(connect=_endpoints(rig, "tls"), tls=tls(certificates / "expired")),
-        "TLS, no certificate": SessionConfig(
-            connect=_endpoints(rig, "tls"),
-            tls=no_certificate,
-            extra={"transport/link/tls": {"root_ca_certificate": no_certificate.ca_certificate}},
-        ),
+        "no role": (tls(_files(rig_files, STRANGER)), ATTACKS),
+        "observer": (tls(_files(rig_files, "observer")), ATTACKS),
+        # A drive may put inputs and answer as a slave: that is its role. It may not
+        # command the master, inject faults, put set-points or answer as the plant.
+        "a drive's certificate": (tls(_files(rig_files, "drive3")), (SET_POINTS, COMMANDS)),
     }
-    return {name: Intruder(config, rig.prefix) for name, config in configs.items()}
+    return {
+        name: Intruder(config, rig.prefix, attacks) for name, (config, attacks) in configs.items()
+    }
 
 
 def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, certificates):
     intruders = _intruders(rig, certificates)
+    plant_answerer = Intruder(
+        SessionConfig(connect=_endpoints(rig, "tls"), tls=_files(certificates / "rig", "drive3")),
+        rig.prefix,
+        (),
+    )
+    intruders["a drive's certificate, as the plant"] = plant_answerer
     for intruder in intruders.values():
         intruder.start()
     try:
@@ -121,21 +184,41 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     assert code == 0, rig.output()
     local = local_experiment(MasterConfig(duration_s=2.0, seed=7))
     assert without_timing(rig.result()) == without_timing(local)
-    assert {name: i.answers for name, i in intruders.items()} == {name: [] for name in intruders}
+    nothing = {name: ([], []) for name in intruders}
+    # The drive's certificate answers slave 1's mailbox by right, but the master took
+    # the real slave's answers (the bits are the plain rig's); only its plant answer
+    # must never have been asked.
+    seen = {
+        name: (i.answers, [k for k in i.asked if not k.endswith("/ecat/sdo/1")])
+        for name, i in intruders.items()
+    }
+    assert seen == nothing
     assert all(i.attempts > 10 for i in intruders.values()), {
         name: i.attempts for name, i in intruders.items()
     }
+    # Connected and reading: the observer and the drive's certificate receive the
+    # telemetry; nobody else does.
+    received = {name: i.telemetry > 0 for name, i in intruders.items()}
+    readers = {"observer", "a drive's certificate", "a drive's certificate, as the plant"}
+    assert received == {name: name in readers for name in intruders}, received
+    # What the rig's processes saw of it, in their logs: refused handshakes, and the
+    # authenticated identity that has no role.
+    output = rig.output()
+    assert "zenoh_link_tls" in output, output[-3000:]
+    assert "did not match any configured ACL subject" in output, output[-3000:]
     assert_nothing_left(rig)
 
 
-def test_the_operator_commands_a_secure_rig_and_an_intruder_cannot(rig, certificates):
+def test_the_operator_commands_a_secure_rig_and_others_cannot(rig, certificates):
     """The positive control: the same client code with the operator's certificate is
-    answered; with any other it sees no process at all."""
-    rig.start("up", "--no-dashboard", "--tls", str(certificates / "rig"))
+    answered; the observer's is connected, reads the master's status and is answered
+    nothing; with any other certificate a client sees no process at all."""
+    rig_files = certificates / "rig"
+    rig.start("up", "--no-dashboard", "--tls", str(rig_files))
     try:
         report = rig.wait_for(
             lambda: (
-                (r := rig.status("--tls", str(certificates / "rig")))
+                (r := rig.status("--tls", str(rig_files)))
                 and len(r.get("processes", [])) == 8
                 and r
             ),
@@ -143,21 +226,44 @@ def test_the_operator_commands_a_secure_rig_and_an_intruder_cannot(rig, certific
             "eight processes seen by the operator over TLS",
         )
         assert report["master"]["phase"] in ("RUNNING", "IDLE", "BRINGING_UP"), report
-        for intruder in ("other", "expired"):
+        assert len(report["slaves"]) == 6 and all("al_state" in s for s in report["slaves"])
+        assert "live joints" not in report["plant"].get("error", ""), report
+        for intruder in ("other",):
             started = time.monotonic()
             seen = rig.status("--tls", str(certificates / intruder), "--timeout", "0.5")
             assert seen.get("processes", []) == [], (intruder, seen)
             assert time.monotonic() - started < 30  # refused, not hung
         # Plain TCP: nothing answers.
         assert rig.status("--timeout", "0.5").get("processes", []) == []
-        # The attack itself works once it has the rig's own certificate: it is the
-        # certificate that keeps the others out.
+        observer = open_session(
+            SessionConfig(
+                connect=_endpoints(rig, "tls"),
+                tls=TlsIdentity.from_directory(str(rig_files), "observer"),
+                access=AccessControl(rig.prefix),
+            )
+        )
+        try:
+            statuses: list[bytes] = []
+            subscriber = observer.declare_subscriber(
+                f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
+            )
+            rig.wait_for(lambda: statuses, 30, "the master's status seen by the observer")
+            assert json.loads(statuses[-1])["ok"]
+            subscriber.undeclare()
+            for key in ("master/cmd", "plant/status", "ecat/sdo/1/read", "inject/plant"):
+                replies = list(observer.get(f"{rig.prefix}/{key}", payload=b"{}", timeout=0.5))
+                assert replies == [], key
+        finally:
+            observer.close()
+        # The attack itself works once it has the operator's certificate: it is the
+        # certificate and its role that keep the others out.
         insider = Intruder(
             SessionConfig(
                 connect=_endpoints(rig, "tls"),
-                tls=TlsIdentity.from_directory(str(certificates / "rig"), "operator"),
+                tls=TlsIdentity.from_directory(str(rig_files), "operator"),
             ),
             rig.prefix,
+            (COMMANDS,),
         )
         insider.start()
         rig.wait_for(lambda: insider.answers, 30, "the insider's requests answered")
@@ -170,13 +276,54 @@ def test_the_operator_commands_a_secure_rig_and_an_intruder_cannot(rig, certific
     assert_nothing_left(rig)
 
 
-@pytest.mark.parametrize("broken", ["missing", "not PEM"])
-def test_a_wrong_tls_directory_fails_at_start_up_with_a_clear_message(rig, tmp_path, broken):
-    directory = tmp_path / "tls"
+def _broken_directory(certificates: Path, directory: Path, broken: str) -> None:
+    """A TLS directory for the plant with one thing wrong."""
     directory.mkdir()
+    rig_files, other = certificates / "rig", certificates / "other"
+    files = {"ca.pem": rig_files / "ca.pem", "plant.pem": rig_files / "plant.pem"}
+    files["plant.key"] = rig_files / "plant.key"
+    if broken == "another CA":
+        files["plant.pem"], files["plant.key"] = other / "plant.pem", other / "plant.key"
+    elif broken == "expired":
+        files["plant.pem"], files["plant.key"] = (
+            rig_files / "expired.pem",
+            rig_files / "expired.key",
+        )
+    elif broken == "another identity":
+        files["plant.pem"], files["plant.key"] = rig_files / "master.pem", rig_files / "master.key"
+    elif broken == "key of another":
+        files["plant.key"] = rig_files / "master.key"
+    for name, source in files.items():
+        if broken != "missing" or name != "plant.key":
+            (directory / name).write_bytes(source.read_bytes())
     if broken == "not PEM":
-        for name in ("ca.pem", "plant.pem", "plant.key"):
-            (directory / name).write_text("hello")
+        (directory / "plant.pem").write_text("hello")
+    elif broken == "unreadable key":
+        (directory / "plant.key").write_text(
+            "-----BEGIN PRIVATE KEY-----\nbm90IGEga2V5\n-----END PRIVATE KEY-----\n"
+        )
+    if broken == "missing":
+        assert not (directory / "plant.key").exists()
+    os.chmod(directory, 0o700)
+
+
+BROKEN = {
+    "missing": "cannot read",
+    "not PEM": "is not a PEM file",
+    "unreadable key": "is not a readable private key",
+    "another CA": "was not signed by the CA",
+    "expired": "UTC, not now",
+    "another identity": "is the certificate of master",
+    "key of another": "is not the key of",
+}
+
+
+@pytest.mark.parametrize("broken", BROKEN)
+def test_a_wrong_tls_directory_fails_at_start_up_with_a_clear_message(
+    rig, tmp_path, certificates, broken
+):
+    directory = tmp_path / "tls"
+    _broken_directory(certificates, directory, broken)
     started = time.monotonic()
     completed = subprocess.run(
         [sys.executable, "-m", "plant", "--prefix", rig.prefix, "--tls", str(directory)],
@@ -185,6 +332,6 @@ def test_a_wrong_tls_directory_fails_at_start_up_with_a_clear_message(rig, tmp_p
         timeout=60,
     )
     assert completed.returncode == 2, completed.stderr
-    why = "cannot read" if broken == "missing" else "is not a PEM file"
-    assert "TLS identity 'plant'" in completed.stderr and why in completed.stderr
+    assert "TLS identity 'plant'" in completed.stderr, completed.stderr
+    assert BROKEN[broken] in completed.stderr, completed.stderr
     assert time.monotonic() - started < 30
