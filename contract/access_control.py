@@ -19,7 +19,9 @@ else); what any process sends, it may send to every peer. Writing is by role:
 - the operator (the ``hil`` command, a dashboard with controls) alone commands the
   master and injects faults; it reads the slaves and the plant through their
   read-only queryables;
-- a router forwards what its clients may send: the operator's requests.
+- a router forwards: it enforces the same table on what its clients and the rig's
+  processes send it, so what it passes on was checked where it came in (a client of the
+  router sees every message as the router's).
 
 zenoh drops a refused message before the application sees it and logs it at its
 ``trace`` level only, so a process cannot count those; what it does log (see
@@ -104,8 +106,6 @@ class Grant:
             raise ValueError(f"messages must be among {MESSAGES}, got {sorted(unknown)}")
 
 
-_OPERATOR_REQUESTS = ("master/cmd", "inject/**", "ecat/sdo/*/read", "plant/status")
-
 GRANTS: tuple[Grant, ...] = (
     Grant("master", ("put",), ("ecat/out",), "the output frame, each cycle"),
     Grant(
@@ -146,12 +146,16 @@ GRANTS: tuple[Grant, ...] = (
     Grant(
         "operator",
         ("query",),
-        _OPERATOR_REQUESTS,
+        ("master/cmd", "inject/**", "ecat/sdo/*/read", "plant/status"),
         "master commands, fault injection, reading the slaves and the plant",
     ),
     Grant("recorder", ("liveliness_token",), ("recorder/alive",), "subscribed to every key"),
-    Grant("router", ("query",), _OPERATOR_REQUESTS, "its clients' (the operator's) requests"),
-    Grant("router", ("liveliness_token",), ("recorder/alive",), "a recorder client's token"),
+    Grant(
+        "router",
+        MESSAGES,
+        ("**",),
+        "what it forwards, checked against this table where it entered the router",
+    ),
 )
 """The whole table, beyond :data:`READ` for everyone."""
 

@@ -38,3 +38,12 @@ def test_the_tls_settings_are_mutual_and_verify_names(tmp_path):
     assert settings["enable_mtls"] is True and settings["verify_name_on_connect"] is True
     config = SessionConfig(listen=("tls/127.0.0.1:7460",), tls=identity)
     assert config.tls is identity
+
+
+def test_access_control_comes_with_tls_only():
+    from contract.access_control import AccessControl
+
+    with pytest.raises(ConfigError, match="access control by role needs TLS"):
+        SessionConfig(access=AccessControl("hil"))
+    identity = TlsIdentity("ca.pem", "me.pem", "me.key")
+    SessionConfig(tls=identity, access=AccessControl("lab")).to_zenoh()  # zenoh takes it

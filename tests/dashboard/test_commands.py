@@ -7,7 +7,7 @@ from dashboard.commands import RigCommands
 
 
 def test_the_page_names_the_identity_it_commands_with_or_that_it_has_none():
-    secure = RigCommands(session=None, keys=Keys("hil"), identity="dashboard")
-    assert secure.identity == "dashboard (TLS, mutual authentication)"
+    secure = RigCommands(session=None, keys=Keys("hil"), identity="operator")
+    assert secure.identity == "operator (TLS, mutual authentication)"
     plain = RigCommands(session=None, keys=Keys("hil"))
     assert "no identity" in plain.identity and "anyone who reaches the rig" in plain.identity

@@ -69,3 +69,50 @@ def _frames(recording) -> int | None:
         return None
     counts = [c.messages for c in summary.channels if c.topic == "ecat/out"]
     return counts[0] if counts and counts[0] > 100 else None
+
+
+def test_a_secure_router_forwards_what_its_clients_may_send(rig, tmp_path):
+    """Over TLS the router applies the rig's access control to its clients: the
+    operator's status and the observer's subscription go through, the observer's
+    ``stop`` does not."""
+    from contract.access_control import AccessControl
+    from contract.session import SessionConfig, TlsIdentity, open_session
+    from hil.certificates import make_certificates
+
+    certificates = tmp_path / "tls"
+    make_certificates(certificates)
+    rig.start(
+        "up", "--router", "--no-dashboard", "--trajectory", "hold", "--tls", str(certificates)
+    )
+    router = f"tls/127.0.0.1:{rig.base_port + len(ROLES) + 3}"
+    try:
+        rig.wait_for(
+            lambda: all_enabled(rig.status("--router", "--tls", str(certificates))),
+            60,
+            "eight processes and six enabled slaves, seen by the operator through the router",
+        )
+        observer = open_session(
+            SessionConfig(
+                connect=(router,),
+                mode="client",
+                tls=TlsIdentity.from_directory(str(certificates), "observer"),
+                access=AccessControl(rig.prefix),
+            )
+        )
+        try:
+            statuses: list[bytes] = []
+            subscriber = observer.declare_subscriber(
+                f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
+            )
+            rig.wait_for(lambda: statuses, 30, "the master's status through the router")
+            subscriber.undeclare()
+            stop = b'{"op": "stop"}'
+            assert list(observer.get(f"{rig.prefix}/master/cmd", payload=stop, timeout=1)) == []
+        finally:
+            observer.close()
+        report = rig.status("--router", "--tls", str(certificates))
+        assert report["master"]["phase"] == "RUNNING", report
+    finally:
+        rig.process.send_signal(signal.SIGINT)
+    assert rig.wait(60) == 0, rig.output()
+    assert_nothing_left(rig)
