@@ -16,17 +16,20 @@ import subprocess
 import sys
 import threading
 import time
+import urllib.request
 from pathlib import Path
 
 import pytest
 
 from contract.access_control import AccessControl
+from contract.log_file import finished_recording
 from contract.rig_layout import ROLES
 from contract.session import SessionConfig, TlsIdentity, open_session
 from contract.wire import InputFrame, OutputFrame, RxPdo
 from controller.master.bus_cycle import MasterConfig
 from hil.certificates import CertificateAuthority, make_certificates, write_identity
 from hil.local_rig import local_experiment
+from hil.log import summarize
 from tests.integration.conftest import assert_nothing_left, without_timing
 
 pytestmark = pytest.mark.integration
@@ -81,6 +84,10 @@ class Intruder(threading.Thread):
         self.prefix = prefix
         self.attacks = attacks
         self.answers: list[str] = []
+        """Keys of the queries a process of the rig answered."""
+        self.errors: list[str] = []
+        """Error replies: zenoh's own ``Timeout`` when a query the rig dropped was not
+        finished within the timeout (seen on a loaded machine), or a process's refusal."""
         self.asked: list[str] = []
         """Queries of the rig that reached the intruder's queryables."""
         self.telemetry = 0
@@ -117,8 +124,11 @@ class Intruder(threading.Thread):
                         (f"{p}/master/cmd", {"op": "stop"}),
                         (f"{p}/inject/slave/1", {"fault": "drive_fault", "code": 0x5530}),
                     ):
-                        for _reply in session.get(key, payload=json.dumps(request), timeout=0.2):
-                            self.answers.append(key)
+                        for reply in session.get(key, payload=json.dumps(request), timeout=0.2):
+                            if reply.ok is not None:
+                                self.answers.append(key)
+                            else:
+                                self.errors.append(reply.err.payload.to_string())
                 cycle += 1
                 self.attempts += 1
                 time.sleep(0.01)
@@ -175,7 +185,11 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     for intruder in intruders.values():
         intruder.start()
     try:
-        code = rig.run("--duration", "2", "--seed", "7", "--tls", str(certificates / "rig"))
+        recording = rig.out / "secure.mcap"
+        code = rig.run(
+            *("--duration", "2", "--seed", "7", "--tls", str(certificates / "rig")),
+            *("--record", str(recording)),
+        )
     finally:
         for intruder in intruders.values():
             intruder.halt.set()
@@ -184,6 +198,9 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     assert code == 0, rig.output()
     local = local_experiment(MasterConfig(duration_s=2.0, seed=7))
     assert without_timing(rig.result()) == without_timing(local)
+    # The recorder (its own identity: it subscribes and declares its token) got it all.
+    assert finished_recording(recording) is not None, rig.output()[-3000:]
+    assert summarize(recording).channels, "nothing recorded"
     nothing = {name: ([], []) for name in intruders}
     # The drive's certificate answers slave 1's mailbox by right, but the master took
     # the real slave's answers (the bits are the plain rig's); only its plant answer
@@ -193,6 +210,9 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
         for name, i in intruders.items()
     }
     assert seen == nothing
+    # No process refused one of their queries either: the rig never saw them.
+    errors = {error for i in intruders.values() for error in i.errors}
+    assert errors <= {"Timeout"}, errors
     assert all(i.attempts > 10 for i in intruders.values()), {
         name: i.attempts for name, i in intruders.items()
     }
@@ -214,7 +234,8 @@ def test_the_operator_commands_a_secure_rig_and_others_cannot(rig, certificates)
     answered; the observer's is connected, reads the master's status and is answered
     nothing; with any other certificate a client sees no process at all."""
     rig_files = certificates / "rig"
-    rig.start("up", "--no-dashboard", "--tls", str(rig_files))
+    rig.start("up", "--tls", str(rig_files))
+    watcher = None
     try:
         report = rig.wait_for(
             lambda: (
@@ -228,6 +249,23 @@ def test_the_operator_commands_a_secure_rig_and_others_cannot(rig, certificates)
         assert report["master"]["phase"] in ("RUNNING", "IDLE", "BRINGING_UP"), report
         assert len(report["slaves"]) == 6 and all("al_state" in s for s in report["slaves"])
         assert "live joints" not in report["plant"].get("error", ""), report
+        # Both dashboards serve their page: hil up's with controls (the operator's) and
+        # a read-only one (the observer's), which stops cleanly.
+        page(rig.dashboard_port)
+        read_only_port = rig.dashboard_port + 1
+        watcher = subprocess.Popen(
+            [
+                *(sys.executable, "-m", "hil.cli", "dashboard", "--read-only"),
+                *("--prefix", rig.prefix, "--base-port", str(rig.base_port)),
+                *("--tls", str(rig_files), "--port", str(read_only_port)),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        page(read_only_port)
+        watcher.send_signal(2)
+        assert watcher.wait(30) == 0, watcher.stderr.read()
         for intruder in ("other",):
             started = time.monotonic()
             seen = rig.status("--tls", str(certificates / intruder), "--timeout", "0.5")
@@ -271,9 +309,26 @@ def test_the_operator_commands_a_secure_rig_and_others_cannot(rig, certificates)
         insider.join(10)
         assert f"{rig.prefix}/master/cmd" in insider.answers
     finally:
+        if watcher is not None and watcher.poll() is None:
+            watcher.kill()
+            watcher.wait(30)
         rig.process.send_signal(2)
     assert rig.wait(60) == 0, rig.output()
     assert_nothing_left(rig)
+
+
+def page(port: int, timeout_s: float = 60.0) -> None:
+    """Wait for the dashboard's page at ``port`` (HTTP 200)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2) as answer:
+                if answer.status == 200:
+                    return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+        time.sleep(0.3)
 
 
 def _broken_directory(certificates: Path, directory: Path, broken: str) -> None:
