@@ -429,7 +429,7 @@ def cmd_up(args: argparse.Namespace) -> int:
         dashboard = f", dashboard {dashboard_url(args.dashboard_host, args.dashboard_port)}"
     log_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="hil-up-"))
     if deployment is None:
-        where = f"on tcp/127.0.0.1:{layout.base_port}..{layout.base_port + 7}"
+        where = f"on {layout.transport}/127.0.0.1:{layout.base_port}..{layout.base_port + 7}"
     elif args.host is None:
         where = f"on {len(deployment.hosts)} hosts ({deployment.source})"
     else:

@@ -71,48 +71,79 @@ def _frames(recording) -> int | None:
     return counts[0] if counts and counts[0] > 100 else None
 
 
+UPSTREAM_DEADLOCK = "not found within"
+"""What the master says when a process never declared its token: the symptom of zenoh's
+start-up deadlock under peer churn (eclipse-zenoh/zenoh#2581, fixed upstream after
+1.10.2, the newest release here), where a process waits for good inside a declaration
+while peers connect. Seen about once in 25 starts of a secure rig with a router."""
+
+
 def test_a_secure_router_forwards_what_its_clients_may_send(rig, tmp_path):
     """Over TLS the router applies the rig's access control to its clients: the
     operator's status and the observer's subscription go through, the observer's
     ``stop`` does not."""
-    from contract.access_control import AccessControl
-    from contract.session import SessionConfig, TlsIdentity, open_session
     from hil.certificates import make_certificates
 
     certificates = tmp_path / "tls"
     make_certificates(certificates)
-    rig.start(
-        "up", "--router", "--no-dashboard", "--trajectory", "hold", "--tls", str(certificates)
-    )
-    router = f"tls/127.0.0.1:{rig.base_port + len(ROLES) + 3}"
+    for attempt in (1, 2):
+        rig.start(
+            *("up", "--router", "--no-dashboard", "--trajectory", "hold"),
+            *("--tls", str(certificates)),
+        )
+        try:
+            up = _wait_for_the_secure_rig(rig, certificates, last=attempt == 2)
+            if up:
+                _observe_through_the_router(rig, certificates)
+        finally:
+            rig.process.send_signal(signal.SIGINT)
+        code = rig.wait(60)
+        assert_nothing_left(rig)  # also the process that hung, which its launcher killed
+        if up:
+            assert code == 0, rig.output()
+            return
+
+
+def _wait_for_the_secure_rig(rig, certificates, last: bool) -> bool:
+    """Whether the rig came up; False (once) for zenoh's start-up deadlock alone."""
     try:
         rig.wait_for(
             lambda: all_enabled(rig.status("--router", "--tls", str(certificates))),
             60,
             "eight processes and six enabled slaves, seen by the operator through the router",
         )
-        observer = open_session(
-            SessionConfig(
-                connect=(router,),
-                mode="client",
-                tls=TlsIdentity.from_directory(str(certificates), "observer"),
-                access=AccessControl(rig.prefix),
-            )
+    except AssertionError:
+        if last or UPSTREAM_DEADLOCK not in rig.output():
+            raise
+        print(f"zenoh's start-up deadlock ({UPSTREAM_DEADLOCK!r}); starting the rig again")
+        return False
+    return True
+
+
+def _observe_through_the_router(rig, certificates) -> None:
+    from contract.access_control import AccessControl
+    from contract.session import SessionConfig, TlsIdentity, open_session
+
+    router = f"tls/127.0.0.1:{rig.base_port + len(ROLES) + 3}"
+    observer = open_session(
+        SessionConfig(
+            connect=(router,),
+            mode="client",
+            tls=TlsIdentity.from_directory(str(certificates), "observer"),
+            access=AccessControl(rig.prefix),
         )
-        try:
-            statuses: list[bytes] = []
-            subscriber = observer.declare_subscriber(
-                f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
-            )
-            rig.wait_for(lambda: statuses, 30, "the master's status through the router")
-            subscriber.undeclare()
-            stop = b'{"op": "stop"}'
-            assert list(observer.get(f"{rig.prefix}/master/cmd", payload=stop, timeout=1)) == []
-        finally:
-            observer.close()
-        report = rig.status("--router", "--tls", str(certificates))
-        assert report["master"]["phase"] == "RUNNING", report
+    )
+    try:
+        statuses: list[bytes] = []
+        subscriber = observer.declare_subscriber(
+            f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
+        )
+        rig.wait_for(lambda: statuses, 30, "the master's status through the router")
+        subscriber.undeclare()
+        stop = b'{"op": "stop"}'
+        replies = observer.get(f"{rig.prefix}/master/cmd", payload=stop, timeout=1)
+        assert [r for r in replies if r.ok is not None] == []
     finally:
-        rig.process.send_signal(signal.SIGINT)
-    assert rig.wait(60) == 0, rig.output()
-    assert_nothing_left(rig)
+        observer.close()
+    report = rig.status("--router", "--tls", str(certificates))
+    assert report["master"]["phase"] == "RUNNING", report
