@@ -196,3 +196,26 @@ def all_enabled(report: dict) -> dict | None:
 def without_timing(result: dict) -> dict:
     """The parts of a result that a lockstep seed determines."""
     return {key: value for key, value in result.items() if key != "timing"}
+
+
+def master_status_seen(rig, session, what: str) -> dict:
+    """The first status the master publishes that ``session`` receives (waits 30 s)."""
+    statuses: list[bytes] = []
+    subscriber = session.declare_subscriber(
+        f"{rig.prefix}/master/status", lambda sample: statuses.append(sample.payload.to_bytes())
+    )
+    try:
+        rig.wait_for(lambda: statuses, 30, what)
+    finally:
+        subscriber.undeclare()
+    return json.loads(statuses[0])
+
+
+def answers(session, key: str, payload: bytes, timeout_s: float = 0.5) -> list[bytes]:
+    """What the rig's processes answer a query: the replies with a payload. (An error
+    reply may be zenoh's own ``Timeout`` for a query a process dropped; anything else
+    would be a refusal by the rig, which the caller did not expect.)"""
+    replies = list(session.get(key, payload=payload, timeout=timeout_s))
+    errors = {r.err.payload.to_string() for r in replies if r.ok is None}
+    assert errors <= {"Timeout"}, errors
+    return [r.ok.payload.to_bytes() for r in replies if r.ok is not None]

@@ -11,7 +11,13 @@ import pytest
 
 from contract.rig_layout import ROLES
 from hil.log import summarize
-from tests.integration.conftest import all_enabled, assert_nothing_left, rig_processes
+from tests.integration.conftest import (
+    all_enabled,
+    answers,
+    assert_nothing_left,
+    master_status_seen,
+    rig_processes,
+)
 
 pytestmark = pytest.mark.integration
 
@@ -134,15 +140,9 @@ def _observe_through_the_router(rig, certificates) -> None:
         )
     )
     try:
-        statuses: list[bytes] = []
-        subscriber = observer.declare_subscriber(
-            f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
-        )
-        rig.wait_for(lambda: statuses, 30, "the master's status through the router")
-        subscriber.undeclare()
-        stop = b'{"op": "stop"}'
-        replies = observer.get(f"{rig.prefix}/master/cmd", payload=stop, timeout=1)
-        assert [r for r in replies if r.ok is not None] == []
+        status = master_status_seen(rig, observer, "the master's status through the router")
+        assert status["ok"]
+        assert answers(observer, f"{rig.prefix}/master/cmd", b'{"op": "stop"}', 1.0) == []
     finally:
         observer.close()
     report = rig.status("--router", "--tls", str(certificates))

@@ -30,7 +30,12 @@ from controller.master.bus_cycle import MasterConfig
 from hil.certificates import CertificateAuthority, make_certificates, write_identity
 from hil.local_rig import local_experiment
 from hil.log import summarize
-from tests.integration.conftest import assert_nothing_left, without_timing
+from tests.integration.conftest import (
+    answers,
+    assert_nothing_left,
+    master_status_seen,
+    without_timing,
+)
 
 pytestmark = pytest.mark.integration
 
@@ -281,16 +286,10 @@ def test_the_operator_commands_a_secure_rig_and_others_cannot(rig, certificates)
             )
         )
         try:
-            statuses: list[bytes] = []
-            subscriber = observer.declare_subscriber(
-                f"{rig.prefix}/master/status", lambda s: statuses.append(s.payload.to_bytes())
-            )
-            rig.wait_for(lambda: statuses, 30, "the master's status seen by the observer")
-            assert json.loads(statuses[-1])["ok"]
-            subscriber.undeclare()
+            status = master_status_seen(rig, observer, "the master's status seen by the observer")
+            assert status["ok"]
             for key in ("master/cmd", "plant/status", "ecat/sdo/1/read", "inject/plant"):
-                replies = list(observer.get(f"{rig.prefix}/{key}", payload=b"{}", timeout=0.5))
-                assert replies == [], key
+                assert answers(observer, f"{rig.prefix}/{key}", b"{}") == [], key
         finally:
             observer.close()
         # The attack itself works once it has the operator's certificate: it is the
