@@ -42,8 +42,9 @@ pytestmark = pytest.mark.integration
 STRANGER = "mallory"
 """An identity the rig's CA signed but the access control gives no role."""
 
-SET_POINTS, INPUTS, COMMANDS, ANSWERS = "set-points", "inputs", "commands", "answers"
-ATTACKS = (SET_POINTS, INPUTS, COMMANDS, ANSWERS)
+SET_POINTS, INPUTS, COMMANDS = "set-points", "inputs", "commands"
+SLAVE_ANSWERS, PLANT_ANSWERS = "answers as slave 1", "answers as the plant"
+ATTACKS = (SET_POINTS, INPUTS, COMMANDS, SLAVE_ANSWERS, PLANT_ANSWERS)
 """What an intruder tries: full-torque set-points on the master's frame key, a drive's
 inputs, the master's ``stop`` and a fault injection, and answering as slave 1's mailbox
 and as the plant's control."""
@@ -109,11 +110,10 @@ class Intruder(threading.Thread):
         session = open_session(self.config)
         p = self.prefix
         declared = [session.declare_subscriber(f"{p}/telemetry/master", self._on_telemetry)]
-        if ANSWERS in self.attacks:
-            declared += [
-                session.declare_queryable(f"{p}/ecat/sdo/1", self._answer),
-                session.declare_queryable(f"{p}/plant/control", self._answer),
-            ]
+        if SLAVE_ANSWERS in self.attacks:
+            declared.append(session.declare_queryable(f"{p}/ecat/sdo/1", self._answer))
+        if PLANT_ANSWERS in self.attacks:
+            declared.append(session.declare_queryable(f"{p}/plant/control", self._answer))
         try:
             cycle = 0
             while not self.halt.is_set():
@@ -184,7 +184,7 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     plant_answerer = Intruder(
         SessionConfig(connect=_endpoints(rig, "tls"), tls=_files(certificates / "rig", "drive3")),
         rig.prefix,
-        (),
+        (PLANT_ANSWERS,),
     )
     intruders["a drive's certificate, as the plant"] = plant_answerer
     for intruder in intruders.values():
@@ -207,13 +207,10 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     assert finished_recording(recording) is not None, rig.output()[-3000:]
     assert summarize(recording).channels, "nothing recorded"
     nothing = {name: ([], []) for name in intruders}
-    # The drive's certificate answers slave 1's mailbox by right, but the master took
-    # the real slave's answers (the bits are the plain rig's); only its plant answer
-    # must never have been asked.
-    seen = {
-        name: (i.answers, [k for k in i.asked if not k.endswith("/ecat/sdo/1")])
-        for name, i in intruders.items()
-    }
+    # Nobody's query answered, and none of the intruders' mailbox and plant queryables
+    # asked by the master (a drive's certificate may answer as a slave, so it tries
+    # only the plant's control, which the master asks at every start of run).
+    seen = {name: (i.answers, i.asked) for name, i in intruders.items()}
     assert seen == nothing
     # No process refused one of their queries either: the rig never saw them.
     errors = {error for i in intruders.values() for error in i.errors}
