@@ -227,10 +227,10 @@ def may_send(identity: str, message: str, key: str, prefix: str = "hil") -> bool
     role = ROLE_OF_IDENTITY.get(identity)
     if role is None:
         return False
-    allowed = AccessControl(prefix)
+    table = AccessControl(prefix)
     grants = [Grant(role, READ, ("**",), "read"), *(g for g in GRANTS if g.role == role)]
     return any(
-        message in grant.messages and KeyExpr(allowed.key(k)).includes(KeyExpr(key))
+        message in grant.messages and KeyExpr(table.key(k)).includes(KeyExpr(key))
         for grant in grants
         for k in grant.keys
     )

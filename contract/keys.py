@@ -169,7 +169,7 @@ class Keys:
     @property
     def master_status(self) -> str:
         """Master → displays: its status (JSON, as ``{"op": "status"}`` answers), once a
-        second and when its phase changes."""
+        second."""
         return f"{self.prefix}/master/status"
 
     @property

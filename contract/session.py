@@ -9,6 +9,7 @@ the dashboard) connects to every process's endpoint.
 from __future__ import annotations
 
 import datetime
+import functools
 import json
 import os
 import re
@@ -237,9 +238,6 @@ def open_session(config: SessionConfig) -> zenoh.Session:
         ) from error
 
 
-_logging: list[bool] = []
-
-
 def _certificate(pem: bytes, path: str, identity: str) -> x509.Certificate:
     try:
         return x509.load_pem_x509_certificate(pem)
@@ -249,13 +247,12 @@ def _certificate(pem: bytes, path: str, identity: str) -> x509.Certificate:
         ) from None
 
 
+@functools.cache
 def log_refusals() -> None:
     """Have zenoh log, on standard output, what it refuses a secure process
     (:data:`~contract.access_control.SECURE_LOG_FILTER`); once per process. Not for a
     command whose standard output is its answer (``hil status --json``)."""
-    if not _logging:
-        zenoh.init_log_from_env_or(SECURE_LOG_FILTER)
-        _logging.append(True)
+    zenoh.init_log_from_env_or(SECURE_LOG_FILTER)
 
 
 LOOPBACK_ADDRESS = "127.0.0.1"
