@@ -7,6 +7,7 @@ and leaving OP when the sync manager watchdog expires.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Final
 
 from contract.ethercat import (
@@ -106,7 +107,12 @@ class ApplicationLayer:
             return LRW_WORKING_COUNTER_READ + LRW_WORKING_COUNTER_WRITE
         return 0
 
-    def request(self, requested: AlState | int, acknowledge_error: bool = False) -> bool:
+    def request(
+        self,
+        requested: AlState | int,
+        acknowledge_error: bool = False,
+        condition: Callable[[AlState, AlState], int] | None = None,
+    ) -> bool:
         """Apply an AL Control write requesting state ``requested``; True if now in it.
 
         ``acknowledge_error`` (AL Control bit 4) first clears the error flag and status
@@ -114,6 +120,8 @@ class ApplicationLayer:
         error); lower or equal states are served. A refused request leaves the state,
         sets the error flag and the status code: 0x0012 for a value coding no state, 0x0011
         for a change the ESM does not allow, 0x0019 for SAFE-OP -> OP without valid outputs.
+        ``condition(current, target)`` is the slave's own check of an allowed change (its
+        sync manager and clock configuration): the AL status code refusing it, or 0.
         """
         if acknowledge_error:
             self._error = False
@@ -130,6 +138,8 @@ class ApplicationLayer:
             return True
         if (self._state, target) not in ALLOWED_TRANSITIONS:
             return self._refuse(AL_STATUS_INVALID_STATE_CHANGE)
+        if condition is not None and (code := condition(self._state, target)):
+            return self._refuse(code)
         if target is AlState.OP and not self.outputs_valid:
             return self._refuse(AL_STATUS_NO_VALID_OUTPUTS)
         self._state = target

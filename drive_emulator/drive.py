@@ -54,6 +54,7 @@ from drive_emulator.encoder import (
 )
 from drive_emulator.fault_injection import InjectedFaults
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
+from drive_emulator.pdo_mapping import RECEIVE_PDO, SYNC_MANAGER_ASSIGNMENT, TRANSMIT_PDO, Pdo
 from drive_emulator.power_state_machine import PowerStateMachine
 
 MODE_CYCLIC_SYNCHRONOUS_TORQUE = 10
@@ -71,6 +72,15 @@ VENDOR_ID = 0x00000E4B
 
 PRODUCT_CODE = 0x00584234
 """Object 0x1018:02 ("XB4" in ASCII)."""
+
+REVISION = 1
+"""Object 0x1018:03."""
+
+DEVICE_NAME = "XB4 CST servo drive"
+"""Object 0x1008, and the name a master shows for the slave."""
+
+SYNC_MANAGER_TYPES = (1, 2, 3, 4)
+"""Object 0x1C00: SM0 mailbox out, SM1 mailbox in, SM2 outputs, SM3 inputs."""
 
 _INTERNAL_LIMIT_BIT = 1 << 11
 
@@ -153,6 +163,8 @@ class Drive:
         self._max_torque = self.joint.max_torque_per_mille
         self.injected = InjectedFaults(config.slave, config.cycle_s, config.seed)
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
+        self.pdo_assigned = {2: True, 3: True}
+        """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.od = self._build_dictionary()
 
     # ------------------------------------------------------------- cyclic exchange
@@ -299,12 +311,22 @@ class Drive:
         joint = self.joint
         u8, u16, u32 = DataType.UNSIGNED8, DataType.UNSIGNED16, DataType.UNSIGNED32
         i8, i16, i32 = DataType.INTEGER8, DataType.INTEGER16, DataType.INTEGER32
+        text = DataType.VISIBLE_STRING
         od.constant(0x1000, 0, "Device type", u32, DEVICE_TYPE)
         od.add_live(0x1001, 0, "Error register", u8, lambda: 1 if self.power.error_code else 0)
+        od.constant(0x1008, 0, "Device name", text, DEVICE_NAME)
+        od.constant(0x1009, 0, "Hardware version", text, "1")
+        od.constant(0x100A, 0, "Software version", text, "1")
+        od.constant(0x1018, 0, "Identity: highest subindex", u8, 4)
         od.constant(0x1018, 1, "Vendor ID", u32, VENDOR_ID)
         od.constant(0x1018, 2, "Product code", u32, PRODUCT_CODE)
-        od.constant(0x1018, 3, "Revision number", u32, 1)
+        od.constant(0x1018, 3, "Revision number", u32, REVISION)
         od.constant(0x1018, 4, "Serial number", u32, self.config.slave)
+        for pdo in (RECEIVE_PDO, TRANSMIT_PDO):
+            self._add_pdo(od, pdo)
+        od.constant(0x1C00, 0, "Sync manager types: highest subindex", u8, 4)
+        for number, kind in enumerate(SYNC_MANAGER_TYPES, start=1):
+            od.constant(0x1C00, number, f"SM{number - 1} type", u8, kind)
         od.constant(0x1C32, 1, "Sync mode (2 = DC Sync0)", u16, 2)
         od.constant(0x1C32, 2, "Cycle time [ns]", u32, round(self.config.cycle_s * 1e9))
         od.add_live(0x1C32, 0x0B, "SM event missed counter", u16, lambda: self._missed_sync_events)
@@ -340,6 +362,47 @@ class Drive:
         od.constant(0x6091, 2, "Gear ratio: shaft revolutions", u32, shaft_revolutions)
         od.constant(0x6502, 0, "Supported drive modes (bit 9: CST)", u32, 1 << 9)
         return od
+
+    def _add_pdo(self, od: ObjectDictionary, pdo: Pdo) -> None:
+        """The PDO's mapping object (fixed) and its sync manager's assignment object,
+        which a master may clear and set again in PRE-OP (to the one PDO there is)."""
+        u8, u16, u32 = DataType.UNSIGNED8, DataType.UNSIGNED16, DataType.UNSIGNED32
+        od.constant(pdo.index, 0, f"{pdo.name}: entries", u8, len(pdo.entries))
+        for number, entry in enumerate(pdo.entries, start=1):
+            od.constant(pdo.index, number, f"{pdo.name}: {entry.name}", u32, entry.mapping_value)
+        sync_manager = pdo.sync_manager
+        assignment = SYNC_MANAGER_ASSIGNMENT[sync_manager]
+
+        def assign(count: int) -> SdoAbort:
+            if self.application_layer.state is not AlState.PRE_OP:
+                return SdoAbort.DEVICE_STATE
+            self.pdo_assigned[sync_manager] = bool(count)
+            return SdoAbort.OK
+
+        def keep(_index: int) -> SdoAbort:
+            if self.application_layer.state is not AlState.PRE_OP:
+                return SdoAbort.DEVICE_STATE
+            return SdoAbort.OK
+
+        od.add_writable(
+            assignment,
+            0,
+            f"SM{sync_manager} PDO assignment: count",
+            u8,
+            get=lambda: int(self.pdo_assigned[sync_manager]),
+            set=assign,
+            maximum=1,
+        )
+        od.add_writable(
+            assignment,
+            1,
+            f"SM{sync_manager} PDO assignment: PDO 1",
+            u16,
+            get=lambda: pdo.index,
+            set=keep,
+            minimum=pdo.index,
+            maximum=pdo.index,
+        )
 
     def _set_max_torque(self, value: int) -> SdoAbort:
         self._max_torque = value

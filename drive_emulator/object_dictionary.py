@@ -23,14 +23,23 @@ class DataType(Enum):
     UNSIGNED8 = ("B", 1)
     UNSIGNED16 = ("H", 2)
     UNSIGNED32 = ("I", 4)
+    VISIBLE_STRING = ("s", 0)
+    """Text of any length (size 0: variable); read-only here."""
 
     @property
     def size(self) -> int:
-        """Encoded size [bytes]."""
+        """Encoded size [bytes]; 0 for a string, whose length is its value's."""
         return self.value[1]
 
-    def pack(self, value: int) -> bytes:
-        """Little-endian encoding of ``value``."""
+    @property
+    def code(self) -> int:
+        """CoE data type index (CiA 301 / ETG.1000.6), as an ESI file names it."""
+        return _TYPE_CODES[self]
+
+    def pack(self, value: int | str) -> bytes:
+        """Little-endian encoding of ``value`` (ASCII for a string)."""
+        if isinstance(value, str):
+            return value.encode("ascii")
         return struct.pack("<" + self.value[0], value)
 
     def unpack(self, data: bytes) -> int:
@@ -45,6 +54,18 @@ class DataType(Enum):
         if code.isupper():
             return 0, (1 << (8 * size)) - 1
         return -(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1
+
+
+_TYPE_CODES = {
+    DataType.BOOLEAN: 0x0001,
+    DataType.INTEGER8: 0x0002,
+    DataType.INTEGER16: 0x0003,
+    DataType.INTEGER32: 0x0004,
+    DataType.UNSIGNED8: 0x0005,
+    DataType.UNSIGNED16: 0x0006,
+    DataType.UNSIGNED32: 0x0007,
+    DataType.VISIBLE_STRING: 0x0009,
+}
 
 
 class SdoAbort(IntEnum):
@@ -64,6 +85,12 @@ class SdoAbort(IntEnum):
     """Data type does not match, length of service parameter does not match."""
     NO_SUBINDEX = 0x06090011
     """Subindex does not exist."""
+    TOGGLE_BIT = 0x05030000
+    """Toggle bit not alternated (segmented transfer)."""
+    COMMAND_SPECIFIER = 0x05040001
+    """Client/server command specifier not valid or unknown."""
+    OUT_OF_MEMORY = 0x05040005
+    """Out of memory (a download longer than the slave takes)."""
     VALUE_RANGE = 0x06090030
     """Value range of parameter exceeded."""
     VALUE_TOO_HIGH = 0x06090031
@@ -88,7 +115,7 @@ class Entry:
     """Encoded type."""
     writable: bool
     """True for read-write entries."""
-    get: Callable[[], int]
+    get: Callable[[], int | str]
     """Current value."""
     set: Callable[[int], SdoAbort] | None = None
     """Applies a new value; returns OK or the reason it was refused."""
@@ -111,7 +138,9 @@ class ObjectDictionary:
             raise ValueError(f"object 0x{entry.index:04X}:{entry.subindex:02X} defined twice")
         self._entries[key] = entry
 
-    def constant(self, index: int, subindex: int, name: str, data_type: DataType, value: int):
+    def constant(
+        self, index: int, subindex: int, name: str, data_type: DataType, value: int | str
+    ) -> None:
         """Register a read-only entry with a fixed value."""
         self.add(Entry(index, subindex, name, data_type, False, lambda: value))
 

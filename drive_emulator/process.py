@@ -135,7 +135,9 @@ class DriveNode:
         # Writes on one key, reads on another: the rig's access control lets only the
         # master write a slave's mailbox (contract.access_control).
         self._queryables = [
-            session.declare_queryable(key, self._mailbox_handler(drive, read_only))
+            session.declare_queryable(
+                key, mailbox_handler(drive, key, read_only, self._lock, self.dropped)
+            )
             for drive in drives
             for key, read_only in (
                 (keys.mailbox(drive.config.slave), False),
@@ -279,7 +281,7 @@ class DriveNode:
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
         if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
-            self._stale_state(cycle - state.cycle, age_s)
+            fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
         answers = []
         for drive in self.drives:
             index = drive.config.slave - 1
@@ -299,50 +301,6 @@ class DriveNode:
         self._replies.pop(cycle - REPLY_CACHE_CYCLES, None)
         for publisher, payload in replies:
             publisher.put(payload)
-
-    def _stale_state(self, cycles: int, age_s: float) -> None:
-        """The plant's latest state is too old to latch: fault every enabled drive (and
-        say so once per drive)."""
-        for drive in self.drives:
-            if drive.power.torque_enabled:
-                drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
-                if drive.config.slave in self._said_stale:
-                    continue
-                self._said_stale.add(drive.config.slave)
-                print(
-                    f"drive {drive.config.slave}: the plant's latest state is {cycles} cycles "
-                    f"({age_s * 1e3:.0f} ms) old: the plant integrates the arm slower than the "
-                    "bus runs (see its log); fault 0x7300",
-                    file=sys.stderr,
-                    flush=True,
-                )
-
-    def _mailbox_handler(self, drive: Drive, read_only: bool):
-        slave = drive.config.slave
-        key = self.keys.mailbox_read(slave) if read_only else self.keys.mailbox(slave)
-
-        def on_query(query: zenoh.Query) -> None:
-            try:
-                payload = query.payload
-                if payload is None:
-                    raise WireError("mailbox request without payload")
-                request = MailboxRequest.decode(payload.to_bytes())
-                if read_only and request.service not in READ_SERVICES:
-                    raise WireError(
-                        f"{key} only reads (SDO upload, AL status), got "
-                        f"{MailboxService(request.service).name}"
-                    )
-            except (WireError, ValueError) as error:
-                self.dropped.drop("mailbox request", error)
-                query.reply_err(f"slave {slave}: {error}")
-                query.drop()
-                return
-            with self._lock:
-                response = drive.mailbox(request)
-            query.reply(key, response.encode())
-            query.drop()
-
-        return on_query
 
     def _injector(self, drive: Drive):
         def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
@@ -399,6 +357,56 @@ class DriveNode:
             injection.close()
         self._master_watch.close()
         self._plant_watch.close()
+
+
+def mailbox_handler(
+    drive: Drive, key: str, read_only: bool, lock: threading.Lock, dropped: DropCounter
+):
+    """The queryable callback that answers ``drive``'s mailbox on ``key`` under ``lock``;
+    with ``read_only``, only :data:`~contract.wire.READ_SERVICES`. Bad requests are
+    counted in ``dropped`` and answered with the reason."""
+    slave = drive.config.slave
+
+    def on_query(query: zenoh.Query) -> None:
+        try:
+            payload = query.payload
+            if payload is None:
+                raise WireError("mailbox request without payload")
+            request = MailboxRequest.decode(payload.to_bytes())
+            if read_only and request.service not in READ_SERVICES:
+                raise WireError(
+                    f"{key} only reads (SDO upload, AL status), got "
+                    f"{MailboxService(request.service).name}"
+                )
+        except (WireError, ValueError) as error:
+            dropped.drop("mailbox request", error)
+            query.reply_err(f"slave {slave}: {error}")
+            query.drop()
+            return
+        with lock:
+            response = drive.mailbox(request)
+        query.reply(key, response.encode())
+        query.drop()
+
+    return on_query
+
+
+def fault_on_stale_state(drives: list[Drive], cycles: int, age_s: float, said: set[int]) -> None:
+    """The plant's latest state is too old to latch: fault every enabled drive, and say so
+    once per drive (the slaves in ``said`` have said it)."""
+    for drive in drives:
+        if drive.power.torque_enabled:
+            drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+            if drive.config.slave in said:
+                continue
+            said.add(drive.config.slave)
+            print(
+                f"drive {drive.config.slave}: the plant's latest state is {cycles} cycles "
+                f"({age_s * 1e3:.0f} ms) old: the plant integrates the arm slower than the "
+                "bus runs (see its log); fault 0x7300",
+                file=sys.stderr,
+                flush=True,
+            )
 
 
 def report_safe(drive: Drive, why: str) -> None:

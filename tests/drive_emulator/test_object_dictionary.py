@@ -24,6 +24,9 @@ CIA301 = {
     "VALUE_TOO_HIGH": 0x06090031,
     "VALUE_TOO_LOW": 0x06090032,
     "DEVICE_STATE": 0x08000022,
+    "TOGGLE_BIT": 0x05030000,
+    "COMMAND_SPECIFIER": 0x05040001,
+    "OUT_OF_MEMORY": 0x05040005,
 }
 
 # (type, size in bytes, smallest, largest), from CiA 301's basic data types.
