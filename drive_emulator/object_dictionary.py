@@ -123,6 +123,8 @@ class Entry:
     """Smallest value a download may write (default: the type's)."""
     maximum: int | None = None
     """Largest value a download may write (default: the type's)."""
+    default: int | str | None = None
+    """The value of a constant entry (None: the value lives elsewhere), for an ESI file."""
 
 
 class ObjectDictionary:
@@ -142,7 +144,7 @@ class ObjectDictionary:
         self, index: int, subindex: int, name: str, data_type: DataType, value: int | str
     ) -> None:
         """Register a read-only entry with a fixed value."""
-        self.add(Entry(index, subindex, name, data_type, False, lambda: value))
+        self.add(Entry(index, subindex, name, data_type, False, lambda: value, default=value))
 
     def add_live(
         self, index: int, subindex: int, name: str, data_type: DataType, get: Callable[[], int]

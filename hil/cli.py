@@ -241,16 +241,15 @@ def _launch(
     if layout.router:
         # First: every process of the rig dials it.
         launcher.start(ROUTER_ROLE, "hil.router", [])
+    if getattr(args, "ethercat", None):
+        # The user's master drives the segment: no master, no zenoh drives here.
+        launcher.start_segment(args.ethercat, args.seed, args.cycle_ms, _plant_args(args))
+        return launcher, None
     launcher.start_peers(
         args.mode,
         args.seed,
         args.cycle_ms,
-        plant_args=[
-            "--payload-kg",
-            repr(args.payload_kg),
-            "--payload-offset-m",
-            *(repr(v) for v in getattr(args, "payload_offset_m", PAYLOAD_OFFSET_M)),
-        ],
+        plant_args=_plant_args(args),
         drive_args=["--jitter", args.jitter],
         drive_host=args.drive_host,
     )
@@ -289,6 +288,29 @@ def _launch(
         master_args.append("--serve")
     master = launcher.start("master", "controller", master_args)
     return launcher, master
+
+
+def _plant_args(args: argparse.Namespace) -> list[str]:
+    """The plant's own options: its payload."""
+    return [
+        "--payload-kg",
+        repr(args.payload_kg),
+        "--payload-offset-m",
+        *(repr(v) for v in getattr(args, "payload_offset_m", PAYLOAD_OFFSET_M)),
+    ]
+
+
+def _check_ethercat(args: argparse.Namespace) -> None:
+    """``hil up --ethercat``: the interface must open here, and the rest must fit."""
+    from drive_emulator.ethercat.link import EthernetLink
+
+    if args.deployment or args.drive_host:
+        raise ConfigError(
+            "--ethercat starts the plant, the segment and the dashboard on this machine: "
+            "it takes neither --deployment nor --drive-host"
+        )
+    EthernetLink(args.ethercat).close()  # raises ConfigError with the reason
+    args.mode = Pacing.REALTIME.value
 
 
 def _report_recorder_exit(exits: list[tuple[str, int]], reported: bool) -> bool:
@@ -409,6 +431,8 @@ def cmd_up(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     args.duration = None
+    if args.ethercat:
+        _check_ethercat(args)
     _resolve(args)
     from dashboard.web_server import DEFAULT_HOST
 
@@ -436,6 +460,11 @@ def cmd_up(args: argparse.Namespace) -> int:
         roles = sorted(deployment.roles_on(args.host))
         where = f"host {args.host!r} of {deployment.source} ({', '.join(roles)})"
     router = f", router for clients at {layout.router_endpoint}" if layout.router else ""
+    if args.ethercat:
+        where += (
+            f", six EtherCAT drives on {args.ethercat} for your master (realtime, "
+            f"{args.cycle_ms:g} ms SYNC0 cycle)"
+        )
     print(
         f"hil: rig {where}, prefix {layout.prefix!r}{dashboard}{router}, logs in {log_dir}; "
         "Ctrl-C stops it",
@@ -873,6 +902,24 @@ def cmd_certs(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_esi(args: argparse.Namespace) -> int:
+    from drive_emulator.drive import DriveConfig
+    from drive_emulator.ethercat.esi import esi_text
+
+    DriveConfig(slave=1, cycle_s=args.cycle_ms * 1e-3)  # a clear error for a bad cycle
+    try:
+        args.out.write_text(esi_text(args.cycle_ms * 1e-3) + "\n", encoding="utf-8")
+    except OSError as error:
+        print(f"hil esi: cannot write {args.out}: {error.strerror}", file=sys.stderr)
+        return 2
+    print(
+        f"hil esi: the emulated drive's ESI file in {args.out} (cycle {args.cycle_ms:g} ms); "
+        "import it in your master's configuration tool",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def cmd_status(args: argparse.Namespace) -> int:
     from contract.session import wait_for_links
     from hil.status import rig_status
@@ -978,6 +1025,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--host",
         default=None,
         help="with --deployment: start only the processes of this host (run it on each host)",
+    )
+    up.add_argument(
+        "--ethercat",
+        default=None,
+        metavar="INTERFACE",
+        help="no master of ours: the six drives answer real EtherCAT frames on this Ethernet "
+        "interface (your master's port, or a veth), in realtime; needs root",
     )
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
     _add_record_option(up)
@@ -1121,6 +1175,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     certs.add_argument("--replace", action="store_true", help="make a new CA over an existing one")
     certs.set_defaults(handler=cmd_certs)
+
+    esi = commands.add_parser(
+        "esi", help="write the emulated drive's ESI file (ETG.2000) for a master's tools"
+    )
+    esi.add_argument("out", type=Path, help="the XML file to write")
+    esi.add_argument(
+        "--cycle-ms", type=float, default=1.0, help="the SYNC0 cycle the drives run (0x1C32:02)"
+    )
+    esi.set_defaults(handler=cmd_esi)
 
     status = commands.add_parser("status", help="list the live processes and their states")
     add_client_options(status)
