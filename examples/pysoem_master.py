@@ -19,7 +19,6 @@ import argparse
 import json
 import math
 import struct
-import threading
 import time
 
 import pysoem
@@ -105,12 +104,16 @@ def run(master, scaling, cycle_s: float, seconds: float) -> dict:
         for i, slave in enumerate(slaves):
             torque = 0
             if enabled_at is not None:
-                target = hold[i] + (0.2 * math.sin(2 * math.pi * 0.5 * (now - enabled_at)) if i == 0 else 0.0)
+                target = hold[i] + (
+                    0.2 * math.sin(2 * math.pi * 0.5 * (now - enabled_at)) if i == 0 else 0.0
+                )
                 torque = kp * 1000 * (target - positions[i]) - kd * 1000 * velocities[i]
                 torque = max(-1000, min(1000, round(torque)))
                 if i == 0:
                     errors.append(target - positions[i])
-            slave.output = OUTPUTS.pack(controlword_for(inputs[i][0]), CYCLIC_SYNCHRONOUS_TORQUE, torque)
+            slave.output = OUTPUTS.pack(
+                controlword_for(inputs[i][0]), CYCLIC_SYNCHRONOUS_TORQUE, torque
+            )
         master.send_processdata()
         exchanges += 1
         complete += master.receive_processdata(2000) == expected
@@ -121,7 +124,9 @@ def run(master, scaling, cycle_s: float, seconds: float) -> dict:
         if enabled_at is not None and now - enabled_at > seconds:
             break
         if enabled_at is None and now > 10.0:
-            raise SystemExit(f"the drives did not enable: statuswords {[hex(v[0]) for v in inputs]}")
+            raise SystemExit(
+                f"the drives did not enable: statuswords {[hex(v[0]) for v in inputs]}"
+            )
         deadline += cycle_s
         delay = deadline - time.perf_counter()
         if delay > 0:

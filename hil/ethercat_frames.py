@@ -27,7 +27,9 @@ FIRST_STATION = 0x1001
 def send(segment: Segment, *datagrams: tuple[Command, int, int, bytes]) -> list[tuple[bytes, int]]:
     """Pass one frame of ``(command, ADP, ADO, data)`` through the segment; (data, working
     counter) of each datagram as it came back."""
-    raw = build_frame([(c, i, adp, ado, d) for i, (c, adp, ado, d) in enumerate(datagrams)], MASTER_MAC)
+    raw = build_frame(
+        [(c, i, adp, ado, d) for i, (c, adp, ado, d) in enumerate(datagrams)], MASTER_MAC
+    )
     reply = segment.handle(raw)
     assert reply is not None, "the segment dropped a well-formed frame"
     answers, position = [], 16
@@ -43,11 +45,20 @@ def bring_to_operational(segment: Segment, sync0_cycle_ns: int | None) -> None:
     """Configure every slave as SOEM would and bring them to OP (SYNC0 if a cycle is given)."""
     count = len(segment.slaves)
     for number in range(count):
-        send(segment, (Command.APWR, -number & 0xFFFF, reg.STATION_ADDRESS, struct.pack("<H", FIRST_STATION + number)))
+        send(
+            segment,
+            (
+                Command.APWR,
+                -number & 0xFFFF,
+                reg.STATION_ADDRESS,
+                struct.pack("<H", FIRST_STATION + number),
+            ),
+        )
     for number in range(count):
         station = FIRST_STATION + number
         mailboxes = b"".join(
-            struct.pack("<HHBBBB", sm.start, sm.length, sm.control, 0, 1, 0) for sm in SYNC_MANAGERS[:2]
+            struct.pack("<HHBBBB", sm.start, sm.length, sm.control, 0, 1, 0)
+            for sm in SYNC_MANAGERS[:2]
         )
         send(segment, (Command.FPWR, station, reg.SYNC_MANAGER_BASE, mailboxes))
     set_state(segment, AlState.PRE_OP)
@@ -55,19 +66,37 @@ def bring_to_operational(segment: Segment, sync0_cycle_ns: int | None) -> None:
     for number in range(count):
         station = FIRST_STATION + number
         process_data = b"".join(
-            struct.pack("<HHBBBB", sm.start, sm.length, sm.control, 0, 1, 0) for sm in SYNC_MANAGERS[2:]
+            struct.pack("<HHBBBB", sm.start, sm.length, sm.control, 0, 1, 0)
+            for sm in SYNC_MANAGERS[2:]
         )
         send(segment, (Command.FPWR, station, reg.SYNC_MANAGER_BASE + 16, process_data))
-        fmmus = struct.pack("<IHBBHBBBxxx", number * outputs, outputs, 0, 7, SYNC_MANAGERS[2].start, 0, 2, 1)
+        fmmus = struct.pack(
+            "<IHBBHBBBxxx", number * outputs, outputs, 0, 7, SYNC_MANAGERS[2].start, 0, 2, 1
+        )
         fmmus += struct.pack(
-            "<IHBBHBBBxxx", count * outputs + number * inputs, inputs, 0, 7, SYNC_MANAGERS[3].start, 0, 1, 1
+            "<IHBBHBBBxxx",
+            count * outputs + number * inputs,
+            inputs,
+            0,
+            7,
+            SYNC_MANAGERS[3].start,
+            0,
+            1,
+            1,
         )
         send(segment, (Command.FPWR, station, reg.FMMU_BASE, fmmus))
         if sync0_cycle_ns:
-            system = struct.unpack("<Q", send(segment, (Command.FPRD, station, reg.DC_SYSTEM_TIME, bytes(8)))[0][0])[0]
+            system = struct.unpack(
+                "<Q", send(segment, (Command.FPRD, station, reg.DC_SYSTEM_TIME, bytes(8)))[0][0]
+            )[0]
             start = (system // sync0_cycle_ns + 10) * sync0_cycle_ns
-            send(segment, (Command.FPWR, station, reg.DC_SYNC0_START_TIME, struct.pack("<Q", start)))
-            send(segment, (Command.FPWR, station, reg.DC_SYNC0_CYCLE_TIME, struct.pack("<I", sync0_cycle_ns)))
+            send(
+                segment, (Command.FPWR, station, reg.DC_SYNC0_START_TIME, struct.pack("<Q", start))
+            )
+            send(
+                segment,
+                (Command.FPWR, station, reg.DC_SYNC0_CYCLE_TIME, struct.pack("<I", sync0_cycle_ns)),
+            )
             send(segment, (Command.FPWR, station, reg.DC_ACTIVATION, b"\x03"))
     set_state(segment, AlState.SAFE_OP)
     process_data_exchange(segment, [bytes(outputs)] * count)

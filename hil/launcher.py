@@ -197,9 +197,7 @@ class Launcher:
                 f"drive{slave}", "drive_emulator", [*common, "--slave", str(slave), *drive_args]
             )
 
-    def start_segment(
-        self, interface: str, seed: int, cycle_ms: float, plant_args=()
-    ) -> None:
+    def start_segment(self, interface: str, seed: int, cycle_ms: float, plant_args=()) -> None:
         """Start the plant and the EtherCAT segment on ``interface`` (in the drive host's
         place: its ports, its identity), both in realtime."""
         common = ["--mode", "realtime", "--seed", str(seed), "--cycle-ms", repr(cycle_ms)]

@@ -12,9 +12,9 @@ import xml.etree.ElementTree as ElementTree
 from itertools import groupby
 
 from drive_emulator.drive import DEVICE_NAME, Drive, DriveConfig
+from drive_emulator.ethercat.segment import drive_identity
 from drive_emulator.ethercat.sii import COE_DETAILS, PDI_CONTROL, Identity
 from drive_emulator.ethercat.sync_managers import SYNC_MANAGERS, SyncManagerType
-from drive_emulator.ethercat.segment import drive_identity
 from drive_emulator.object_dictionary import DataType, Entry
 from drive_emulator.pdo_mapping import RECEIVE_PDO, TRANSMIT_PDO, Pdo
 
@@ -67,10 +67,14 @@ def build_esi(cycle_s: float = 1e-3) -> ElementTree.ElementTree:
 
 def esi_text(cycle_s: float = 1e-3) -> str:
     """The ESI file as text."""
-    return ElementTree.tostring(build_esi(cycle_s).getroot(), encoding="unicode", xml_declaration=True)
+    return ElementTree.tostring(
+        build_esi(cycle_s).getroot(), encoding="unicode", xml_declaration=True
+    )
 
 
-def _sub(parent: ElementTree.Element, tag: str, text: str | None = None, **attributes) -> ElementTree.Element:
+def _sub(
+    parent: ElementTree.Element, tag: str, text: str | None = None, **attributes
+) -> ElementTree.Element:
     element = ElementTree.SubElement(parent, tag, attributes)
     if text is not None:
         element.text = text
@@ -218,7 +222,9 @@ def _info(element: ElementTree.Element, entry: Entry) -> None:
 def _flags(element: ElementTree.Element, entry: Entry) -> None:
     flags = _sub(element, "Flags")
     _sub(flags, "Access", "rw" if entry.writable else "ro")
-    mapped = {(e.index, e.subindex): pdo for pdo in (RECEIVE_PDO, TRANSMIT_PDO) for e in pdo.entries}
+    mapped = {
+        (e.index, e.subindex): pdo for pdo in (RECEIVE_PDO, TRANSMIT_PDO) for e in pdo.entries
+    }
     pdo = mapped.get((entry.index, entry.subindex))
     if pdo is not None:
         _sub(flags, "PdoMapping", "R" if pdo is RECEIVE_PDO else "T")

@@ -7,6 +7,7 @@ too), and sends replies. Linux only; needs CAP_NET_RAW (root).
 
 from __future__ import annotations
 
+import contextlib
 import select
 import socket
 import struct
@@ -69,10 +70,8 @@ class EthernetLink:
 
     def send(self, frame: bytes) -> None:
         """Send a frame (dropped silently if the interface went down, as a cable pulled)."""
-        try:
+        with contextlib.suppress(OSError):
             self._socket.send(frame)
-        except OSError:
-            pass
 
     def close(self) -> None:
         self._socket.close()

@@ -92,10 +92,8 @@ class Segment:
             return
         start, cycle = reference.sync0
         system = reference.system_time_ns(reference.local_time_at(after_ns))
-        if system < start:
-            target = start
-        else:
-            target = start + ((system - start) // cycle + 1) * cycle
+        passed = (system - start) // cycle + 1 if system >= start else 0
+        target = start + passed * cycle
         self.due_ns = after_ns + (target - system)
 
     def _follow_clock_configuration(self) -> None:

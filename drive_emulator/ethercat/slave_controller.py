@@ -273,7 +273,7 @@ class SlaveController:
         if address < reg.REGISTER_SPACE_END:
             return True
         for number in self._sync_manager_at(address, length):
-            start, size, control, status, _activate = self.sync_manager(number)
+            _start, _size, control, status, _activate = self.sync_manager(number)
             if self._disabled_by_firmware(number):
                 return False
             if control & 0x03 == CONTROL_MAILBOX:
@@ -343,10 +343,10 @@ class SlaveController:
         if end > reg.REGISTER_SPACE_END:
             for number in self._sync_manager_at(address, length):
                 start, size, control, _status, _activate = self.sync_manager(number)
-                if control & 0x03 == CONTROL_MAILBOX and control & 0x0C != CONTROL_ECAT_WRITES:
-                    if address <= start + size - 1 < end:  # last byte read: empty
-                        self._set_status(number, False)
-                        self._deliver()
+                mailbox_in = control & 0x0F == CONTROL_MAILBOX
+                if mailbox_in and address <= start + size - 1 < end:  # last byte read: empty
+                    self._set_status(number, False)
+                    self._deliver()
         return data
 
     def _refresh(self, start: int, end: int) -> None:
@@ -377,7 +377,7 @@ class SlaveController:
         for low, value in kept:
             self.memory[low : low + len(value)] = value
         if address < reg.SYNC_MANAGER_BASE + SYNC_MANAGER_COUNT * reg.SYNC_MANAGER_SIZE and (
-            reg.FMMU_BASE < end
+            end > reg.FMMU_BASE
         ):
             self._decode_configuration()
         self._after_register_write(address, end, data, old_activate)

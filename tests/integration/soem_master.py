@@ -68,6 +68,13 @@ class Master:
         except pysoem.SdoError as error:
             return {"abort": error.abort_code}
 
+    def sdo_read_many(self, request) -> dict:
+        """Each of ``reads`` ([slave, index, subindex]): hex data, or the abort code."""
+        results = []
+        for slave, index, subindex in request["reads"]:
+            results.append(self.sdo_read({"slave": slave, "index": index, "subindex": subindex}))
+        return {"results": results}
+
     def sdo_write(self, request) -> dict:
         slave = self.master.slaves[request["slave"] - 1]
         try:
@@ -94,9 +101,11 @@ class Master:
         }
 
     def set_outputs(self, request) -> dict:
+        controlwords = request.get("controlwords") or [request["controlword"]] * 6
         with self.lock:
             self.outputs = [
-                (request["controlword"], MODE_CST, torque) for torque in request["torques"]
+                (controlword, MODE_CST, torque)
+                for controlword, torque in zip(controlwords, request["torques"], strict=True)
             ]
         return {"ok": True}
 
@@ -181,6 +190,7 @@ def main() -> int:
     handlers = {
         "init": master.init,
         "sdo_read": master.sdo_read,
+        "sdo_read_many": master.sdo_read_many,
         "sdo_write": master.sdo_write,
         "op": master.op,
         "states": master.states,
