@@ -123,6 +123,13 @@ class Presenter:
             self._view.show_arm(pose, np.asarray(latest_sample.desired_flange_m))
             self._shown_pose = pose
             self._arm_pending = False
+        elif self._latest is None and update.plant_positions_rad is not None:
+            # No master of ours (a user's drives the segment): the arm as the plant has it.
+            pose = np.asarray(update.plant_positions_rad[: self._joint_count])
+            if self._shown_pose is None or np.max(np.abs(pose - self._shown_pose)) > ARM_STILL_RAD:
+                self._view.show_arm(pose, None)
+                self._shown_pose = pose
+                arm_moved = True
         tracking_shown = False
         if self._tracking_pending and self._refreshes % self._tracking_every == 0:
             cycle_s = (status or {}).get("cycle_s") or self._default_cycle_s

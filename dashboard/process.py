@@ -82,6 +82,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "which the rig lets subscribe and nothing else (default: controls, as the operator)",
     )
     group.add_argument(
+        "--plant-view",
+        action="store_true",
+        help="pose the arm from the plant's state when no master of ours publishes telemetry "
+        "(hil up --ethercat: a user's master drives the drives)",
+    )
+    group.add_argument(
         "--refresh-hz",
         type=float,
         default=REFRESH_HZ,
@@ -142,7 +148,7 @@ def main(args: argparse.Namespace) -> int:
             JOINT_COUNT,
             None if args.read_only else RigCommands(session, keys, identity if args.tls else None),
         )
-        feed = TelemetryFeed(session, keys)
+        feed = TelemetryFeed(session, keys, plant=args.plant_view)
         status = MasterStatusFeed(session, keys)
         presenter = Presenter(
             feed,

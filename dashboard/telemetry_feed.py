@@ -19,7 +19,7 @@ from contract.errors import WireError
 from contract.injection_service import parse_announcement
 from contract.keys import Keys
 from contract.process import DropCounter
-from contract.wire import SlaveTelemetry, Telemetry
+from contract.wire import PlantState, SlaveTelemetry, Telemetry
 
 PENDING_CAPACITY = 4000
 """Telemetry messages kept between two refreshes at most (40 s of a lockstep rig, 4 s at
@@ -40,6 +40,9 @@ class FeedUpdate:
     """Messages refused so far because they did not decode."""
     faults: dict[str, list[str]]
     """The latest announced active injected faults, by target (``"slave 3"``, ``"plant"``)."""
+    plant_positions_rad: tuple[float, ...] | None = None
+    """The plant's latest true joint positions [rad], when the feed follows the plant
+    (a user's own master drives the bus; None otherwise or before the first state)."""
 
 
 class TelemetryFeed:
@@ -47,8 +50,14 @@ class TelemetryFeed:
     the targets' announcements of their active faults, ``{prefix}/faults/**``."""
 
     def __init__(
-        self, session: zenoh.Session, keys: Keys, capacity: int = PENDING_CAPACITY
+        self,
+        session: zenoh.Session,
+        keys: Keys,
+        capacity: int = PENDING_CAPACITY,
+        plant: bool = False,
     ) -> None:
+        """With ``plant``, also follow the plant's state (every cycle: only where no master
+        of ours publishes telemetry, ``hil up --ethercat``)."""
         self.dropped = DropCounter("dashboard")
         """Refused messages by kind (logged at the 1st, 10th, 100th…)."""
         self._lock = threading.Lock()
@@ -56,11 +65,14 @@ class TelemetryFeed:
         self._slaves: SlaveTelemetry | None = None
         self._last_arrival: float | None = None
         self._faults: dict[str, list[str]] = {}
+        self._plant_positions: tuple[float, ...] | None = None
         self._subscribers = [
             session.declare_subscriber(keys.telemetry, self._on_telemetry),
             session.declare_subscriber(keys.slave_telemetry, self._on_slaves),
             session.declare_subscriber(keys.active_faults, self._on_faults),
         ]
+        if plant:
+            self._subscribers.append(session.declare_subscriber(keys.plant_state, self._on_plant))
 
     def _on_telemetry(self, sample: zenoh.Sample) -> None:
         try:
@@ -93,6 +105,16 @@ class TelemetryFeed:
         with self._lock:
             self._faults[target] = active
 
+    def _on_plant(self, sample: zenoh.Sample) -> None:
+        try:
+            state = PlantState.decode(sample.payload.to_bytes())
+        except (WireError, ValueError) as error:
+            with self._lock:
+                self.dropped.drop("plant state", error)
+            return
+        with self._lock:
+            self._plant_positions = state.positions_rad
+
     def take(self) -> FeedUpdate:
         """The telemetry that arrived since the last call, and the latest slaves' states."""
         with self._lock:
@@ -100,7 +122,12 @@ class TelemetryFeed:
             self._pending.clear()
             age = None if self._last_arrival is None else time.monotonic() - self._last_arrival
             return FeedUpdate(
-                telemetry, self._slaves, age, sum(self.dropped.values()), dict(self._faults)
+                telemetry,
+                self._slaves,
+                age,
+                sum(self.dropped.values()),
+                dict(self._faults),
+                self._plant_positions,
             )
 
     def close(self) -> None:

@@ -257,8 +257,9 @@ class DashboardView:
         self._set_html(self._joints, "joints", joints_html)
         self._set_html(self._drives, "drives", drives_html)
 
-    def show_arm(self, position_rad: np.ndarray, target_m: np.ndarray) -> None:
-        """Pose the arm at these joint positions [rad]; mark the desired flange position [m]."""
+    def show_arm(self, position_rad: np.ndarray, target_m: np.ndarray | None) -> None:
+        """Pose the arm at these joint positions [rad]; mark the desired flange position [m]
+        (None: there is none, hide the mark)."""
         with self._server.atomic():
             if self._joint_frames is None:
                 self._arm.update_cfg(np.asarray(position_rad, dtype=float))
@@ -269,6 +270,9 @@ class DashboardView:
                 ):
                     handle.wxyz = wxyz
                     handle.position = position
+            if target_m is None:
+                self._target.visible = False
+                return
             self._target.position = tuple(float(v) for v in target_m)
             self._target.visible = True
 

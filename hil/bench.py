@@ -24,6 +24,8 @@ Figures (JSON keys):
   in lockstep (``mrmse_joint_deg`` of each and their ratio);
 * ``realtime_dashboard``: short working counters of a realtime drive-host run without and
   with the dashboard and a page reader;
+* ``ethercat``: the EtherCAT segment's processing per frame in-process, and the round trip
+  and working counters a pysoem master sees at 1 kHz over a veth pair (:mod:`hil.ethercat_bench`);
 * ``lockstep_without_dashboard_cycles_per_s``, ``lockstep_with_dashboard_cycles_per_s``:
   medians of interleaved lockstep runs without and with the dashboard running and a
   client reading its page (:class:`PageReader`), and ``dashboard_slowdown``, the
@@ -323,6 +325,8 @@ def run_bench(
     realtime_cycles_ms: tuple[float, ...] = (1.0, 2.0, 5.0),
     messaging_s: float = 3.0,
     dashboard_cycle_ms: float = 2.0,
+    ethercat_s: float = 60.0,
+    ethercat_cycle_ms: float = 1.0,
 ) -> dict:
     """Run the measurements and return the figures (module docstring)."""
     figures: dict = {}
@@ -365,6 +369,10 @@ def run_bench(
             )
         if dashboard_pairs:
             figures.update(_dashboard_cost(lockstep_s, root, dashboard_pairs))
+        if ethercat_s > 0:
+            from hil.ethercat_bench import ethercat_figures
+
+            figures["ethercat"] = ethercat_figures(ethercat_cycle_ms, ethercat_s, root)
         figures["inprocess_cycles_per_s_after"] = round(_inprocess_rate(lockstep_s), 1)
     return figures
 

@@ -304,10 +304,10 @@ def _check_ethercat(args: argparse.Namespace) -> None:
     """``hil up --ethercat``: the interface must open here, and the rest must fit."""
     from drive_emulator.ethercat.link import EthernetLink
 
-    if args.deployment or args.drive_host:
+    if args.deployment or args.drive_host or args.tls:
         raise ConfigError(
-            "--ethercat starts the plant, the segment and the dashboard on this machine: "
-            "it takes neither --deployment nor --drive-host"
+            "--ethercat starts the plant, the segment and the dashboard on this machine, over "
+            "plain TCP on loopback: it takes neither --deployment, --drive-host nor --tls"
         )
     EthernetLink(args.ethercat).close()  # raises ConfigError with the reason
     args.mode = Pacing.REALTIME.value
@@ -357,6 +357,7 @@ def _supervise(
     out: Path | None = None,
     cycle_s: float = 1e-3,
     observe=None,
+    plant_only: bool = False,
 ) -> int:
     """Show the status line until the master exits, a child dies, or Ctrl-C; then stop all.
 
@@ -364,11 +365,13 @@ def _supervise(
     run when serving) is refereed against the plant's truth as soon as the master's record
     of it appears, and the last one after the master has stopped, before the plant does.
     ``observe(launcher)`` is called every status period (``hil soak`` samples memory).
+    With ``plant_only`` (a user's master drives the segment), the line shows the plant.
     """
-    from hil.monitor import TelemetryMonitor
+    from hil.monitor import PlantMonitor, TelemetryMonitor
 
     session = _client_session(layout, layout.dashboard_endpoint, launcher.tls)
-    monitor = TelemetryMonitor(session, Keys(layout.prefix), cycle_s)
+    kind = PlantMonitor if plant_only else TelemetryMonitor
+    monitor = kind(session, Keys(layout.prefix), cycle_s)
     status = 0
     last_line = time.monotonic()
     dashboard_reported = False
@@ -486,11 +489,19 @@ def cmd_up(args: argparse.Namespace) -> int:
                 args.dashboard_host,
                 "--port",
                 str(args.dashboard_port),
+                *(("--plant-view",) if args.ethercat else ()),
             ],
         )
     out = getattr(args, "out", None)
     return _supervise(
-        launcher, master, layout, stop, live=True, out=out, cycle_s=args.cycle_ms * 1e-3
+        launcher,
+        master,
+        layout,
+        stop,
+        live=True,
+        out=out,
+        cycle_s=args.cycle_ms * 1e-3,
+        plant_only=bool(args.ethercat),
     )
 
 
@@ -969,6 +980,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         realtime_cycles_ms=cycles,
         messaging_s=args.messaging_s,
         dashboard_cycle_ms=args.dashboard_cycle_ms,
+        ethercat_s=args.ethercat_s,
+        ethercat_cycle_ms=args.ethercat_cycle_ms,
     )
     text = json.dumps(figures, indent=2)
     print(text)
@@ -1254,6 +1267,18 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=2.0,
         help="cycle of the realtime runs without and with the dashboard [ms] (default 2)",
+    )
+    bench.add_argument(
+        "--ethercat-s",
+        type=float,
+        default=60.0,
+        help="length of the pysoem run against the EtherCAT segment [s] (0: skip it)",
+    )
+    bench.add_argument(
+        "--ethercat-cycle-ms",
+        type=float,
+        default=1.0,
+        help="cycle of the pysoem run against the EtherCAT segment [ms] (default 1)",
     )
     bench.add_argument(
         "--dashboard-pairs",

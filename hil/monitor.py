@@ -1,4 +1,5 @@
-"""A one-line view of a running rig, from the master's telemetry."""
+"""A one-line view of a running rig: from the master's telemetry, or, when a user's own
+EtherCAT master drives the segment (``hil up --ethercat``), from the plant's state."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import zenoh
 from contract.errors import WireError
 from contract.keys import Keys
 from contract.telemetry_window import TelemetryWindow
-from contract.wire import Telemetry
+from contract.wire import PlantState, Telemetry
 
 
 class TelemetryMonitor:
@@ -56,6 +57,39 @@ class TelemetryMonitor:
             recent = "—" if share is None else f"{100 * share:.1f} %"
             line += f" | last s: short wkc {recent}, late ≤ {late_us:.0f} µs"
         return line
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+
+class PlantMonitor:
+    """Keeps the plant's latest state; formats a status line (no master of ours runs)."""
+
+    def __init__(self, session: zenoh.Session, keys: Keys, cycle_s: float = 1e-3) -> None:
+        self.latest: PlantState | None = None
+        self.cycle_s = cycle_s
+        self._lock = threading.Lock()
+        self._subscriber = session.declare_subscriber(keys.plant_state, self._on_sample)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            state = PlantState.decode(sample.payload.to_bytes())
+        except (WireError, ValueError):
+            return
+        with self._lock:
+            self.latest = state
+
+    def line(self) -> str:
+        """``plant cycle … | t … s | q … °`` (the arm's true joint positions)."""
+        with self._lock:
+            state = self.latest
+        if state is None:
+            return "waiting for the plant's state…"
+        positions = " ".join(f"{math.degrees(q):7.2f}" for q in state.positions_rad)
+        return (
+            f"plant cycle {state.cycle:>8d} | t {state.cycle * self.cycle_s:8.2f} s | "
+            f"q [°] {positions}"
+        )
 
     def close(self) -> None:
         self._subscriber.undeclare()

@@ -9,7 +9,9 @@ zenoh, as the zenoh drives do in realtime. The master is the user's: the process
 waits for one, and runs in realtime only.
 
 The drives answer fault injections (``hil inject``) and reads of their mailboxes
-(``hil status``) on zenoh as the zenoh drives do. A frame is answered within the same
+(``hil status``) on zenoh as the zenoh drives do, and publish their states for displays
+(:class:`~contract.wire.SlaveTelemetry`, 50 times a second), which the master does on a
+rig of its own. A frame is answered within the same
 loop turn that receives it; malformed frames are counted and dropped. The process stops
 on SIGINT or SIGTERM, and faults the enabled drives when the plant goes.
 """
@@ -17,9 +19,11 @@ on SIGINT or SIGTERM, and faults the enabled drives when the plant goes.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import threading
 import time
+from collections import Counter
 
 import zenoh
 
@@ -41,7 +45,7 @@ from contract.process import (
 )
 from contract.session import close_session
 from contract.stop_signal import StopSignal
-from contract.wire import PlantCommandBatch, PlantState
+from contract.wire import PlantCommandBatch, PlantState, SlaveStatus, SlaveTelemetry
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.ethercat.link import EthernetLink
 from drive_emulator.ethercat.segment import Segment
@@ -56,6 +60,12 @@ from drive_emulator.process import (
 WATCH_S = 0.005
 """The longest the loop waits for a frame before it looks at the plant, the watchdogs and
 the stop [s]."""
+
+SLAVE_TELEMETRY_PERIOD_S = 0.02
+"""How often the drives' states go to displays (:class:`~contract.wire.SlaveTelemetry`) [s]."""
+
+SUMMARY_PREFIX = "segment summary: "
+"""Start of the log line, written at the end, that holds the summary as JSON."""
 
 DRIVE_WATCHDOG_S = 60.0
 """The drive's own frame watchdog, left to the ESC's SM watchdog (registers 0x0400,
@@ -86,6 +96,9 @@ class SegmentNode:
         self._plant_lost = False
         self._said_stale: set[int] = set()
         self._publisher = session.declare_publisher(keys.plant_command_batch(1), express=True)
+        # What the drives report, for displays: no master of ours publishes it here.
+        self._slave_publisher = session.declare_publisher(keys.slave_telemetry)
+        self._telemetry_every = max(1, round(SLAVE_TELEMETRY_PERIOD_S / segment.cycle_ns * 1e9))
         self._states = Inbox(session, keys.plant_state)
         self._queryables = [
             session.declare_queryable(
@@ -111,6 +124,8 @@ class SegmentNode:
         self._tokens: list = []
         self.processing_ns: list[int] = []
         """Time the segment took for each frame, from receipt to reply [ns] (bounded)."""
+        self.state_ages: Counter[int] = Counter()
+        """How many cycles old the plant's latest state was at each SYNC0 (0: fresh)."""
 
     def announce(self, timeout_s: float) -> bool:
         """Take the plant's current cycle and state, then declare the slaves' tokens
@@ -179,6 +194,7 @@ class SegmentNode:
             return
         cycle = self._cycle
         cycle_s = self.drives[0].config.cycle_s
+        self.state_ages[max(0, cycle - state.cycle)] += 1
         age_s = max(0, cycle - state.cycle) * cycle_s
         if age_s > STALE_STATE_S and not self._plant_lost:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
@@ -190,6 +206,9 @@ class SegmentNode:
         self._cycle = cycle + 1
         if not self._plant_lost:
             self._publisher.put(PlantCommandBatch(cycle, tuple(a[1] for a in answers)).encode())
+        if cycle % self._telemetry_every == 0:
+            slaves = tuple(SlaveStatus.from_input(a[0]) for a in answers)
+            self._slave_publisher.put(SlaveTelemetry(cycle, slaves).encode())
         for drive, injection in zip(self.drives, self._injections, strict=True):
             if drive.injected.active or injection.announced:
                 injection.announce_if_changed(self._cycle)
@@ -210,18 +229,27 @@ class SegmentNode:
                     if drive.power.torque_enabled:
                         drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
 
-    def summary(self) -> str:
-        """One line: frames answered, dropped, late SYNC0s, processing time."""
+    def summary(self) -> dict:
+        """Frames answered and dropped, SYNC0s run and skipped, processing time from
+        receipt to reply [µs], and the plant state's age at SYNC0 [cycles]."""
         times = sorted(self.processing_ns)
-        timing = ""
+        ticks = sum(self.state_ages.values())
+        summary: dict = {
+            "interface": self.link.interface,
+            "frames": self.segment.frames,
+            "dropped": dict(self.segment.dropped) | dict(self.dropped),
+            "sync0s": ticks,
+            "late_sync0s": self.segment.late_ticks,
+            "fresh_state_share": round(self.state_ages[0] / ticks, 4) if ticks else None,
+            "oldest_state_cycles": max(self.state_ages, default=None),
+        }
         if times:
-            p50, p99 = times[len(times) // 2], times[min(len(times) - 1, len(times) * 99 // 100)]
-            timing = f", processing p50 {p50 / 1e3:.0f} µs p99 {p99 / 1e3:.0f} µs"
-        dropped = dict(self.segment.dropped) | dict(self.dropped)
-        return (
-            f"segment on {self.link.interface}: {self.segment.frames} frames answered, "
-            f"dropped {dropped or 'none'}, {self.segment.late_ticks} late SYNC0s{timing}"
-        )
+            summary["processing_us"] = {
+                "p50": round(times[len(times) // 2] / 1e3, 1),
+                "p99": round(times[min(len(times) - 1, len(times) * 99 // 100)] / 1e3, 1),
+                "max": round(times[-1] / 1e3, 1),
+            }
+        return summary
 
     def close(self) -> None:
         for drive in self.drives:
@@ -233,6 +261,7 @@ class SegmentNode:
             injection.close()
         self._plant_watch.close()
         self._publisher.undeclare()
+        self._slave_publisher.undeclare()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -298,7 +327,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"segment: {error}", file=sys.stderr)
         return 1
     finally:
-        print(node.summary(), file=sys.stderr, flush=True)
+        print(f"{SUMMARY_PREFIX}{json.dumps(node.summary())}", file=sys.stderr, flush=True)
         node.close()
         close_session(session, "segment")
         link.close()

@@ -13,10 +13,11 @@ from __future__ import annotations
 import json
 import struct
 import sys
-import threading
 import time
 
 import pysoem
+
+from hil.soem_probe import ProcessDataLoop, configure, request_operational
 
 INPUTS = struct.Struct("<HbiihH")
 OUTPUTS = struct.Struct("<Hbh")
@@ -28,36 +29,26 @@ class Master:
         self.master = pysoem.Master()
         self.master.open(interface)
         self.master.always_release_gil = True  # the process data thread beside the mailbox
-        self.cycle_s = cycle_ns * 1e-9
         self.cycle_ns = cycle_ns
         self.outputs = [(0, MODE_CST, 0)] * 6
-        self.running = False
-        self.paused = False
-        self.lock = threading.Lock()
-        self.exchanges = 0
-        self.complete = 0
-        self.round_trips_ns: list[int] = []
-        self.thread: threading.Thread | None = None
+        self.loop = ProcessDataLoop(self.master, cycle_ns * 1e-9, self._fill)
+
+    def _fill(self) -> None:
+        for slave, output in zip(self.master.slaves, self.outputs, strict=True):
+            slave.output = OUTPUTS.pack(*output)
 
     def init(self, _request) -> dict:
-        count = self.master.config_init()
-        slaves = [
-            {"name": s.name, "vendor": s.man, "product": s.id, "revision": s.rev}
-            for s in self.master.slaves
-        ]
-        iomap = self.master.config_map()
-        sizes = [[len(s.output), len(s.input)] for s in self.master.slaves]
-        dc = self.master.config_dc()
-        for slave in self.master.slaves:
-            slave.dc_sync(True, self.cycle_ns)
-        state = self.master.state_check(pysoem.SAFEOP_STATE, 2_000_000)
+        count, clocks = configure(self.master, self.cycle_ns)
         return {
             "count": count,
-            "slaves": slaves,
-            "iomap": iomap,
-            "sizes": sizes,
-            "dc": bool(dc),
-            "state": state,
+            "slaves": [
+                {"name": s.name, "vendor": s.man, "product": s.id, "revision": s.rev}
+                for s in self.master.slaves
+            ],
+            "iomap": sum(len(s.output) + len(s.input) for s in self.master.slaves),
+            "sizes": [[len(s.output), len(s.input)] for s in self.master.slaves],
+            "dc": clocks,
+            "state": self.master.state_check(pysoem.SAFEOP_STATE, 50_000),
             "expected_wkc": self.master.expected_wkc,
         }
 
@@ -84,14 +75,8 @@ class Master:
             return {"abort": error.abort_code}
 
     def op(self, _request) -> dict:
-        self.running = True
-        self.thread = threading.Thread(target=self._cycle, daemon=True)
-        self.thread.start()
-        time.sleep(10 * self.cycle_s)
-        self.master.state = pysoem.OP_STATE
-        self.master.write_state()
-        state = self.master.state_check(pysoem.OP_STATE, 2_000_000)
-        return {"state": state, **self.states(None)}
+        self.loop.start()
+        return {"state": request_operational(self.loop), **self.states(None)}
 
     def states(self, _request) -> dict:
         self.master.read_state()
@@ -102,7 +87,7 @@ class Master:
 
     def set_outputs(self, request) -> dict:
         controlwords = request.get("controlwords") or [request["controlword"]] * 6
-        with self.lock:
+        with self.loop.lock:
             self.outputs = [
                 (controlword, MODE_CST, torque)
                 for controlword, torque in zip(controlwords, request["torques"], strict=True)
@@ -110,75 +95,20 @@ class Master:
         return {"ok": True}
 
     def inputs(self, _request) -> dict:
-        with self.lock:
+        with self.loop.lock:
             values = [INPUTS.unpack(bytes(s.input)) for s in self.master.slaves]
-            exchanged, complete = self.exchanges, self.complete
-        return {
-            "statusword": [v[0] for v in values],
-            "mode_display": [v[1] for v in values],
-            "position": [v[2] for v in values],
-            "velocity": [v[3] for v in values],
-            "torque": [v[4] for v in values],
-            "error_code": [v[5] for v in values],
-            "exchanges": exchanged,
-            "complete": complete,
-            "dc_time_ns": self.master.dc_time,
-        }
+        names = ("statusword", "mode_display", "position", "velocity", "torque", "error_code")
+        reply = {name: [v[i] for v in values] for i, name in enumerate(names)}
+        return reply | self.loop.figures() | {"dc_time_ns": self.master.dc_time}
 
     def pause(self, request) -> dict:
-        self.paused = True
+        self.loop.paused = True
         time.sleep(request["seconds"])
-        self.paused = False
+        self.loop.paused = False
         return {"ok": True}
-
-    def timing(self, _request) -> dict:
-        with self.lock:
-            times = sorted(self.round_trips_ns)
-            exchanged, complete = self.exchanges, self.complete
-        if not times:
-            return {"exchanges": 0}
-        return {
-            "exchanges": exchanged,
-            "complete": complete,
-            "p50_us": times[len(times) // 2] / 1e3,
-            "p99_us": times[min(len(times) - 1, len(times) * 99 // 100)] / 1e3,
-            "max_us": times[-1] / 1e3,
-        }
-
-    def reset_timing(self, _request) -> dict:
-        with self.lock:
-            self.round_trips_ns.clear()
-            self.exchanges = self.complete = 0
-        return {"ok": True}
-
-    def _cycle(self) -> None:
-        expected = self.master.expected_wkc
-        deadline = time.perf_counter()
-        while self.running:
-            deadline += self.cycle_s
-            if not self.paused:
-                with self.lock:
-                    for slave, output in zip(self.master.slaves, self.outputs, strict=True):
-                        slave.output = OUTPUTS.pack(*output)
-                started = time.perf_counter_ns()
-                self.master.send_processdata()
-                working_counter = self.master.receive_processdata(2000)
-                elapsed = time.perf_counter_ns() - started
-                with self.lock:
-                    self.exchanges += 1
-                    self.complete += working_counter == expected
-                    if len(self.round_trips_ns) < 200_000:
-                        self.round_trips_ns.append(elapsed)
-            delay = deadline - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
-            else:
-                deadline = time.perf_counter()
 
     def close(self, _request) -> dict:
-        self.running = False
-        if self.thread is not None:
-            self.thread.join(timeout=2)
+        self.loop.stop()
         self.master.state = pysoem.INIT_STATE
         self.master.write_state()
         self.master.close()
@@ -197,8 +127,6 @@ def main() -> int:
         "outputs": master.set_outputs,
         "inputs": master.inputs,
         "pause": master.pause,
-        "timing": master.timing,
-        "reset_timing": master.reset_timing,
         "close": master.close,
     }
     for line in sys.stdin:

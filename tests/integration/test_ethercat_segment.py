@@ -10,13 +10,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 import struct
 import subprocess
 import sys
 import time
-import uuid
 import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
@@ -24,6 +21,7 @@ import pytest
 
 from drive_emulator.ethercat.esi import esi_text
 from drive_emulator.ethercat.frame import Command, build_frame
+from hil.veth import VethCable, unavailable_reason
 from tests.integration.conftest import RigRun, assert_nothing_left
 
 pytestmark = pytest.mark.integration
@@ -37,10 +35,9 @@ STATE_MASK = 0x006F
 
 
 def _skip_reason() -> str | None:
-    if os.geteuid() != 0:
-        return "needs root: network namespaces, veth pairs and raw sockets"
-    if shutil.which("ip") is None:
-        return "needs iproute2's ip"
+    reason = unavailable_reason()
+    if reason:
+        return reason
     try:
         import pysoem  # noqa: F401
     except ImportError:
@@ -48,42 +45,10 @@ def _skip_reason() -> str | None:
     return None
 
 
-def _ip(*words: str) -> None:
-    subprocess.run(["ip", *words], check=True, capture_output=True, timeout=30)
-
-
-class Cable:
-    """A veth pair: the segment's end here, the master's end in a namespace."""
-
-    def __init__(self) -> None:
-        token = uuid.uuid4().hex[:6]
-        self.namespace = f"hil-ecat-{token}"
-        self.segment_end = f"ecs{token}"
-        self.master_end = f"ecm{token}"
-        self._made: list[tuple[str, ...]] = []
-
-    def create(self) -> Cable:
-        _ip("netns", "add", self.namespace)
-        self._made.append(("netns", "del", self.namespace))
-        _ip("link", "add", self.segment_end, "type", "veth", "peer", "name", self.master_end)
-        self._made.append(("link", "del", self.segment_end))
-        _ip("link", "set", self.master_end, "netns", self.namespace)
-        _ip("link", "set", self.segment_end, "up")
-        _ip("-n", self.namespace, "link", "set", self.master_end, "up")
-        return self
-
-    def launch(self) -> list[str]:
-        return ["ip", "netns", "exec", self.namespace]
-
-    def remove(self) -> None:
-        for words in reversed(self._made):
-            subprocess.run(["ip", *words], capture_output=True, timeout=30)
-
-
 class SoemMaster:
     """tests/integration/soem_master.py in the namespace, one JSON line per request."""
 
-    def __init__(self, cable: Cable) -> None:
+    def __init__(self, cable: VethCable) -> None:
         self.process = subprocess.Popen(
             [
                 *cable.launch(),
@@ -125,7 +90,7 @@ def bench(tmp_path_factory):
     reason = _skip_reason()
     if reason:
         pytest.skip(reason)
-    cable = Cable()
+    cable = VethCable()
     rig = RigRun(tmp_path_factory.mktemp("ethercat"))
     try:
         cable.create()
@@ -385,7 +350,7 @@ def test_malformed_frames_are_dropped_and_change_nothing(bench):
     assert "segment: dropped 1 bad frame(s)" in log
 
 
-def _send(cable: Cable, frames: list[str]) -> list[str | None]:
+def _send(cable: VethCable, frames: list[str]) -> list[str | None]:
     completed = subprocess.run(
         [*cable.launch(), sys.executable, "-m", "tests.integration.frame_sender", cable.master_end],
         input=json.dumps(frames),
