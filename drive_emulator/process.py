@@ -22,6 +22,7 @@ import argparse
 import sys
 import threading
 import time
+from collections.abc import Callable
 
 import zenoh
 
@@ -144,17 +145,9 @@ class DriveNode:
                 (keys.mailbox_read(drive.config.slave), True),
             )
         ]
-        self._injections = [
-            InjectionService(
-                session,
-                keys,
-                drive.config.slave,
-                self._injector(drive),
-                drive.injected.describe,
-                self.dropped,
-            )
-            for drive in drives
-        ]
+        self._injections = DriveInjections(
+            session, keys, drives, self._lock, self.dropped, lambda: self._next_cycle
+        )
         self._master_watch = PeerWatch(session, keys.master_alive, self._on_master)
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
         self._tokens: list = []
@@ -274,9 +267,7 @@ class DriveNode:
                     self._run_cycle(missing, None, state)
             self._run_cycle(cycle, self._frames_by_cycle.pop(cycle), state)
             self._next_cycle = cycle + 1
-            for drive, injection in zip(self.drives, self._injections, strict=True):
-                if drive.injected.active or injection.announced:
-                    injection.announce_if_changed(self._next_cycle)
+            self._injections.announce(self._next_cycle)
 
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
@@ -302,14 +293,6 @@ class DriveNode:
         for publisher, payload in replies:
             publisher.put(payload)
 
-    def _injector(self, drive: Drive):
-        def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
-            with self._lock:
-                drive.injected.apply(request)
-                return self._next_cycle, drive.injected.describe()
-
-        return apply
-
     def _on_master(self, _key: str, alive: bool) -> None:
         if alive:
             return
@@ -328,9 +311,7 @@ class DriveNode:
             # Without a plant no fresh state will come: latch the last one, and fault.
             self._plant_lost = not alive
             if not alive:
-                for drive in self.drives:
-                    if drive.power.torque_enabled:
-                        drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+                fault_enabled_drives(self.drives, PLANT_LOST_ERROR_CODE)
                 self._run_ready_cycles()
 
     # ---------------------------------------------------------------- watchdog
@@ -353,10 +334,63 @@ class DriveNode:
             entity.undeclare()
         self._frames.close()
         self._states.close()
-        for injection in self._injections:
-            injection.close()
+        self._injections.close()
         self._master_watch.close()
         self._plant_watch.close()
+
+
+class DriveInjections:
+    """Each hosted drive's fault-injection service (``{prefix}/inject/slave/{n}``): a
+    request is applied under ``lock`` and takes effect at ``next_cycle()``."""
+
+    def __init__(
+        self,
+        session: zenoh.Session,
+        keys: Keys,
+        drives: list[Drive],
+        lock: threading.Lock,
+        dropped: DropCounter,
+        next_cycle: Callable[[], int | None],
+    ) -> None:
+        self._drives = drives
+        self._lock = lock
+        self._next_cycle = next_cycle
+        self._services = [
+            InjectionService(
+                session,
+                keys,
+                drive.config.slave,
+                self._injector(drive),
+                drive.injected.describe,
+                dropped,
+            )
+            for drive in drives
+        ]
+
+    def _injector(self, drive: Drive):
+        def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
+            with self._lock:
+                drive.injected.apply(request)
+                return self._next_cycle(), drive.injected.describe()
+
+        return apply
+
+    def announce(self, cycle: int | None) -> None:
+        """From the cycle loop (lock held): announce the drives' active faults if changed."""
+        for drive, service in zip(self._drives, self._services, strict=True):
+            if drive.injected.active or service.announced:
+                service.announce_if_changed(cycle)
+
+    def close(self) -> None:
+        for service in self._services:
+            service.close()
+
+
+def fault_enabled_drives(drives: list[Drive], error_code: int) -> None:
+    """Raise a CiA 402 fault with ``error_code`` in every drive that has torque on."""
+    for drive in drives:
+        if drive.power.torque_enabled:
+            drive.power.raise_fault(error_code)
 
 
 def mailbox_handler(

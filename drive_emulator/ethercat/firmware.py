@@ -55,14 +55,14 @@ class DriveFirmware:
         requested = value & AL_STATE_MASK
         acknowledge = bool(value & AL_CONTROL_ERROR_ACKNOWLEDGE)
         before = al.state
+        if acknowledge and al.error:
+            al.request(before, acknowledge_error=True)
         # SAFE-OP -> OP waits for the first outputs (a slave stack delays the answer
         # until valid outputs came, rather than refusing a master that asks first).
         self._operational_requested = requested == AlState.OP and not al.outputs_valid
         if self._operational_requested and before is AlState.SAFE_OP and not al.error:
-            if acknowledge:
-                al.request(before, acknowledge_error=True)
             return
-        al.request(requested, acknowledge_error=acknowledge, condition=self._condition)
+        al.request(requested, condition=self._condition)
         self._entered(before)
 
     def al_status(self) -> tuple[int, int]:
@@ -96,7 +96,10 @@ class DriveFirmware:
         output = RxPdo(*RECEIVE_PDO.layout.unpack(self._outputs)) if self._fresh else None
         self._fresh = False
         inputs, command = self.drive.cycle(cycle, output, sync)
-        start = self.esc.sync_manager(3)[0] or SYNC_MANAGERS[3].start
+        if not (self.drive.application_layer.sends_inputs and self.drive.pdo_assigned[3]):
+            return inputs, command
+        # SAFE-OP and OP: SM3 was checked to be where the SII says.
+        start = SYNC_MANAGERS[3].start
         self.esc.memory[start : start + TRANSMIT_PDO.byte_length] = TRANSMIT_PDO.layout.pack(
             inputs.statusword,
             inputs.mode_display,

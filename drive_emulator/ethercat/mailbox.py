@@ -141,7 +141,7 @@ class MailboxServer:
         abort, data = self.od.upload(index, subindex)
         if abort is not SdoAbort.OK:
             return self._abort(index, subindex, abort)
-        if len(data) <= 4:
+        if 0 < len(data) <= 4:
             command = 0x43 | (4 - len(data)) << 2
             return self._response(
                 struct.pack("<BHB", command, index, subindex) + data.ljust(4, b"\0")

@@ -29,9 +29,7 @@ import zenoh
 
 from contract.arm import JOINT_COUNT
 from contract.errors import HilError, RigTimeoutError, WireError
-from contract.fault_request import FaultRequest
 from contract.inbox import Inbox
-from contract.injection_service import InjectionService
 from contract.json_request import json_request
 from contract.keys import Keys
 from contract.pacing import Pacing
@@ -52,6 +50,8 @@ from drive_emulator.ethercat.segment import Segment
 from drive_emulator.process import (
     PLANT_LOST_ERROR_CODE,
     STALE_STATE_S,
+    DriveInjections,
+    fault_enabled_drives,
     fault_on_stale_state,
     mailbox_handler,
     report_safe,
@@ -109,17 +109,9 @@ class SegmentNode:
             )
             for drive in self.drives
         ]
-        self._injections = [
-            InjectionService(
-                session,
-                keys,
-                drive.config.slave,
-                self._injector(drive),
-                drive.injected.describe,
-                self.dropped,
-            )
-            for drive in self.drives
-        ]
+        self._injections = DriveInjections(
+            session, keys, self.drives, self._lock, self.dropped, lambda: self._cycle
+        )
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
         self._tokens: list = []
         self.processing_ns: list[int] = []
@@ -209,25 +201,13 @@ class SegmentNode:
         if cycle % self._telemetry_every == 0:
             slaves = tuple(SlaveStatus.from_input(a[0]) for a in answers)
             self._slave_publisher.put(SlaveTelemetry(cycle, slaves).encode())
-        for drive, injection in zip(self.drives, self._injections, strict=True):
-            if drive.injected.active or injection.announced:
-                injection.announce_if_changed(self._cycle)
-
-    def _injector(self, drive: Drive):
-        def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
-            with self._lock:
-                drive.injected.apply(request)
-                return self._cycle, drive.injected.describe()
-
-        return apply
+        self._injections.announce(self._cycle)
 
     def _on_plant(self, _key: str, alive: bool) -> None:
         with self._lock:
             self._plant_lost = not alive
             if not alive:
-                for drive in self.drives:
-                    if drive.power.torque_enabled:
-                        drive.power.raise_fault(PLANT_LOST_ERROR_CODE)
+                fault_enabled_drives(self.drives, PLANT_LOST_ERROR_CODE)
 
     def summary(self) -> dict:
         """Frames answered and dropped, SYNC0s run and skipped, processing time from
@@ -257,8 +237,7 @@ class SegmentNode:
         for entity in (*self._tokens, *self._queryables):
             entity.undeclare()
         self._states.close()
-        for injection in self._injections:
-            injection.close()
+        self._injections.close()
         self._plant_watch.close()
         self._publisher.undeclare()
         self._slave_publisher.undeclare()

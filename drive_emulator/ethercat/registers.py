@@ -77,6 +77,8 @@ EEPROM_COMMAND_WRITE: Final = 0x0200
 EEPROM_COMMAND_RELOAD: Final = 0x0400
 EEPROM_ERROR_ACKNOWLEDGE: Final = 1 << 13
 """Control/status bit 13: missing acknowledge or invalid command."""
+EEPROM_WRITE_ENABLE_ERROR: Final = 1 << 14
+"""Control/status bit 14: a write command without write enable (bit 0)."""
 EEPROM_BUSY: Final = 1 << 15
 """Control/status bit 15: an operation is in progress."""
 

@@ -302,10 +302,13 @@ class SlaveController:
             self.memory[address] &= ~STATUS_MAILBOX_FULL & 0xFF
 
     def _mailbox_in(self) -> int | None:
-        """Number of the enabled mailbox sync manager the slave writes (SM1)."""
+        """Number of the enabled mailbox sync manager the slave writes (SM1), if its window
+        lies in the memory."""
         for number in range(SYNC_MANAGER_COUNT):
-            _start, size, control, _status, activate = self.sync_manager(number)
-            if activate & ACTIVATE_ENABLE and size and control & 0x0F == CONTROL_MAILBOX:
+            start, size, control, _status, activate = self.sync_manager(number)
+            inside = start + size <= reg.MEMORY_SIZE
+            mailbox_in = control & 0x0F == CONTROL_MAILBOX
+            if activate & ACTIVATE_ENABLE and size and inside and mailbox_in:
                 return number
         return None
 
@@ -439,7 +442,8 @@ class SlaveController:
     def _repeat(self, number: int, requested: int) -> None:
         """Repeat request: place the last mailbox message again, then acknowledge."""
         start, size, control, _status, _activate = self.sync_manager(number)
-        if control & 0x0F == CONTROL_MAILBOX and self._last_reply:
+        inside = start + size <= reg.MEMORY_SIZE
+        if control & 0x0F == CONTROL_MAILBOX and self._last_reply and inside:
             self.memory[start : start + size] = self._last_reply.ljust(size, b"\0")
             self._set_status(number, True)
         pdi = reg.SYNC_MANAGER_BASE + number * reg.SYNC_MANAGER_SIZE + 7
@@ -459,10 +463,11 @@ class SlaveController:
             chunk = bytes(self.sii[start : start + 8]).ljust(8, b"\xff")
             self.memory[reg.EEPROM_DATA : reg.EEPROM_DATA + 8] = chunk
         elif command == reg.EEPROM_COMMAND_WRITE:
-            if control & 1 and 2 * word + 2 <= len(self.sii):
-                self.sii[2 * word : 2 * word + 2] = self.memory[
-                    reg.EEPROM_DATA : reg.EEPROM_DATA + 2
-                ]
+            if not control & 1:
+                status |= reg.EEPROM_WRITE_ENABLE_ERROR
+            elif 2 * word + 2 <= len(self.sii):
+                data = self.memory[reg.EEPROM_DATA : reg.EEPROM_DATA + 2]
+                self.sii[2 * word : 2 * word + 2] = data
             else:
                 status |= reg.EEPROM_ERROR_ACKNOWLEDGE
         elif command not in (0, reg.EEPROM_COMMAND_RELOAD):
@@ -519,7 +524,8 @@ class SlaveController:
             return None
         start = struct.unpack_from("<Q", self.memory, reg.DC_SYNC0_START_TIME)[0]
         cycle = struct.unpack_from("<I", self.memory, reg.DC_SYNC0_CYCLE_TIME)[0]
-        return start, cycle
+        # Without a cycle time SYNC0 fires once, at the start: no cyclic operation.
+        return (start, cycle) if cycle else None
 
     # ---------------------------------------------------------------- watchdog
 
