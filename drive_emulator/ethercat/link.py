@@ -11,6 +11,8 @@ import contextlib
 import select
 import socket
 import struct
+import sys
+import time
 from typing import Final
 
 from contract.errors import ConfigError
@@ -49,12 +51,17 @@ class EthernetLink:
             self._socket.close()
             raise ConfigError(f"cannot open interface {interface!r}: {error}") from None
         self._socket.setblocking(False)
+        self.failure: OSError | None = None
+        """Why the socket stopped receiving (the interface went away), or None."""
 
     def fileno(self) -> int:
         return self._socket.fileno()
 
     def wait(self, timeout_s: float) -> bool:
         """Wait at most ``timeout_s`` for a frame; True if one may be there."""
+        if self.failure is not None:
+            time.sleep(max(0.0, timeout_s))  # a dead socket would be "readable" forever
+            return False
         readable, _, _ = select.select([self._socket], [], [], max(0.0, timeout_s))
         return bool(readable)
 
@@ -64,6 +71,16 @@ class EthernetLink:
             try:
                 data, address = self._socket.recvfrom(2048)
             except BlockingIOError:
+                return None
+            except OSError as error:
+                # The interface went away: no frame any more, as with a pulled cable.
+                self.failure = error
+                print(
+                    f"segment: interface {self.interface} failed ({error}); no frame will "
+                    "come until the segment is started again",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 return None
             if address[2] != PACKET_OUTGOING:
                 return data
