@@ -52,7 +52,7 @@ from drive_emulator.encoder import (
     position_counts,
     velocity_counts_per_s,
 )
-from drive_emulator.fault_injection import InjectedFaults
+from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
 from drive_emulator.pdo_mapping import RECEIVE_PDO, SYNC_MANAGER_ASSIGNMENT, TRANSMIT_PDO, Pdo
 from drive_emulator.power_state_machine import PowerStateMachine
@@ -107,6 +107,10 @@ class DriveConfig:
     """Joint speed under which a quick stop counts as completed [rad/s]."""
     seed: int = 0
     """Seed of this drive's random draws (combined with the slave number)."""
+    faults_on_the_wire: bool = False
+    """Injected frame loss and latency happen in the transport, not here (the EtherCAT
+    segment cuts frames and delays replies on the wire; :attr:`Drive.cycle_faults` tells it
+    when): the drive then sees only what comes, or does not."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.slave, int) or not 1 <= self.slave <= JOINT_COUNT:
@@ -163,6 +167,8 @@ class Drive:
         self._max_torque = self.joint.max_torque_per_mille
         self.injected = InjectedFaults(config.slave, config.cycle_s, config.seed)
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
+        self.cycle_faults = NO_FAULTS
+        """What the injected faults did to the latest cycle."""
         self.pdo_assigned = {2: True, 3: True}
         """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.od = self._build_dictionary()
@@ -179,7 +185,8 @@ class Drive:
         faults = self.injected.next_cycle(cycle)
         if faults.sync0_offset_s is not None:
             offset_s = faults.sync0_offset_s
-        if faults.frame_lost:
+        self.cycle_faults = faults
+        if faults.frame_lost and not config.faults_on_the_wire:
             output = None
         received = output is not None
         al = self.application_layer
@@ -194,7 +201,9 @@ class Drive:
                 self.communication_lost()
 
         if al.processes_outputs:
-            latency_s = config.bus_latency_s + faults.added_latency_s
+            latency_s = config.bus_latency_s
+            if not config.faults_on_the_wire:
+                latency_s += faults.added_latency_s
             in_time = -config.output_lead_s + latency_s <= offset_s
             if received and in_time:
                 self._controlword = output.controlword

@@ -23,7 +23,7 @@ import json
 import sys
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 
 import zenoh
 
@@ -114,6 +114,8 @@ class SegmentNode:
         )
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
         self._tokens: list = []
+        self._delayed: deque[tuple[int, bytes]] = deque()
+        """Replies an injected latency holds back: (when to send [ns], frame)."""
         self.processing_ns: list[int] = []
         """Time the segment took for each frame, from receipt to reply [ns] (bounded)."""
         self.state_ages: Counter[int] = Counter()
@@ -146,15 +148,22 @@ class SegmentNode:
         segment, link = self.segment, self.link
         clock = segment.clock
         while not self.stop.is_set():
-            wait_s = min(WATCH_S, (segment.due_ns - clock()) * 1e-9)
+            due_ns = min(segment.due_ns, self._delayed[0][0]) if self._delayed else segment.due_ns
+            wait_s = min(WATCH_S, (due_ns - clock()) * 1e-9)
             if link.wait(wait_s):
                 while (raw := link.receive()) is not None:
                     received = time.perf_counter_ns()
                     with self._lock:
                         reply = segment.handle(raw)
-                    if reply is not None:
-                        link.send(reply)
-                        self._note_processing(time.perf_counter_ns() - received)
+                    if reply is None:
+                        continue
+                    if segment.reply_delay_ns:
+                        self._delayed.append((clock() + segment.reply_delay_ns, reply))
+                        continue
+                    link.send(reply)
+                    self._note_processing(time.perf_counter_ns() - received)
+            while self._delayed and self._delayed[0][0] <= clock():
+                link.send(self._delayed.popleft()[1])
             while (sample := self._states.take()) is not None:
                 self._on_state(sample)
             if clock() >= segment.due_ns:
@@ -217,6 +226,7 @@ class SegmentNode:
         summary: dict = {
             "interface": self.link.interface,
             "frames": self.segment.frames,
+            "frames_lost": self.segment.frames_lost,
             "dropped": dict(self.segment.dropped) | dict(self.dropped),
             "sync0s": ticks,
             "late_sync0s": self.segment.late_ticks,
@@ -273,6 +283,7 @@ def main(args: argparse.Namespace) -> int:
                 output_lead_s=0.0,
                 bus_latency_s=0.0,
                 watchdog_s=DRIVE_WATCHDOG_S,
+                faults_on_the_wire=True,
                 seed=args.seed,
             )
             for slave in range(1, JOINT_COUNT + 1)

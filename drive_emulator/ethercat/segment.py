@@ -19,6 +19,7 @@ from drive_emulator.ethercat.firmware import DriveFirmware
 from drive_emulator.ethercat.frame import Frame, FrameError
 from drive_emulator.ethercat.sii import Identity, build_image
 from drive_emulator.ethercat.slave_controller import SlaveController
+from drive_emulator.fault_injection import NO_FAULTS
 
 POWER_ON_SPREAD_NS = 1_234_567
 """How much later each slave's local clock started than the one before it [ns]: real
@@ -58,6 +59,12 @@ class Segment:
         """When the next SYNC0 is due [ns of the segment's clock]."""
         self.late_ticks = 0
         """SYNC0s skipped because the process came too late for them."""
+        self.frames_lost = 0
+        """Frames cut on the wire by an injected frame loss."""
+        self.reply_delay_ns = 0
+        """How long the line holds back each reply in this cycle: the largest injected
+        latency of its slaves [ns] (the process sends the reply that much later)."""
+        self._cut_at: int | None = None
         self._clock_configuration: tuple | None = None
 
     def handle(self, raw: bytes) -> bytes | None:
@@ -68,12 +75,19 @@ class Segment:
         except FrameError as error:
             self.dropped.drop("frame", error)
             return None
+        # An injected frame loss: the frame is cut on the wire before the first slave
+        # that loses it; the slaves before it saw it, and it never comes back.
+        cut, self._cut_at = self._cut_at, None
+        slaves = self.slaves if cut is None else self.slaves[:cut]
         for datagram in frame.datagrams:
-            for esc in self.slaves:
+            for esc in slaves:
                 esc.process(datagram)
             frame.store(datagram)
-        self.frames += 1
         self._follow_clock_configuration()
+        if cut is not None:
+            self.frames_lost += 1
+            return None
+        self.frames += 1
         return frame.reply()
 
     @property
@@ -110,6 +124,12 @@ class Segment:
         answers = [
             firmware.tick(cycle, sync) for firmware, sync in zip(self.firmwares, syncs, strict=True)
         ]
+        faults = [
+            drive.cycle_faults if drive.config.faults_on_the_wire else NO_FAULTS
+            for drive in self.drives
+        ]
+        self._cut_at = next((n for n, f in enumerate(faults) if f.frame_lost), None)
+        self.reply_delay_ns = round(max(f.added_latency_s for f in faults) * 1e9)
         now = self.clock()
         self._schedule(self.due_ns)
         if self.due_ns <= now:

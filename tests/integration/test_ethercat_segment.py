@@ -250,6 +250,21 @@ def test_a_soem_master_configures_enables_moves_and_loses_the_drives(bench):
         )
         assert recovered["error_code"][2] == 0
 
+        # Frames lost on the wire at drive 4 (60 ms of them, within the 100 ms watchdog):
+        # they never come back, the master sees it.
+        missed_before = master.ask("sdo_read", slave=4, index=0x1C32, subindex=0x0B)["data"]
+        short_before = recovered["exchanges"] - recovered["complete"]
+        _inject(rig, "slave", "4", "frame_loss", "burst_cycles=30")
+        _plant_after(rig, _plant(rig)["cycle"] + 60)
+        after_loss = master.ask("inputs")
+        # Each lost frame costs the master its 2 ms receive timeout, so it sends about one
+        # frame in two cycles during the burst: some 15 of the 30 cycles' frames are lost.
+        assert after_loss["exchanges"] - after_loss["complete"] - short_before >= 5
+        missed_after = master.ask("sdo_read", slave=4, index=0x1C32, subindex=0x0B)["data"]
+        assert int.from_bytes(bytes.fromhex(missed_after), "little") > int.from_bytes(
+            bytes.fromhex(missed_before), "little"
+        )
+
         # The master stops its frames: the SM watchdog takes the drives out of OP, brakes on.
         master.ask("pause", seconds=0.5)
         lost = master.ask("states")

@@ -14,9 +14,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from contract.ethercat import AlState
-from drive_emulator.drive import SyncInput
+from contract.fault_request import ClearRequest, FrameLossRequest, LatencyRequest
+from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.ethercat import registers as reg
 from drive_emulator.ethercat.frame import Command, Frame, build_frame
+from drive_emulator.ethercat.segment import Segment
 from drive_emulator.ethercat.sync_managers import SYNC_MANAGERS
 from drive_emulator.pdo_mapping import RECEIVE_PDO, TRANSMIT_PDO
 from hil.ethercat_frames import (
@@ -549,3 +551,67 @@ def test_garbage_does_not_disturb_the_mailbox(clock) -> None:
     assert reply is not None
     assert reply.index == (0x1000, 0)
     assert exchange(segment, Command.BRD, 0, reg.TYPE, bytes(2)).working_counter == 6
+
+
+# ----------------------------------------------------- faults on the wire
+
+
+def wire_segment(clock: FakeClock):
+    """Six drives whose injected frame loss and latency the segment applies on the wire."""
+    drives = [
+        Drive(DriveConfig(slave=n, output_lead_s=0, bus_latency_s=0, faults_on_the_wire=True))
+        for n in range(1, 7)
+    ]
+    segment = Segment(drives, clock)
+    bring_to_operational(segment, MILLISECOND)
+    return segment
+
+
+def test_an_injected_frame_loss_cuts_the_next_frame_at_that_slave(clock) -> None:
+    segment = wire_segment(clock)
+    segment.drives[3].injected.apply(FrameLossRequest(burst_cycles=1))
+    segment.tick(0, REST)
+    assert segment.drives[3].cycle_faults.frame_lost
+    written = [esc.outputs_written for esc in segment.slaves]
+    frame = process_data_frame(segment, [bytes(RECEIVE_PDO.byte_length)] * 6)
+    assert segment.handle(frame) is None  # it never comes back
+    after = [esc.outputs_written for esc in segment.slaves]
+    # Slaves 1..3 saw the frame before it was cut; slaves 4..6 never did.
+    assert [a - b for a, b in zip(after, written, strict=True)] == [1, 1, 1, 0, 0, 0]
+    assert segment.frames_lost == 1
+    # One frame only: the next one is answered whole.
+    assert segment.handle(frame) is not None
+    segment.tick(1, REST)
+    assert segment.handle(frame) is not None
+
+
+def test_the_drive_itself_ignores_a_loss_the_wire_applies(clock) -> None:
+    segment = wire_segment(clock)
+    drive = segment.drives[1]
+    process_data_exchange(segment, [bytes(RECEIVE_PDO.byte_length)] * 6)
+    missed = drive.od.upload(0x1C32, 0x0B)[1]
+    drive.injected.apply(FrameLossRequest(burst_cycles=1))
+    segment.tick(0, REST)
+    # The outputs written before the tick were taken: no missed SM event for the loss.
+    assert drive.od.upload(0x1C32, 0x0B)[1] == missed
+
+
+def test_an_injected_latency_holds_the_replies_back(clock) -> None:
+    segment = wire_segment(clock)
+    segment.tick(0, REST)
+    assert segment.reply_delay_ns == 0
+    segment.drives[4].injected.apply(LatencyRequest(latency_us=2500.0, duration_s=None))
+    segment.tick(1, REST)
+    assert segment.reply_delay_ns == 2_500_000
+    segment.drives[4].injected.apply(ClearRequest())
+    segment.tick(2, REST)
+    assert segment.reply_delay_ns == 0
+
+
+def test_without_faults_on_the_wire_the_segment_cuts_nothing(clock) -> None:
+    segment = make_segment(clock)
+    bring_to_operational(segment, MILLISECOND)
+    segment.drives[0].injected.apply(FrameLossRequest(burst_cycles=1))
+    segment.tick(0, REST)
+    frame = process_data_frame(segment, [bytes(RECEIVE_PDO.byte_length)] * 6)
+    assert segment.handle(frame) is not None
