@@ -11,6 +11,7 @@ import struct
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum, IntEnum
+from itertools import groupby
 
 
 class DataType(Enum):
@@ -127,6 +128,26 @@ class Entry:
     """The value of a constant entry (None: the value lives elsewhere), for an ESI file."""
 
 
+@dataclass(frozen=True)
+class DictionaryObject:
+    """One object: its index and its entries (one for a variable, several for a record)."""
+
+    index: int
+    """Object index."""
+    entries: tuple[Entry, ...]
+    """Entries by ascending subindex."""
+
+    @property
+    def is_variable(self) -> bool:
+        """A single entry at subindex 0 (CiA 301 object code VAR); otherwise a RECORD."""
+        return len(self.entries) == 1 and self.entries[0].subindex == 0
+
+    @property
+    def name(self) -> str:
+        """The object's name: a variable's own, a record's from its entries ("Identity: …")."""
+        return self.entries[0].name if self.is_variable else self.entries[0].name.split(":")[0]
+
+
 class ObjectDictionary:
     """Typed entries by (index, subindex), with SDO upload and download."""
 
@@ -172,6 +193,13 @@ class ObjectDictionary:
     def entries(self) -> list[Entry]:
         """All entries, sorted by index and subindex."""
         return [self._entries[key] for key in sorted(self._entries)]
+
+    def objects(self) -> list[DictionaryObject]:
+        """The entries grouped by index, in index order."""
+        return [
+            DictionaryObject(index, tuple(group))
+            for index, group in groupby(self.entries(), key=lambda e: e.index)
+        ]
 
     def _find(self, index: int, subindex: int) -> Entry | SdoAbort:
         entry = self._entries.get((index, subindex))

@@ -1026,7 +1026,7 @@
           </Entry>
         </TxPdo>
         <Mailbox DataLinkLayer="1">
-          <CoE SdoInfo="0" PdoAssign="1" PdoConfig="0" CompleteAccess="0" />
+          <CoE SdoInfo="1" PdoAssign="1" PdoConfig="0" CompleteAccess="0" />
         </Mailbox>
         <Dc>
           <OpMode>

@@ -9,13 +9,12 @@ exactly what the segment answers. ``hil esi FILE`` writes it.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ElementTree
-from itertools import groupby
 
 from drive_emulator.drive import DEVICE_NAME, Drive, DriveConfig
 from drive_emulator.ethercat.segment import drive_identity
 from drive_emulator.ethercat.sii import COE_DETAILS, PDI_CONTROL, Identity
 from drive_emulator.ethercat.sync_managers import SYNC_MANAGERS, SyncManagerType
-from drive_emulator.object_dictionary import DataType, Entry
+from drive_emulator.object_dictionary import DataType, DictionaryObject, Entry
 from drive_emulator.pdo_mapping import RECEIVE_PDO, TRANSMIT_PDO, Pdo
 
 VENDOR_NAME = "xb4-hil (emulated)"
@@ -94,7 +93,7 @@ def _device(device: ElementTree.Element, identity: Identity, drive: Drive) -> No
     profile = _sub(device, "Profile")
     _sub(profile, "ProfileNo", "402")
     _sub(profile, "AddInfo", "2")
-    _dictionary(_sub(profile, "Dictionary"), drive.od.entries())
+    _dictionary(_sub(profile, "Dictionary"), drive.od.objects())
     for use in ("Outputs", "Inputs", "MBoxState"):
         _sub(device, "Fmmu", use)
     for setting in SYNC_MANAGERS:
@@ -115,7 +114,7 @@ def _device(device: ElementTree.Element, identity: Identity, drive: Drive) -> No
     _sub(
         mailbox,
         "CoE",
-        SdoInfo="0",
+        SdoInfo="1" if COE_DETAILS & 0x02 else "0",
         PdoAssign="1" if COE_DETAILS & 0x04 else "0",
         PdoConfig="0",
         CompleteAccess="0",
@@ -155,17 +154,17 @@ def _default_data(entry: Entry) -> str | None:
     return entry.data_type.pack(entry.default).hex().upper()
 
 
-def _dictionary(dictionary: ElementTree.Element, entries: list[Entry]) -> None:
+def _dictionary(dictionary: ElementTree.Element, od_objects: list[DictionaryObject]) -> None:
     data_types = _sub(dictionary, "DataTypes")
     objects = _sub(dictionary, "Objects")
     used: set[str] = set()
-    for index, group in groupby(entries, key=lambda e: e.index):
-        items = list(group)
+    for od_object in od_objects:
+        index, items = od_object.index, list(od_object.entries)
         element = _sub(objects, "Object")
         _sub(element, "Index", hexadecimal(index))
-        if len(items) == 1 and items[0].subindex == 0:
+        if od_object.is_variable:
             entry = items[0]
-            _sub(element, "Name", entry.name)
+            _sub(element, "Name", od_object.name)
             _sub(element, "Type", _type_name(entry))
             _sub(element, "BitSize", str(_bit_size(entry)))
             used.add(_type_name(entry))
@@ -173,7 +172,7 @@ def _dictionary(dictionary: ElementTree.Element, entries: list[Entry]) -> None:
             _flags(element, entry)
             continue
         record = f"DT{index:04X}"
-        _sub(element, "Name", items[0].name.split(":")[0])
+        _sub(element, "Name", od_object.name)
         _sub(element, "Type", record)
         offset = 0
         record_type = ElementTree.Element("DataType")

@@ -71,8 +71,14 @@ class DriveFirmware:
         return al.al_status_register, al.status_code
 
     def mailbox(self, message: bytes) -> bytes | None:
-        """A mailbox message from the master, answered by CoE."""
-        return self.mailbox_server.handle(message)
+        """A mailbox message from the master, answered by CoE (the further fragments of a
+        long answer queued behind it)."""
+        reply = self.mailbox_server.handle(message)
+        if reply is not None:
+            self.esc.post(reply)
+            for fragment in self.mailbox_server.take_fragments():
+                self.esc.post(fragment)
+        return None
 
     def outputs(self, data: bytes) -> None:
         """The master wrote the RxPDO: keep it for the next SYNC0."""

@@ -4,8 +4,9 @@ A mailbox message is a 6-byte header (length of what follows, address, channel a
 priority, type and counter) and the protocol's data. The server takes a complete message
 written into SM0 and returns the reply to place in SM1 (or None): SDO upload and download,
 expedited, normal and segmented, answered from the drive's object dictionary with CiA 301
-abort codes; anything else gets the mailbox error a real slave sends. Nothing here
-raises on bad content.
+abort codes; SDO information (the object list, object and entry descriptions, a long
+list in fragments that :meth:`MailboxServer.take_fragments` hands over); anything else
+gets the mailbox error a real slave sends. Nothing here raises on bad content.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Final
 
-from drive_emulator.object_dictionary import ObjectDictionary, SdoAbort
+from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
+from drive_emulator.pdo_mapping import RECEIVE_PDO, TRANSMIT_PDO
 
 HEADER = struct.Struct("<HHBB")
 """Mailbox header: length, address, channel/priority, type/counter."""
@@ -48,6 +50,29 @@ class MailboxErrorCode(IntEnum):
     SIZE_TOO_SHORT = 0x0006
     NO_MORE_MEMORY = 0x0007
     INVALID_SIZE = 0x0008
+
+
+class SdoInformation(IntEnum):
+    """SDO information opcodes (byte 0 of the service's header, bits 0..6)."""
+
+    OD_LIST_REQUEST = 1
+    OD_LIST_RESPONSE = 2
+    OBJECT_DESCRIPTION_REQUEST = 3
+    OBJECT_DESCRIPTION_RESPONSE = 4
+    ENTRY_DESCRIPTION_REQUEST = 5
+    ENTRY_DESCRIPTION_RESPONSE = 6
+    ERROR = 7
+
+
+INFORMATION_HEADER = struct.Struct("<BBH")
+"""SDO information header: opcode (bit 7: incomplete), reserved, fragments left."""
+LIST_ALL, LIST_RECEIVE_PDO, LIST_TRANSMIT_PDO = 1, 2, 3
+"""OD list types: every object, RxPDO-mappable, TxPDO-mappable (0: the five counts)."""
+OBJECT_CODE_VARIABLE, OBJECT_CODE_RECORD = 7, 9
+ACCESS_READ, ACCESS_WRITE = 0x0007, 0x0038
+"""Object access bits: read in PRE-OP, SAFE-OP and OP; write in the same."""
+ACCESS_RECEIVE_PDO, ACCESS_TRANSMIT_PDO = 0x0040, 0x0080
+"""Object access bits: mappable into the RxPDO, into the TxPDO."""
 
 
 class CoeService(IntEnum):
@@ -95,6 +120,7 @@ class MailboxServer:
         self._transfer: _Transfer | None = None
         self.errors = 0
         """Messages answered with a mailbox error (malformed or unsupported)."""
+        self._fragments: list[bytes] = []
 
     def handle(self, message: bytes) -> bytes | None:
         """The reply to a message written into SM0 (None: no reply)."""
@@ -109,6 +135,8 @@ class MailboxServer:
         if len(body) < COE_HEADER_SIZE:
             return self._error(MailboxErrorCode.SIZE_TOO_SHORT)
         service = struct.unpack_from("<H", body)[0] >> 12
+        if service == CoeService.SDO_INFORMATION:
+            return self._information(body[COE_HEADER_SIZE:])
         if service != CoeService.SDO_REQUEST:
             return self._error(MailboxErrorCode.SERVICE_NOT_SUPPORTED)
         if len(body) < COE_HEADER_SIZE + SDO_HEADER_SIZE:
@@ -205,6 +233,128 @@ class MailboxServer:
             return self._abort(index, subindex, abort)
         return self._response(struct.pack("<BHBI", 0x60, index, subindex, 0))
 
+    # ------------------------------------------------------------ SDO information
+
+    def take_fragments(self) -> list[bytes]:
+        """The further fragments of the last reply, to place in SM1 after it, in order."""
+        fragments, self._fragments = self._fragments, []
+        return fragments
+
+    def _information(self, request: bytes) -> bytes:
+        if len(request) < INFORMATION_HEADER.size + 2:
+            return self._error(MailboxErrorCode.SIZE_TOO_SHORT)
+        opcode = request[0] & 0x7F
+        data = request[INFORMATION_HEADER.size :]
+        if not self._sdo_allowed():
+            return self._information_error(SdoAbort.DEVICE_STATE)
+        if opcode == SdoInformation.OD_LIST_REQUEST:
+            return self._object_list(struct.unpack_from("<H", data)[0])
+        index = struct.unpack_from("<H", data)[0]
+        objects = {o.index: o for o in self.od.objects()}
+        if opcode == SdoInformation.OBJECT_DESCRIPTION_REQUEST:
+            if index not in objects:
+                return self._information_error(SdoAbort.NO_OBJECT)
+            od_object = objects[index]
+            first = od_object.entries[0]
+            kind = OBJECT_CODE_VARIABLE if od_object.is_variable else OBJECT_CODE_RECORD
+            data_type = first.data_type.code if od_object.is_variable else 0
+            maximum = od_object.entries[-1].subindex
+            body = struct.pack("<HHBB", index, data_type, maximum, kind)
+            return self._information_reply(
+                SdoInformation.OBJECT_DESCRIPTION_RESPONSE, body + self._text(od_object.name, 6)
+            )
+        if opcode == SdoInformation.ENTRY_DESCRIPTION_REQUEST and len(data) >= 4:
+            subindex, value_info = data[2], data[3]
+            entry = (
+                next((e for e in objects[index].entries if e.subindex == subindex), None)
+                if index in objects
+                else None
+            )
+            if (
+                entry is None
+                and index in objects
+                and subindex <= objects[index].entries[-1].subindex
+            ):
+                # A gap below the highest subindex (0x1C32 has 1, 2, 0x0B, 0x20): an empty
+                # description, as masters that walk 0 … the highest subindex expect.
+                body = struct.pack("<HBBHHH", index, subindex, value_info & 0x07, 0, 0, 0)
+                return self._information_reply(SdoInformation.ENTRY_DESCRIPTION_RESPONSE, body)
+            if entry is None:
+                code = SdoAbort.NO_SUBINDEX if index in objects else SdoAbort.NO_OBJECT
+                return self._information_error(code)
+            size = (
+                len(entry.data_type.pack(entry.get()))
+                if entry.data_type is DataType.VISIBLE_STRING
+                else entry.data_type.size
+            )
+            body = struct.pack(
+                "<HBBHHH",
+                index,
+                subindex,
+                value_info & 0x07,  # no unit, default, minimum or maximum follow
+                entry.data_type.code,
+                8 * size,
+                _access(index, subindex, entry.writable),
+            )
+            return self._information_reply(
+                SdoInformation.ENTRY_DESCRIPTION_RESPONSE, body + self._text(entry.name, 10)
+            )
+        return self._information_error(SdoAbort.COMMAND_SPECIFIER)
+
+    def _object_list(self, list_type: int) -> bytes:
+        """The indexes of a list type, fragmented to fit the mailbox."""
+        objects = self.od.objects()
+        receive = [
+            o.index
+            for o in objects
+            if any(_mapped(RECEIVE_PDO, o.index, e.subindex) for e in o.entries)
+        ]
+        transmit = [
+            o.index
+            for o in objects
+            if any(_mapped(TRANSMIT_PDO, o.index, e.subindex) for e in o.entries)
+        ]
+        lists = {
+            LIST_ALL: [o.index for o in objects],
+            LIST_RECEIVE_PDO: receive,
+            LIST_TRANSMIT_PDO: transmit,
+        }
+        if list_type == 0:
+            counts = (len(objects), len(receive), len(transmit), 0, 0)
+            return self._information_reply(
+                SdoInformation.OD_LIST_RESPONSE, struct.pack("<6H", 0, *counts)
+            )
+        words = [list_type, *lists.get(list_type, [])]
+        room = (self.mailbox_size - HEADER_SIZE - COE_HEADER_SIZE - INFORMATION_HEADER.size) // 2
+        chunks = [words[start : start + room] for start in range(0, len(words), room)]
+        replies = [
+            self._information_reply(
+                SdoInformation.OD_LIST_RESPONSE,
+                struct.pack(f"<{len(chunk)}H", *chunk),
+                fragments_left=len(chunks) - 1 - number,
+            )
+            for number, chunk in enumerate(chunks)
+        ]
+        self._fragments = replies[1:]
+        return replies[0]
+
+    def _text(self, text: str, used: int) -> bytes:
+        """A name, cut to what the mailbox holds after ``used`` bytes of the reply."""
+        room = self.mailbox_size - HEADER_SIZE - COE_HEADER_SIZE - INFORMATION_HEADER.size - used
+        return text.replace("·", " ").encode("ascii", "replace")[:room]
+
+    def _information_reply(
+        self, opcode: SdoInformation, data: bytes, fragments_left: int = 0
+    ) -> bytes:
+        incomplete = 0x80 if fragments_left else 0
+        header = INFORMATION_HEADER.pack(int(opcode) | incomplete, 0, fragments_left)
+        return self._message(
+            MailboxType.COE, _coe_header(CoeService.SDO_INFORMATION) + header + data
+        )
+
+    def _information_error(self, code: SdoAbort) -> bytes:
+        return self._information_reply(SdoInformation.ERROR, struct.pack("<I", int(code)))
+
     # --------------------------------------------------------------------- replies
 
     def _response(self, sdo: bytes) -> bytes:
@@ -224,6 +374,20 @@ class MailboxServer:
         self._counter = self._counter % 7 + 1
         header = HEADER.pack(len(data), 0, 0, int(kind) | self._counter << 4)
         return header + data
+
+
+def _mapped(pdo, index: int, subindex: int) -> bool:
+    return any(e.index == index and e.subindex == subindex for e in pdo.entries)
+
+
+def _access(index: int, subindex: int, writable: bool) -> int:
+    """Object access of an entry: readable always, writable if so, PDO-mappable if so."""
+    access = ACCESS_READ | (ACCESS_WRITE if writable else 0)
+    if _mapped(RECEIVE_PDO, index, subindex):
+        access |= ACCESS_RECEIVE_PDO
+    if _mapped(TRANSMIT_PDO, index, subindex):
+        access |= ACCESS_TRANSMIT_PDO
+    return access
 
 
 def _coe_header(service: CoeService) -> bytes:

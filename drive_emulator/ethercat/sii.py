@@ -25,9 +25,9 @@ CATEGORY_END: Final = 0xFFFF
 
 MAILBOX_PROTOCOL_COE: Final = 0x0004
 """Word 0x1C bit 2: CoE."""
-COE_DETAILS: Final = 0x01 | 0x04
-"""General category byte 5: SDO (bit 0) and PDO assignment (bit 2); no SDO information,
-no PDO configuration (the mapping is fixed), no complete access."""
+COE_DETAILS: Final = 0x01 | 0x02 | 0x04
+"""General category byte 5: SDO (bit 0), SDO information (bit 1) and PDO assignment
+(bit 2); no PDO configuration (the mapping is fixed), no complete access."""
 FMMU_OUTPUTS, FMMU_INPUTS, FMMU_MAILBOX_STATE = 1, 2, 3
 """FMMU category: the use of each FMMU."""
 EEPROM_SIZE_KIBIT: Final = 32

@@ -14,6 +14,7 @@ import json
 import struct
 import sys
 import time
+import traceback
 
 import pysoem
 
@@ -63,8 +64,28 @@ class Master:
         """Each of ``reads`` ([slave, index, subindex]): hex data, or the abort code."""
         results = []
         for slave, index, subindex in request["reads"]:
-            results.append(self.sdo_read({"slave": slave, "index": index, "subindex": subindex}))
+            try:
+                results.append(
+                    self.sdo_read({"slave": slave, "index": index, "subindex": subindex})
+                )
+            except AssertionError as error:
+                raise AssertionError(f"pysoem on 0x{index:04X}:{subindex:02X}") from error
         return {"results": results}
+
+    def od(self, request) -> dict:
+        """The object dictionary as pysoem reads it with SDO information."""
+        slave = self.master.slaves[request["slave"] - 1]
+        return {
+            "objects": [
+                {
+                    "index": item.index,
+                    "name": item.name.decode(),
+                    "object_code": item.object_code,
+                    "entries": [entry.name.decode() for entry in item.entries],
+                }
+                for item in slave.od
+            ]
+        }
 
     def sdo_write(self, request) -> dict:
         slave = self.master.slaves[request["slave"] - 1]
@@ -122,6 +143,7 @@ def main() -> int:
         "sdo_read": master.sdo_read,
         "sdo_read_many": master.sdo_read_many,
         "sdo_write": master.sdo_write,
+        "od": master.od,
         "op": master.op,
         "states": master.states,
         "outputs": master.set_outputs,
@@ -134,7 +156,8 @@ def main() -> int:
         try:
             reply = handlers[request["op"]](request)
         except Exception as error:  # the test reads the reason
-            reply = {"error": f"{type(error).__name__}: {error}"}
+            where = traceback.extract_tb(error.__traceback__)[-1]
+            reply = {"error": f"{type(error).__name__}: {error} ({where.name}:{where.lineno})"}
         print(json.dumps(reply), flush=True)
         if request["op"] == "close":
             break

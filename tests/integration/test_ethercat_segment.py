@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from contract.arm import JOINTS
 from contract.keys import Keys
 from contract.rig_layout import RigLayout
 from contract.session import SessionConfig, open_session
@@ -213,16 +214,21 @@ def test_a_soem_master_configures_enables_moves_and_loses_the_drives(bench):
         assert enabled["dc_time_ns"] > 0
 
         # Torque on joint 1 moves the arm: the plant's truth shows it.
+        # The plant may lag the wall clock (and the segment's commands) on a busy machine:
+        # push until the encoder shows 3°, brake until joint 1 turns back, then let go.
         start = _plant(rig)
-        quarter_second = round(0.25 / (CYCLE_MS * 1e-3))
+        counts = JOINTS[0].counts_per_rad
         master.ask("outputs", controlword=0x000F, torques=[150, 0, 0, 0, 0, 0])
-        # A quarter of a second of the arm's time, however busy the machine (the plant
-        # may lag the wall clock), then as long braking.
-        pushed = _plant_after(rig, start["cycle"] + quarter_second)
+        _wait_inputs(
+            master,
+            lambda i: i["position"][0] - enabled["position"][0] > math.radians(3) * counts,
+            "joint 1 pushed",
+            timeout_s=60,
+        )
         master.ask("outputs", controlword=0x000F, torques=[-150, 0, 0, 0, 0, 0])
-        _plant_after(rig, pushed["cycle"] + quarter_second)
+        _wait_inputs(master, lambda i: i["velocity"][0] <= 0, "joint 1 braked", timeout_s=60)
         master.ask("outputs", controlword=0x000F, torques=[0] * 6)
-        moved = pushed["positions_rad"][0] - start["positions_rad"][0]
+        moved = _plant(rig)["positions_rad"][0] - start["positions_rad"][0]
         assert moved > math.radians(2), f"joint 1 moved {math.degrees(moved):.2f} deg"
         inputs = master.ask("inputs")
         assert inputs["position"][0] != enabled["position"][0]
@@ -303,6 +309,16 @@ def test_every_object_of_the_esi_file_is_what_the_slaves_answer(bench):
         results = master.ask("sdo_read_many", reads=reads)["results"]
         answered = [r.get("data", f"abort {r.get('abort')}").upper() for r in results]
         assert answered == expected
+        # SDO information: the objects pysoem lists are the ESI file's, with its names.
+        listed = master.ask("od", slave=3)["objects"]
+        declared = {
+            _esi_hex(o.findtext("Index")): o.findtext("Name")
+            for o in device.iterfind("Profile/Dictionary/Objects/Object")
+        }
+        assert [o["index"] for o in listed] == sorted(declared)
+        for item in listed:
+            assert item["name"] == declared[item["index"]].replace("·", " ")
+            assert item["object_code"] == (9 if item["entries"] else 7)
         # The PDOs the ESI file declares are those the master mapped (0x1600, 0x1A00).
         for tag, index in (("RxPdo", 0x1600), ("TxPdo", 0x1A00)):
             entries = device.find(tag).findall("Entry")

@@ -383,7 +383,6 @@ ERRORS = [
     ("FoE", coe_request(bytes(8), kind=4), UNSUPPORTED_PROTOCOL),
     ("VoE", coe_request(bytes(8), kind=15), UNSUPPORTED_PROTOCOL),
     ("length beyond the message", struct.pack("<HHBB", 200, 0, 0, 0x13) + bytes(10), INVALID_SIZE),
-    ("SDO information", coe_request(bytes(8), service=8), SERVICE_NOT_SUPPORTED),
     ("emergency", coe_request(bytes(8), service=1), SERVICE_NOT_SUPPORTED),
     ("no CoE header", struct.pack("<HHBB", 1, 0, 0, 0x13) + b"\0", SIZE_TOO_SHORT),
     (
@@ -470,3 +469,132 @@ def test_arbitrary_sdo_sequences_never_raise_and_replies_fit(requests) -> None:
         reply = server.handle(padded(sdo(command, index, 0, payload.ljust(4, b"\0")), 32))
         if reply is not None:
             assert len(reply) <= 32
+
+
+# ------------------------------------------------------------ SDO information
+
+SDO_INFORMATION = 8
+
+
+def information(opcode: int, data: bytes) -> bytes:
+    return coe_request(struct.pack("<BBH", opcode, 0, 0) + data, service=SDO_INFORMATION)
+
+
+def information_reply(message: bytes) -> tuple[int, int, bytes]:
+    """(opcode with its incomplete bit, fragments left, data) of an SDO information reply."""
+    length = struct.unpack_from("<H", message)[0]
+    assert message[5] & 0x0F == COE
+    assert struct.unpack_from("<H", message, 6)[0] >> 12 == SDO_INFORMATION
+    opcode, _reserved, fragments = struct.unpack_from("<BBH", message, 8)
+    return opcode, fragments, message[12 : 6 + length]
+
+
+@pytest.fixture
+def drive_and_server() -> tuple[Drive, MailboxServer]:
+    drive = Drive(DriveConfig(slave=2))
+    return drive, MailboxServer(drive.od, MAILBOX, lambda: True)
+
+
+def test_the_object_list_names_every_object_of_the_dictionary(drive_and_server) -> None:
+    drive, server = drive_and_server
+    opcode, _fragments, data = information_reply(server.handle(information(1, b"\x01\x00")))
+    indexes = list(struct.unpack(f"<{len(data) // 2}H", data))
+    for fragment in server.take_fragments():
+        indexes += struct.unpack(
+            f"<{len(information_reply(fragment)[2]) // 2}H", information_reply(fragment)[2]
+        )
+    assert indexes[0] == 1  # the list type
+    assert indexes[1:] == [o.index for o in drive.od.objects()]
+    assert opcode & 0x7F == 2
+
+
+def test_a_long_object_list_comes_in_fragments(drive_and_server) -> None:
+    drive, _ = drive_and_server
+    server = MailboxServer(drive.od, 32, lambda: True)  # room for 10 words a message
+    first = information_reply(server.handle(information(1, b"\x01\x00")))
+    rest = [information_reply(f) for f in server.take_fragments()]
+    replies = [first, *rest]
+    assert len(replies) > 1
+    assert [fragments for _, fragments, _ in replies] == list(range(len(replies) - 1, -1, -1))
+    assert all(opcode & 0x80 for opcode, _, _ in replies[:-1]) and not replies[-1][0] & 0x80
+    words = b"".join(data for _, _, data in replies)
+    assert list(struct.unpack(f"<{len(words) // 2}H", words))[1:] == [
+        o.index for o in drive.od.objects()
+    ]
+
+
+def test_the_list_counts_and_the_pdo_mappable_lists(drive_and_server) -> None:
+    drive, server = drive_and_server
+    _, _, counts = information_reply(server.handle(information(1, b"\x00\x00")))
+    total, receive, transmit = struct.unpack_from("<3H", counts, 2)
+    assert total == len(drive.od.objects()) and (receive, transmit) == (3, 6)
+    _, _, data = information_reply(server.handle(information(1, b"\x03\x00")))
+    assert struct.unpack(f"<{len(data) // 2}H", data)[1:] == (
+        0x603F,
+        0x6041,
+        0x6061,
+        0x6064,
+        0x606C,
+        0x6077,
+    )
+
+
+def test_object_descriptions_of_a_variable_and_a_record(drive_and_server) -> None:
+    _, server = drive_and_server
+    opcode, _, data = information_reply(server.handle(information(3, b"\x41\x60")))
+    index, data_type, maximum, code = struct.unpack_from("<HHBB", data)
+    assert (opcode, index, data_type, maximum, code) == (4, 0x6041, 0x0006, 0, 7)
+    assert data[6:].decode() == "Statusword"
+    _, _, data = information_reply(server.handle(information(3, b"\x18\x10")))
+    assert struct.unpack_from("<HHBB", data) == (0x1018, 0, 4, 9)
+    assert data[6:].decode() == "Identity"
+
+
+def test_entry_descriptions_give_type_length_access_and_name(drive_and_server) -> None:
+    _, server = drive_and_server
+    opcode, _, data = information_reply(server.handle(information(5, b"\x71\x60\x00\x07")))
+    index, subindex, _info, data_type, bits, access = struct.unpack_from("<HBBHHH", data)
+    assert (opcode, index, subindex, data_type, bits) == (6, 0x6071, 0, 0x0003, 16)
+    assert access == 0x0007 | 0x0040  # read in every state, RxPDO-mappable
+    assert data[10:].decode() == "Target torque [per mille]"
+    _, _, data = information_reply(server.handle(information(5, b"\x72\x60\x00\x07")))
+    assert struct.unpack_from("<HBBHHH", data)[5] == 0x0007 | 0x0038  # 0x6072 is writable
+    _, _, data = information_reply(server.handle(information(5, b"\x08\x10\x00\x07")))
+    assert struct.unpack_from("<HBBHHH", data)[3:5] == (0x0009, 8 * len(DEVICE_NAME))
+
+
+@pytest.mark.parametrize(
+    ("request_data", "code"),
+    [
+        (information(3, b"\x00\x20"), NO_OBJECT),
+        (information(5, b"\x00\x20\x00\x07"), NO_OBJECT),
+        (information(5, b"\x18\x10\x09\x07"), NO_SUBINDEX),
+        (information(5, b"\x32\x1c\x21\x07"), NO_SUBINDEX),
+        (information(9, b"\x00\x00"), COMMAND_SPECIFIER),
+    ],
+    ids=[
+        "no object",
+        "no entry's object",
+        "no subindex",
+        "past the highest subindex",
+        "unknown opcode",
+    ],
+)
+def test_information_errors_carry_the_abort_code(drive_and_server, request_data, code) -> None:
+    _, server = drive_and_server
+    opcode, _, data = information_reply(server.handle(request_data))
+    assert (opcode, struct.unpack("<I", data)[0]) == (7, code)
+
+
+def test_no_information_before_pre_op(drive_and_server) -> None:
+    drive, _ = drive_and_server
+    server = MailboxServer(drive.od, MAILBOX, lambda: False)
+    opcode, _, data = information_reply(server.handle(information(1, b"\x01\x00")))
+    assert (opcode, struct.unpack("<I", data)[0]) == (7, DEVICE_STATE)
+
+
+def test_a_gap_below_the_highest_subindex_has_an_empty_description(drive_and_server) -> None:
+    _, server = drive_and_server
+    opcode, _, data = information_reply(server.handle(information(5, b"\x32\x1c\x05\x07")))
+    assert opcode == 6
+    assert struct.unpack("<HBBHHH", data) == (0x1C32, 5, 7, 0, 0, 0)
