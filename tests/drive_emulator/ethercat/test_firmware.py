@@ -62,20 +62,6 @@ def clock() -> FakeClock:
 
 
 @pytest.fixture
-def segment(clock):
-    segment = make_segment(clock)
-    assign_stations(segment)
-    return segment
-
-
-@pytest.fixture
-def pre_op(segment):
-    program_mailboxes(segment)
-    set_state(segment, AlState.PRE_OP)
-    return segment
-
-
-@pytest.fixture
 def safe_op(pre_op):
     map_process_data(pre_op)
     set_state(pre_op, AlState.SAFE_OP)

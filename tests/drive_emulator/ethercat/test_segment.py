@@ -56,13 +56,6 @@ def clock() -> FakeClock:
     return FakeClock(3 * MILLISECOND)
 
 
-@pytest.fixture
-def segment(clock):
-    segment = make_segment(clock)
-    assign_stations(segment)
-    return segment
-
-
 def u16(data: bytes) -> int:
     return struct.unpack("<H", data[:2])[0]
 

@@ -26,7 +26,6 @@ from tests.drive_emulator.ethercat.master import (
     STATIONS,
     FakeClock,
     al_status,
-    assign_stations,
     broadcast_write,
     decode,
     exchange,
@@ -58,21 +57,6 @@ DEVICE_TYPE_REPLY_COMMAND = 0x43
 @pytest.fixture
 def clock() -> FakeClock:
     return FakeClock(5 * MILLISECOND)
-
-
-@pytest.fixture
-def segment(clock):
-    segment = make_segment(clock)
-    assign_stations(segment)
-    return segment
-
-
-@pytest.fixture
-def pre_op(segment):
-    program_mailboxes(segment)
-    set_state(segment, AlState.PRE_OP)
-    assert all(d.application_layer.state is AlState.PRE_OP for d in segment.drives)
-    return segment
 
 
 @pytest.fixture
