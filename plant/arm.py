@@ -41,6 +41,7 @@ from contract.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from contract.errors import ConfigError
 from plant.command import JointCommand
 from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
+from plant.spring_brake import BrakeTiming, SpringBrakes
 from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload
 
 GRAVITY_M_S2 = 9.81
@@ -72,6 +73,7 @@ class ArmPlant:
         substeps: int = 4,
         brake_torque_nm: Sequence[float] | None = None,
         friction_smoothing_rad_s: float = DEFAULT_SMOOTHING_RAD_S,
+        brake_timing: BrakeTiming | None = None,
     ) -> None:
         if not 1e-4 <= cycle_s <= 0.1:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {cycle_s * 1e3} ms")
@@ -88,6 +90,9 @@ class ArmPlant:
             brake_torque_nm if brake_torque_nm is not None else [j.max_torque_nm for j in JOINTS],
             dtype=float,
         )
+        self.spring_brakes = SpringBrakes(brake_timing or BrakeTiming(), cycle_s, JOINT_COUNT)
+        """The brakes' own delays between a drive's command and the joint
+        (:mod:`plant.spring_brake`; none by default)."""
         self._client = pybullet.connect(pybullet.DIRECT)
         pybullet.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=self._client)
         pybullet.setPhysicsEngineParameter(
@@ -166,6 +171,7 @@ class ArmPlant:
         self._state = None
         self._torques[:] = 0.0
         self._brakes[:] = True
+        self.spring_brakes.reset()
         self._brakes_closed[:] = False  # close them all afresh at the new pose
         self._any_closed = False
         self._set_brakes(self._brakes, positions, velocities)
@@ -182,6 +188,8 @@ class ArmPlant:
         """
         if len(commands) != JOINT_COUNT:
             raise ConfigError(f"step needs {JOINT_COUNT} commands, got {len(commands)}")
+        if not self.spring_brakes.timing.ideal:
+            commands = self.spring_brakes.apply(commands)
         external = None
         if external_torques_nm is not None:
             external = np.asarray(external_torques_nm, dtype=float)

@@ -52,6 +52,7 @@ if TYPE_CHECKING:
 from plant.command import HOLD, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
+from plant.spring_brake import BrakeTiming
 
 BEHIND_WARNING_S = 0.02
 """Realtime: the plant says so when it integrates this far behind the wall clock [s]."""
@@ -388,6 +389,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--substeps", type=int, default=4, help="physics sub-steps per cycle")
     parser.add_argument(
+        "--brake-engage-ms",
+        type=float,
+        default=0.0,
+        help="the holding brakes' engagement delay [ms] (default 0: at once)",
+    )
+    parser.add_argument(
+        "--brake-release-ms",
+        type=float,
+        default=0.0,
+        help="the holding brakes' release delay [ms] (default 0: at once)",
+    )
+    parser.add_argument(
         "--home-deg",
         type=float,
         nargs=JOINT_COUNT,
@@ -410,7 +423,10 @@ def main(args: argparse.Namespace) -> int:
             payload_kg=args.payload_kg,
             payload_offset_m=tuple(args.payload_offset_m),
         )
-        arm = ArmPlant(robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps)
+        timing = BrakeTiming(args.brake_engage_ms * 1e-3, args.brake_release_ms * 1e-3)
+        arm = ArmPlant(
+            robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps, brake_timing=timing
+        )
         home = np.radians(args.home_deg)
         for spec, q in zip(JOINTS, home, strict=True):
             if not spec.position_min_rad <= q <= spec.position_max_rad:
