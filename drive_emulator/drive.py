@@ -45,6 +45,7 @@ from contract.wire import (
     RxPdo,
 )
 from drive_emulator.application_layer import ApplicationLayer
+from drive_emulator.current_loop import CurrentLoop, CurrentLoopConfig
 from drive_emulator.encoder import (
     INT32_MAX,
     INT32_MIN,
@@ -107,6 +108,9 @@ class DriveConfig:
     """Joint speed under which a quick stop counts as completed [rad/s]."""
     seed: int = 0
     """Seed of this drive's random draws (combined with the slave number)."""
+    current_loop: CurrentLoopConfig = field(default_factory=CurrentLoopConfig)
+    """The current loop and motor between the torque asked and the joint's (lag, ripple,
+    torque-constant error; :mod:`drive_emulator.current_loop`); ideal by default."""
     faults_on_the_wire: bool = False
     """Injected frame loss and latency happen in the transport, not here (the EtherCAT
     segment cuts frames and delays replies on the wire; :attr:`Drive.cycle_faults` tells it
@@ -169,6 +173,10 @@ class Drive:
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.cycle_faults = NO_FAULTS
         """What the injected faults did to the latest cycle."""
+        self.current_loop = CurrentLoop(
+            config.current_loop, config.cycle_s, self.joint.rated_torque_nm
+        )
+        """Turns the torque asked into the joint's (:mod:`drive_emulator.current_loop`)."""
         self.pdo_assigned = {2: True, 3: True}
         """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.od = self._build_dictionary()
@@ -271,7 +279,11 @@ class Drive:
             # No torque without CST: the brake holds the joint then, too.
             brake_engaged=self.power.brake_engaged or not driving,
             offset_ns=_ns(offset_s),
-            torque_nm=self._torque_actual * self.joint.rated_torque_nm / 1000.0,
+            torque_nm=self.current_loop.torque(
+                self._torque_actual * self.joint.rated_torque_nm / 1000.0,
+                self.joint.gear_ratio * sync.position_rad,  # the motor's true angle
+                driving,
+            ),
         )
         return inputs, command
 

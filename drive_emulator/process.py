@@ -54,6 +54,7 @@ from contract.wire import (
     PlantCommandBatch,
     PlantState,
 )
+from drive_emulator.current_loop import CurrentLoopConfig
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 
 WATCH_S = 0.01
@@ -480,6 +481,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--wait-s", type=float, default=60.0, help="how long to wait for the plant at start [s]"
     )
     parser.add_argument(
+        "--current-loop-hz",
+        type=float,
+        default=None,
+        help="bandwidth of the drive's current loop, a first-order torque lag [Hz] "
+        "(default: none, the ideal drive)",
+    )
+    parser.add_argument(
+        "--torque-ripple",
+        type=float,
+        default=0.0,
+        help="torque ripple amplitude, a fraction of rated torque (default 0)",
+    )
+    parser.add_argument(
+        "--torque-constant-error",
+        type=float,
+        default=0.0,
+        help="relative error of the torque constant (default 0)",
+    )
+    parser.add_argument(
         "--batch",
         action="store_true",
         help="answer with one batched message per cycle for all hosted slaves",
@@ -492,6 +512,11 @@ def main(args: argparse.Namespace) -> int:
     stop.install()
     try:
         jitter = parse_jitter(args.jitter)
+        current_loop = CurrentLoopConfig(
+            bandwidth_hz=args.current_loop_hz,
+            torque_constant_error=args.torque_constant_error,
+            ripple_fraction=args.torque_ripple,
+        )
         configs = [
             DriveConfig(
                 slave=slave,
@@ -500,6 +525,7 @@ def main(args: argparse.Namespace) -> int:
                 watchdog_s=args.watchdog_ms * 1e-3,
                 bus_latency_s=args.latency_us * 1e-6,
                 seed=args.seed,
+                current_loop=current_loop,
             )
             for slave in args.slave
         ]

@@ -36,6 +36,7 @@ from contract.ethercat import (
 )
 from contract.jitter import GaussianJitter
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, MailboxService, RxPdo
+from drive_emulator.current_loop import CurrentLoopConfig
 from drive_emulator.drive import (
     MODE_CYCLIC_SYNCHRONOUS_TORQUE,
     WATCHDOG_ERROR_CODE,
@@ -658,3 +659,14 @@ def test_slaves_draw_different_streams_from_one_seed() -> None:
         bench = Bench(DriveConfig(slave=slave, jitter=GaussianJitter(20e-6), seed=1))
         offsets.append([bench.cycle(None)[0].sync0_offset_ns for _ in range(20)])
     assert offsets[0] != offsets[1]
+
+
+def test_a_slow_current_loop_lags_the_torque_the_plant_gets() -> None:
+    joint = JOINTS[1]
+    bench = running(current_loop=CurrentLoopConfig(bandwidth_hz=50.0))
+    asked = 0.5 * joint.rated_torque_nm
+    made = [bench.send(0x0F, torque=500)[1].torque_nm for _ in range(30)]
+    # The drive reports what it asked (0x6077); the joint gets the loop's lagged torque.
+    assert bench.inputs.torque_per_mille == 500
+    assert 0.0 < made[0] < 0.5 * asked
+    assert made == sorted(made) and made[-1] == pytest.approx(asked, rel=1e-3)
