@@ -49,6 +49,7 @@ from drive_emulator.current_loop import CurrentLoop, CurrentLoopConfig
 from drive_emulator.encoder import (
     INT32_MAX,
     INT32_MIN,
+    EncoderConfig,
     latch_position,
     position_counts,
     velocity_counts_per_s,
@@ -108,6 +109,9 @@ class DriveConfig:
     """Joint speed under which a quick stop counts as completed [rad/s]."""
     seed: int = 0
     """Seed of this drive's random draws (combined with the slave number)."""
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    """The encoder's noise and latency (:class:`~drive_emulator.encoder.EncoderConfig`);
+    ideal by default."""
     current_loop: CurrentLoopConfig = field(default_factory=CurrentLoopConfig)
     """The current loop and motor between the torque asked and the joint's (lag, ripple,
     torque-constant error; :mod:`drive_emulator.current_loop`); ideal by default."""
@@ -173,6 +177,13 @@ class Drive:
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.cycle_faults = NO_FAULTS
         """What the injected faults did to the latest cycle."""
+        # Its own stream, made only for a noisy encoder: the ideal drive's draws stay as
+        # they were.
+        self._encoder_rng = (
+            np.random.default_rng(np.random.SeedSequence([config.seed, 0x65, config.slave]))
+            if config.encoder.noise_counts
+            else None
+        )
         self.current_loop = CurrentLoop(
             config.current_loop, config.cycle_s, self.joint.rated_torque_nm
         )
@@ -224,10 +235,14 @@ class Drive:
             # Outside OP the outputs are ignored: the drive sees no enabling command.
             controlword = 0
 
+        sampled_s = sync.age_s + offset_s - config.encoder.latency_s
         counts = position_counts(
-            latch_position(sync.position_rad, sync.velocity_rad_s, sync.age_s + offset_s),
+            latch_position(sync.position_rad, sync.velocity_rad_s, sampled_s),
             self.joint.counts_per_rad,
         )
+        if self._encoder_rng is not None:
+            noise = round(float(self._encoder_rng.normal(0.0, config.encoder.noise_counts)))
+            counts = max(INT32_MIN, min(INT32_MAX, counts + noise))
         if faults.encoder_step_counts > 1:
             counts = (counts // faults.encoder_step_counts) * faults.encoder_step_counts
         if faults.encoder_noise_counts:

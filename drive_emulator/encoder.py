@@ -1,9 +1,16 @@
 """Encoder quantisation: what a 17-bit motor encoder behind a gear reports.
 
 Pure functions of the true joint state; the drive calls them at its Sync0 instant.
+:class:`EncoderConfig` adds what a real encoder does on top: noise of a count or two
+(interpolation and electrical noise) and its own latency (the position it reports was
+sampled that long before the latch: the encoder's conversion and serial transfer).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+
+from contract.errors import ConfigError
 
 INT32_MIN = -(1 << 31)
 INT32_MAX = (1 << 31) - 1
@@ -39,3 +46,21 @@ def latch_position(position_rad: float, velocity_rad_s: float, offset_s: float) 
     below the tracking errors of interest, and exact at constant velocity.
     """
     return position_rad + velocity_rad_s * offset_s
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """A real encoder's imperfections (both 0: the ideal encoder, the default)."""
+
+    noise_counts: float = 0.0
+    """Standard deviation of a Gaussian noise on each reading [counts]."""
+    latency_s: float = 0.0
+    """How long before the latch the reported position was sampled [s]."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.noise_counts <= 1000.0:
+            raise ConfigError(f"encoder noise must be in [0, 1000] counts, got {self.noise_counts}")
+        if not 0.0 <= self.latency_s <= 0.01:
+            raise ConfigError(
+                f"encoder latency must be in [0, 10] ms, got {self.latency_s * 1e3:g} ms"
+            )

@@ -56,6 +56,7 @@ from contract.wire import (
 )
 from drive_emulator.current_loop import CurrentLoopConfig
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.encoder import EncoderConfig
 
 WATCH_S = 0.01
 """The longest the main loop waits for a message before it looks at the watchdog and
@@ -481,6 +482,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--wait-s", type=float, default=60.0, help="how long to wait for the plant at start [s]"
     )
     parser.add_argument(
+        "--encoder-noise-counts",
+        type=float,
+        default=0.0,
+        help="standard deviation of the encoder's noise [counts] (default 0)",
+    )
+    parser.add_argument(
+        "--encoder-latency-us",
+        type=float,
+        default=0.0,
+        help="the encoder's own latency before the latch [µs] (default 0)",
+    )
+    parser.add_argument(
         "--current-loop-hz",
         type=float,
         default=None,
@@ -526,6 +539,10 @@ def main(args: argparse.Namespace) -> int:
                 bus_latency_s=args.latency_us * 1e-6,
                 seed=args.seed,
                 current_loop=current_loop,
+                encoder=EncoderConfig(
+                    noise_counts=args.encoder_noise_counts,
+                    latency_s=args.encoder_latency_us * 1e-6,
+                ),
             )
             for slave in args.slave
         ]

@@ -44,6 +44,7 @@ from drive_emulator.drive import (
     DriveConfig,
     SyncInput,
 )
+from drive_emulator.encoder import EncoderConfig
 from drive_emulator.object_dictionary import SdoAbort
 
 CST = 10  # CiA 402 modes of operation: cyclic synchronous torque
@@ -670,3 +671,34 @@ def test_a_slow_current_loop_lags_the_torque_the_plant_gets() -> None:
     assert bench.inputs.torque_per_mille == 500
     assert 0.0 < made[0] < 0.5 * asked
     assert made == sorted(made) and made[-1] == pytest.approx(asked, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [({"noise_counts": -1.0}, "noise"), ({"latency_s": 0.02}, "latency")],
+)
+def test_bad_encoder_values_are_refused(arguments, message) -> None:
+    with pytest.raises(ConfigError, match=message):
+        EncoderConfig(**arguments)
+
+
+def test_encoder_noise_has_its_standard_deviation_and_is_seeded() -> None:
+    def readings(seed: int) -> list[int]:
+        bench = Bench(DriveConfig(slave=3, seed=seed, encoder=EncoderConfig(noise_counts=2.0)))
+        return [bench.cycle(None)[0].position_counts for _ in range(4000)]
+
+    truth = Bench(DriveConfig(slave=3)).cycle(None)[0].position_counts
+    noisy = np.array(readings(7)) - truth
+    assert abs(noisy.mean()) < 0.15
+    assert noisy.std() == pytest.approx(2.0, rel=0.08)
+    assert readings(7)[:50] == list(noisy[:50] + truth)
+    assert readings(8)[:50] != readings(7)[:50]
+
+
+def test_encoder_latency_reports_where_the_joint_was() -> None:
+    joint = JOINTS[0]
+    moving = SyncInput(0.5, 2.0, 0.0)  # 2 rad/s
+    ideal = Bench(DriveConfig(slave=1)).cycle(None, moving)[0].position_counts
+    late = Bench(DriveConfig(slave=1, encoder=EncoderConfig(latency_s=250e-6)))
+    counts = late.cycle(None, moving)[0].position_counts
+    assert ideal - counts == pytest.approx(2.0 * 250e-6 * joint.counts_per_rad, abs=1)
