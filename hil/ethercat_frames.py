@@ -110,11 +110,9 @@ def set_state(segment: Segment, state: AlState) -> None:
 
 def process_data_frame(segment: Segment, outputs: list[bytes]) -> bytes:
     """The cyclic frame: LRW of all outputs then all inputs, FRMW of the system time."""
-    count = len(segment.slaves)
-    image = b"".join(outputs) + bytes(count * TRANSMIT_PDO.byte_length)
     return build_frame(
         [
-            (Command.LRW, 0, 0, 0, image),
+            (Command.LRW, 0, 0, 0, _process_image(outputs)),
             (Command.FRMW, 1, FIRST_STATION, reg.DC_SYSTEM_TIME, bytes(8)),
         ],
         MASTER_MAC,
@@ -123,11 +121,14 @@ def process_data_frame(segment: Segment, outputs: list[bytes]) -> bytes:
 
 def process_data_exchange(segment: Segment, outputs: list[bytes]) -> tuple[bytes, int]:
     """One cyclic exchange: (the inputs of every slave, the LRW's working counter)."""
-    count = len(segment.slaves)
-    image = b"".join(outputs) + bytes(count * TRANSMIT_PDO.byte_length)
     (data, working_counter), _time = send(
         segment,
-        (Command.LRW, 0, 0, image),
+        (Command.LRW, 0, 0, _process_image(outputs)),
         (Command.FRMW, FIRST_STATION, reg.DC_SYSTEM_TIME, bytes(8)),
     )
-    return data[count * RECEIVE_PDO.byte_length :], working_counter
+    return data[len(outputs) * RECEIVE_PDO.byte_length :], working_counter
+
+
+def _process_image(outputs: list[bytes]) -> bytes:
+    """The LRW's data: every slave's outputs, then room for every slave's inputs."""
+    return b"".join(outputs) + bytes(len(outputs) * TRANSMIT_PDO.byte_length)

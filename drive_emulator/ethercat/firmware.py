@@ -70,15 +70,11 @@ class DriveFirmware:
         al = self.drive.application_layer
         return al.al_status_register, al.status_code
 
-    def mailbox(self, message: bytes) -> bytes | None:
-        """A mailbox message from the master, answered by CoE (the further fragments of a
-        long answer queued behind it)."""
+    def mailbox(self, message: bytes) -> list[bytes]:
+        """A mailbox message from the master, answered by CoE (a long answer's further
+        fragments behind its first)."""
         reply = self.mailbox_server.handle(message)
-        if reply is not None:
-            self.esc.post(reply)
-            for fragment in self.mailbox_server.take_fragments():
-                self.esc.post(fragment)
-        return None
+        return [] if reply is None else [reply, *self.mailbox_server.take_fragments()]
 
     def outputs(self, data: bytes) -> None:
         """The master wrote the RxPDO: keep it for the next SYNC0."""

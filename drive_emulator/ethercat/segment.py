@@ -65,6 +65,7 @@ class Segment:
         """How long the line holds back each reply in this cycle: the largest injected
         latency of its slaves [ns] (the process sends the reply that much later)."""
         self._cut_at: int | None = None
+        self._clock_writes = 0
         self._clock_configuration: tuple | None = None
 
     def handle(self, raw: bytes) -> bytes | None:
@@ -111,9 +112,18 @@ class Segment:
         self.due_ns = after_ns + (target - system)
 
     def _follow_clock_configuration(self) -> None:
-        """After a frame: if the master changed SYNC0, the next tick follows it."""
+        """After a frame: if the master wrote a clock's offset, delay or SYNC0, the next
+        tick follows it (a counter per ESC: the registers are decoded only then)."""
+        writes = sum(esc.clock_writes for esc in self.slaves)
+        if writes == self._clock_writes:
+            return
+        self._clock_writes = writes
         reference = self.reference
-        configuration = None if reference is None else (reference.position, reference.sync0)
+        configuration = (
+            None
+            if reference is None
+            else (reference.position, reference.sync0, reference.system_time_ns(0))
+        )
         if configuration != self._clock_configuration:
             self._clock_configuration = configuration
             self._schedule(self.clock())

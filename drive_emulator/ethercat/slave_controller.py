@@ -72,8 +72,8 @@ class Firmware(Protocol):
     def al_status(self) -> tuple[int, int]:
         """AL status register (0x0130) and AL status code (0x0134)."""
 
-    def mailbox(self, message: bytes) -> bytes | None:
-        """A complete message in SM0; the reply to place in SM1 (None: none)."""
+    def mailbox(self, message: bytes) -> list[bytes]:
+        """A complete message in SM0; the replies to place in SM1, in order."""
 
     def outputs(self, data: bytes) -> None:
         """The master completed the process data outputs buffer (SM2)."""
@@ -104,6 +104,9 @@ class SlaveController:
         self.outputs_written = 0
         """How many times the master completed the outputs buffer."""
         self._watchdog_trigger_ns = 0
+        self.clock_writes = 0
+        """Writes to the clock's offset, delay or SYNC0 registers so far: a SYNC0 schedule
+        made from them is out of date when this has moved."""
         self.blocked = 0
         """Accesses refused (mailbox full or empty, sync manager off) without a count."""
         struct.pack_into("<BBH", self.memory, reg.TYPE, ESC_TYPE, 0, 0)
@@ -396,8 +399,7 @@ class SlaveController:
                 if control & 0x0C == CONTROL_ECAT_WRITES:
                     message = bytes(self.memory[start : start + size])
                     # The firmware takes the message at once: the mailbox is empty again.
-                    reply = self.firmware.mailbox(message) if self.firmware else None
-                    if reply is not None:
+                    for reply in self.firmware.mailbox(message) if self.firmware else ():
                         self.post(reply)
             elif control & 0x0C == CONTROL_ECAT_WRITES:
                 self._outputs_complete(number)
@@ -423,6 +425,12 @@ class SlaveController:
             self._eeprom_command()
         if touched(reg.DC_RECEIVE_TIME_PORT0, 4):
             self._latch_receive_times()
+        if (
+            touched(reg.DC_SYSTEM_TIME_OFFSET, 12)
+            or touched(reg.DC_ACTIVATION)
+            or touched(reg.DC_SYNC0_START_TIME, 0x18)
+        ):
+            self.clock_writes += 1
         if touched(reg.DC_SYSTEM_TIME, 8):
             self._time_control(address, data)
         if touched(reg.WATCHDOG_TIME_PROCESS_DATA, 2):

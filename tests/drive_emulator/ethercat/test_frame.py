@@ -1,7 +1,7 @@
 """EtherCAT frames and datagrams (drive_emulator/ethercat/frame.py): what a built frame
 parses into, every malformed frame refused with FrameError, the VLAN tag, and the reply.
 
-The layout comes from the wire reference (docs: /work/shared/spec/ethercat-wire.md §1):
+The layout is ETG.1000.4's, as SOEM sends it:
 EtherType 0x88A4; EtherCAT header bits 0..10 length, 12..15 type 1; datagram cmd u8, idx u8,
 ADP u16, ADO u16, len u16 (bits 0..10 length, 14 circulating, 15 more follow), IRQ u16,
 data, WKC u16.
