@@ -337,10 +337,14 @@ class PlantCommand:
 class PlantState:
     """Plant → drives (and recorder), on ``{prefix}/plant/state``.
 
-    The true joint state at k·T, the start of cycle k (published when the plant has
-    integrated cycle k−1). Body: ``sim_time_ns`` uint64, ``joint_count`` uint8, 7 pad
-    bytes, then ``joint_count`` float64 each of positions, velocities and the mean motor
-    torque applied over cycle k−1. 28 + 24·n bytes.
+    The joint state at k·T, the start of cycle k (published when the plant has
+    integrated cycle k−1), as the encoders see it: at the motor shafts, in joint units.
+    That is the true joint state of a rigid joint; a flexible joint's link lags its motor
+    by the reducer's twist, and the links' truth stays in the plant (its history).
+
+    Body: ``sim_time_ns`` uint64, ``joint_count`` uint8, 7 pad bytes, then
+    ``joint_count`` float64 each of positions, velocities and the mean motor torque
+    applied over cycle k−1. 28 + 24·n bytes.
     """
 
     cycle: int
@@ -348,9 +352,9 @@ class PlantState:
     sim_time_ns: int
     """Plant time k·T [ns]."""
     positions_rad: tuple[float, ...]
-    """True joint positions [rad]."""
+    """Motor angles over the gear ratios [rad at the joint]."""
     velocities_rad_s: tuple[float, ...]
-    """True joint velocities [rad/s]."""
+    """Motor speeds over the gear ratios [rad/s at the joint]."""
     applied_torques_nm: tuple[float, ...]
     """Motor torque applied over the previous cycle, time-averaged [N·m]."""
 

@@ -51,10 +51,11 @@ class LocalBus:
         self.drives = drives
         self.arm = arm
         self.slave_count = len(drives)
-        self._positions, self._velocities = arm.joint_state()
+        self._positions, self._velocities = arm.encoder_state()
+        truth_positions, truth_velocities = arm.joint_state()
         self._replies: dict[int, dict[int, InputFrame]] = {}
         self.history = StateHistory(len(drives))
-        self.history.record(0, self._positions, self._velocities, np.zeros(len(drives)))
+        self.history.record(0, truth_positions, truth_velocities, np.zeros(len(drives)))
         self.plant_faults = InjectedPlantFaults(
             arm.cycle_s, arm.robot.payload_kg, arm.robot.payload_offset_m
         )
@@ -76,9 +77,13 @@ class LocalBus:
                 JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
             )
         result = step_with_faults(self.arm, self.plant_faults, commands)
-        self._positions, self._velocities = result.positions_rad, result.velocities_rad_s
+        self._positions = result.motor_positions_rad
+        self._velocities = result.motor_velocities_rad_s
         self.history.record(
-            frame.cycle + 1, self._positions, self._velocities, result.applied_torques_nm
+            frame.cycle + 1,
+            result.positions_rad,
+            result.velocities_rad_s,
+            result.applied_torques_nm,
         )
         self._replies = {frame.cycle: replies}
 

@@ -40,7 +40,15 @@ import pybullet
 from contract.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from contract.errors import ConfigError
 from plant.command import JointCommand
-from plant.friction import DEFAULT_SMOOTHING_RAD_S, friction_torque
+from plant.friction import (
+    DEFAULT_SMOOTHING_RAD_S,
+    FrictionLayers,
+    drift_factors,
+    friction_torque,
+    layered_friction_torque,
+    warmed,
+)
+from plant.joint_flexibility import FlexibleJoints, JointFlexibility
 from plant.spring_brake import BrakeTiming, SpringBrakes
 from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload
 
@@ -61,6 +69,11 @@ class CycleResult:
     """True joint velocities [rad/s]."""
     applied_torques_nm: np.ndarray
     """Motor torque applied over the cycle, time-averaged [N·m]."""
+    motor_positions_rad: np.ndarray
+    """Motor angles divided by the gear ratios, what the encoders see [rad at the joint]:
+    the link's for a rigid joint, the link's plus the reducer's twist for a flexible one."""
+    motor_velocities_rad_s: np.ndarray
+    """Motor speeds divided by the gear ratios [rad/s at the joint]."""
 
 
 class ArmPlant:
@@ -74,6 +87,8 @@ class ArmPlant:
         brake_torque_nm: Sequence[float] | None = None,
         friction_smoothing_rad_s: float = DEFAULT_SMOOTHING_RAD_S,
         brake_timing: BrakeTiming | None = None,
+        flexibility: JointFlexibility | None = None,
+        friction_layers: FrictionLayers | None = None,
     ) -> None:
         if not 1e-4 <= cycle_s <= 0.1:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {cycle_s * 1e3} ms")
@@ -104,8 +119,28 @@ class ArmPlant:
         self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
         self._any_closed = False
         self._hold = np.zeros(JOINT_COUNT)
-        self._armature = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
+        self.flexibility = flexibility or JointFlexibility()
+        """The reducers' twist and lost motion (:mod:`plant.joint_flexibility`; rigid by
+        default)."""
+        self.friction_layers = friction_layers or FrictionLayers()
+        """Stribeck, ripple and thermal drift of friction (:mod:`plant.friction`; off by
+        default)."""
+        self._flexible: FlexibleJoints | None = None
+        if not self.flexibility.ideal:
+            self._flexible = FlexibleJoints(self.flexibility, robot.rotor_inertia_kg_m2)
+        self._layered = self._flexible is not None or not self.friction_layers.ideal
+        """Whether a step goes through :meth:`_layered_torques` (the ideal arm does not:
+        its arithmetic, and so its bits, stay as they were)."""
+        self.temperature_rise_k = np.full(JOINT_COUNT, self.friction_layers.initial_rise_k)
+        """Each joint's temperature above ambient [K] (moves only with thermal drift on)."""
+        self._friction_loss_j = np.zeros(JOINT_COUNT)
+        # A flexible joint's rotor is on the motor side of its spring, not the link's.
+        rotors = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
+        self._armature = (
+            rotors if self._flexible is None else np.where(self._flexible.mask, 0.0, rotors)
+        )
         self._with_armature = bool(self._armature.any())
+        self._gear_ratios = np.array([j.gear_ratio for j in JOINTS])
         self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
         """End of each sub-step in the cycle [s], a column."""
         self._state: tuple[np.ndarray, np.ndarray] | None = None
@@ -174,7 +209,25 @@ class ArmPlant:
         self.spring_brakes.reset()
         self._brakes_closed[:] = False  # close them all afresh at the new pose
         self._any_closed = False
-        self._set_brakes(self._brakes, positions, velocities)
+        self._set_brakes(self._link_brakes(self._brakes), positions, velocities)
+        self.temperature_rise_k[:] = self.friction_layers.initial_rise_k
+        if self._flexible is not None:
+            self._reset_flexible(positions, velocities)
+
+    def _reset_flexible(self, positions: np.ndarray, velocities: np.ndarray) -> None:
+        """Wind the springs up to hold the arm's weight at ``positions``, and check that
+        the sub-step follows every spring's mode there."""
+        gravity = pinocchio.computeGeneralizedGravity(self._model, self._data, positions)
+        self._flexible.reset(positions, velocities, gravity)
+        mass = pinocchio.crba(self._model, self._data, positions)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        link_inertia = 1.0 / np.diag(np.linalg.inv(mass))
+        self._flexible.check_integrable(link_inertia, self.substep_s)
+
+    def _link_brakes(self, brakes: np.ndarray) -> np.ndarray:
+        """The brakes PyBullet applies to the links: a flexible joint's brake holds its
+        motor (:class:`~plant.joint_flexibility.FlexibleJoints`), not the link."""
+        return brakes if self._flexible is None else brakes & ~self._flexible.mask
 
     def step(
         self,
@@ -206,8 +259,9 @@ class ArmPlant:
         # Per sub-step (rows) and joint (columns): the share of the sub-step after the
         # joint's switch instant, the mean torque and the brake state it gets.
         share = np.clip((self._substep_ends - offsets) / self.substep_s, 0.0, 1.0)
-        brakes = np.where(share >= 0.5, new_brakes, self._brakes)
-        torques = np.where(brakes, 0.0, self._torques + share * (new_torques - self._torques))
+        motor_brakes = np.where(share >= 0.5, new_brakes, self._brakes)
+        torques = np.where(motor_brakes, 0.0, self._torques + share * (new_torques - self._torques))
+        brakes = self._link_brakes(motor_brakes)
         # Which sub-steps have a brake closed, all brakes closed: once, not per sub-step
         # (a numpy reduction of six values costs more than the arithmetic around it).
         some_braked = brakes.any(axis=1).tolist()
@@ -217,15 +271,20 @@ class ArmPlant:
             motor_torque, brake = torques[row], brakes[row]
             positions, velocities = self._joint_state_now()
             self._set_brakes(brake, positions, velocities, some_braked[row])
-            # A closed brake holds against a push too (up to its torque): only the motor
-            # torque is zeroed under a brake.
-            torque = motor_torque if external is None else motor_torque + external
-            net = torque - friction_torque(
-                velocities,
-                self.robot.coulomb_nm,
-                self.robot.viscous_nm_s_rad,
-                self.friction_smoothing_rad_s,
-            )
+            if self._layered:
+                net = self._layered_torques(
+                    positions, velocities, motor_torque, external, motor_brakes[row]
+                )
+            else:
+                # A closed brake holds against a push too (up to its torque): only the
+                # motor torque is zeroed under a brake.
+                torque = motor_torque if external is None else motor_torque + external
+                net = torque - friction_torque(
+                    velocities,
+                    self.robot.coulomb_nm,
+                    self.robot.viscous_nm_s_rad,
+                    self.friction_smoothing_rad_s,
+                )
             if self._with_armature and not all_braked[row]:
                 accelerations = (
                     self._free_accelerations(positions, velocities, net, brake)
@@ -246,7 +305,66 @@ class ArmPlant:
         self._torques = new_torques
         self._brakes = new_brakes
         positions, velocities = self._joint_state_now()
-        return CycleResult(positions.copy(), velocities.copy(), applied)
+        if self.friction_layers.thermal:
+            loss_w = self._friction_loss_j / self.cycle_s
+            self.temperature_rise_k = warmed(
+                self.temperature_rise_k, loss_w, self.cycle_s, self.friction_layers
+            )
+            self._friction_loss_j[:] = 0.0
+        motor_positions, motor_velocities = self.encoder_state()
+        return CycleResult(
+            positions.copy(), velocities.copy(), applied, motor_positions, motor_velocities
+        )
+
+    def _layered_torques(self, positions, velocities, motor_torque, external, brake):
+        """The torques PyBullet gets in one sub-step with the layers on [N·m]: friction
+        with its layers (on a flexible joint's motor side), and on a flexible joint the
+        spring's torque in place of the motor's, whose side is advanced here."""
+        flexible = self._flexible
+        if flexible is not None:
+            flexible.follow_rigid(positions, velocities)
+            friction_velocities, motor_angles = flexible.velocities, flexible.positions
+        else:
+            friction_velocities, motor_angles = velocities, positions
+        friction = self._friction(friction_velocities, motor_angles)
+        if self.friction_layers.thermal:
+            self._friction_loss_j += np.abs(friction * friction_velocities) * self.substep_s
+        pushed = motor_torque if external is None else motor_torque + external
+        if flexible is None:
+            return pushed - friction
+        spring = flexible.spring_torque(positions, velocities)
+        flexible.advance(
+            self.substep_s, motor_torque - spring - friction, brake, self.brake_torque_nm
+        )
+        link = spring if external is None else spring + external
+        return np.where(flexible.mask, link, pushed - friction)
+
+    def _friction(self, velocities: np.ndarray, motor_angles: np.ndarray) -> np.ndarray:
+        """Friction at the joints' present temperature, with its layers [N·m]."""
+        layers = self.friction_layers
+        coulomb, viscous = self.robot.coulomb_nm, self.robot.viscous_nm_s_rad
+        if layers.thermal or layers.initial_rise_k:
+            coulomb_factor, viscous_factor = drift_factors(layers, self.temperature_rise_k)
+            coulomb, viscous = coulomb * coulomb_factor, viscous * viscous_factor
+        if layers.ideal:
+            return friction_torque(velocities, coulomb, viscous, self.friction_smoothing_rad_s)
+        return layered_friction_torque(
+            velocities,
+            motor_angles * self._gear_ratios,
+            coulomb,
+            viscous,
+            layers,
+            self.friction_smoothing_rad_s,
+        )
+
+    def encoder_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the encoders see now: motor angles [rad] and speeds [rad/s], both divided
+        by the gear ratios (the joint state itself on rigid joints)."""
+        positions, velocities = self._joint_state_now()
+        if self._flexible is None:
+            return positions.copy(), velocities.copy()
+        self._flexible.follow_rigid(positions, velocities)
+        return self._flexible.positions.copy(), self._flexible.velocities.copy()
 
     def _joint_state_now(self) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`joint_state`, from the last query if the arm has not moved since (the

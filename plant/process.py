@@ -199,7 +199,12 @@ class PlantNode:
             self._applied = result.applied_torques_nm
             self._cycle += 1
             self.cycles += 1
-            self._publish(result.positions_rad, result.velocities_rad_s)
+            self._publish(
+                result.positions_rad,
+                result.velocities_rad_s,
+                result.motor_positions_rad,
+                result.motor_velocities_rad_s,
+            )
             if self.injected.active or self._injection.announced:
                 self._injection.announce_if_changed(self._cycle)
 
@@ -224,13 +229,14 @@ class PlantNode:
                 flush=True,
             )
 
-    def _publish(self, positions, velocities) -> None:
+    def _publish(self, positions, velocities, motor_positions, motor_velocities) -> None:
+        """Publish what the encoders see; keep the links' truth for the referee."""
         cycle_ns = round(self.arm.cycle_s * 1e9)
         state = PlantState(
             cycle=self._cycle,
             sim_time_ns=self._cycle * cycle_ns,
-            positions_rad=tuple(positions.tolist()),
-            velocities_rad_s=tuple(velocities.tolist()),
+            positions_rad=tuple(motor_positions.tolist()),
+            velocities_rad_s=tuple(motor_velocities.tolist()),
             applied_torques_nm=tuple(self._applied.tolist()),
         )
         self.history.record(self._cycle, positions, velocities, self._applied)
@@ -275,8 +281,7 @@ class PlantNode:
                     self._cycle = cycle
                     self._pending.clear()
                     self._pace = (time.monotonic(), cycle)
-                    positions, velocities = self.arm.joint_state()
-                    self._publish(positions, velocities)
+                    self._publish(*self.arm.joint_state(), *self.arm.encoder_state())
                 reply = {"ok": True, "cycle": cycle}
             elif operation == "status":
                 with self._lock:

@@ -15,7 +15,11 @@ Built from the nominal CAD model by seeded, documented changes:
   flange frame; mass 0 is allowed (a 1 µg stand-in keeps PyBullet's link valid);
   :func:`with_payload` gives the same robot with another payload (a payload change
   injected at run time), everything else unchanged;
-* friction per joint from :mod:`contract.arm` (applied by the plant, not in the URDF).
+* friction per joint from :mod:`contract.arm` (applied by the plant, not in the URDF);
+* the joints' hard stops: the URDF's limits, where PyBullet stops a joint dead (an
+  inelastic, rigid constraint); at the limits of :mod:`contract.arm` by default, or
+  ``hard_stop_overtravel_rad`` beyond them (a real arm's mechanical stops sit a few
+  degrees past its software limits).
 
 The controller never sees any of this; tests and reports use it as ground truth.
 """
@@ -23,6 +27,7 @@ The controller never sees any of this; tests and reports use it as ground truth.
 from __future__ import annotations
 
 import dataclasses
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -34,6 +39,9 @@ from contract.errors import ConfigError
 
 PAYLOAD_LINK = "payload"
 """Name of the payload link the true robot adds to the flange."""
+
+MAX_OVERTRAVEL_RAD = math.radians(10.0)
+"""Farthest a hard stop may sit beyond a joint's limit [rad]."""
 
 _MIN_MASS_KG = 1e-6
 _SPHERE_RADIUS_M = 0.03
@@ -101,8 +109,17 @@ def build_true_robot(
     inertia_perturbation: float = 0.10,
     com_perturbation_m: float = 0.005,
     nominal_urdf: str | None = None,
+    hard_stop_overtravel_rad: float = 0.0,
 ) -> TrueRobot:
-    """Draw the true robot for ``seed`` from the nominal URDF (see the module docstring)."""
+    """Draw the true robot for ``seed`` from the nominal URDF (see the module docstring).
+
+    ``hard_stop_overtravel_rad`` puts each joint's mechanical stop that far beyond its
+    limits [rad] (0: the stops are at the limits)."""
+    if not 0.0 <= hard_stop_overtravel_rad <= MAX_OVERTRAVEL_RAD:
+        raise ConfigError(
+            f"hard-stop overtravel must be in [0, {math.degrees(MAX_OVERTRAVEL_RAD):g}]°, "
+            f"got {math.degrees(hard_stop_overtravel_rad):g}°"
+        )
     if not 0.0 <= inertia_perturbation < 1.0:
         raise ConfigError(f"inertia perturbation must be in [0, 1), got {inertia_perturbation}")
     if not 0.0 <= com_perturbation_m <= 0.05:
@@ -113,6 +130,10 @@ def build_true_robot(
     root = ET.fromstring(nominal_urdf if nominal_urdf is not None else URDF_PATH.read_text())
     joints = {j.get("name"): j for j in root.iter("joint")}
     moving = {joints[spec.name].find("child").get("link") for spec in JOINTS}
+    for spec in JOINTS if hard_stop_overtravel_rad else ():
+        limit = joints[spec.name].find("limit")
+        limit.set("lower", repr(spec.position_min_rad - hard_stop_overtravel_rad))
+        limit.set("upper", repr(spec.position_max_rad + hard_stop_overtravel_rad))
 
     links = []
     for link in root.iter("link"):
@@ -173,6 +194,7 @@ def build_true_robot(
         parameters={
             "inertia_perturbation": inertia_perturbation,
             "com_perturbation_m": com_perturbation_m,
+            "hard_stop_overtravel_rad": hard_stop_overtravel_rad,
         },
     )
 

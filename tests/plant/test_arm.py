@@ -544,3 +544,24 @@ def test_close_is_idempotent(robot) -> None:
     plant = ArmPlant(robot)
     plant.close()
     plant.close()
+
+
+def test_a_joint_driven_past_its_limit_stops_at_its_hard_stop() -> None:
+    """At the limit by default; ``hard_stop_overtravel_rad`` beyond it when set."""
+    for overtravel in (0.0, math.radians(2.0)):
+        robot = build_true_robot(seed=1, hard_stop_overtravel_rad=overtravel)
+        with ArmPlant(robot) as arm:
+            arm.reset(np.radians(HOME_POSE_DEG))
+            commands = [JointCommand(0.0, 0.0, True)] * JOINT_COUNT
+            commands[0] = JointCommand(150.0, 0.0, False)
+            for _ in range(1500):
+                result = arm.step(commands)
+        assert result.positions_rad[0] == pytest.approx(
+            JOINTS[0].position_max_rad + overtravel, abs=1e-6
+        )
+        assert abs(result.velocities_rad_s[0]) < 1e-6
+
+
+def test_a_hard_stop_beyond_ten_degrees_is_refused() -> None:
+    with pytest.raises(ConfigError, match="hard-stop overtravel"):
+        build_true_robot(seed=1, hard_stop_overtravel_rad=math.radians(11.0))

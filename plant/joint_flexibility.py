@@ -1,0 +1,201 @@
+"""Harmonic-drive joints: the motor and the link on either side of a torsional spring.
+
+A strain-wave reducer is the softest part of a small arm: the flexspline twists under
+load, so the motor (where the encoder and the holding brake sit) and the link do not
+turn together. Each flexible joint is a two-mass system,
+
+    I_m·θ̈_m = τ_motor − τ_s − τ_f(θ̇_m) − τ_brake,      τ_s = k·dz(θ_m − q) + d·(θ̇_m − q̇),
+
+with θ_m the motor's angle divided by the gear ratio [rad at the joint], I_m the rotor's
+inertia reflected through the gear (the joint's armature), k the reducer's torsional
+stiffness and d its damping. ``dz`` is the lost motion: a dead band of total width
+``lost_motion_rad`` in which the flexspline carries no torque (and no damping). The link,
+PyBullet's rigid arm without armature, gets τ_s; friction acts on the motor side, where a
+harmonic drive's losses mostly are (wave-generator bearing, tooth meshing).
+
+Typical values (Harmonic Drive CSF/CSG catalogues, torsional stiffness K₁…K₃ above the
+lost-motion band): 0.4·10⁴ N·m/rad (size 14) to 4·10⁴ N·m/rad (size 25); lost motion
+under 1 arc-minute. The motor side is integrated here, semi-implicitly, per sub-step;
+the brake holds the motor, a Coulomb torque of at most its holding torque, stick or
+slip decided per sub-step. The spring is explicit on the link side, so a joint whose
+mode rings faster than :data:`MAX_MODE_PHASE_PER_SUBSTEP` radians per sub-step is
+refused (see :meth:`FlexibleJoints.check_integrable`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from contract.errors import ConfigError
+
+MAX_STIFFNESS_NM_RAD = 1e6
+"""Stiffest reducer accepted [N·m/rad] (a size-65 harmonic drive is about 10⁵)."""
+
+MAX_LOST_MOTION_RAD = math.radians(10.0 / 60.0)
+"""Widest lost motion accepted: 10 arc-minutes [rad]."""
+
+MAX_MODE_PHASE_PER_SUBSTEP = 1.0
+"""Largest ω·Δt of a joint's spring mode the explicit coupling integrates stably [rad]
+(symplectic Euler's bound is 2; half of it leaves room for the coupling between joints)."""
+
+
+@dataclass(frozen=True)
+class JointFlexibility:
+    """Per joint: 0 stiffness for a rigid joint (every joint rigid: the ideal arm)."""
+
+    stiffness_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """Torsional stiffness of the reducer [N·m/rad]; 0: rigid."""
+    damping_nm_s_rad: tuple[float, ...] = (0.0,) * 6
+    """Damping across the reducer [N·m·s/rad]."""
+    lost_motion_rad: tuple[float, ...] = (0.0,) * 6
+    """Total width of the dead band (backlash, lost motion) [rad]."""
+    motor_inertia_kg_m2: tuple[float | None, ...] = (None,) * 6
+    """Rotor inertia reflected through the gear [kg·m² at the joint]; None: the true
+    robot's armature for that joint."""
+
+    def __post_init__(self) -> None:
+        count = len(self.stiffness_nm_rad)
+        for name in ("damping_nm_s_rad", "lost_motion_rad", "motor_inertia_kg_m2"):
+            if len(getattr(self, name)) != count:
+                raise ConfigError(
+                    f"flexibility: {name} has {len(getattr(self, name))} values, "
+                    f"stiffness_nm_rad {count}"
+                )
+        for joint in range(count):
+            k = self.stiffness_nm_rad[joint]
+            d = self.damping_nm_s_rad[joint]
+            b = self.lost_motion_rad[joint]
+            inertia = self.motor_inertia_kg_m2[joint]
+            if not 0.0 <= k <= MAX_STIFFNESS_NM_RAD:
+                raise ConfigError(
+                    f"J{joint + 1}: stiffness must be in [0, {MAX_STIFFNESS_NM_RAD:g}] N·m/rad, "
+                    f"got {k}"
+                )
+            if not 0.0 <= d <= 1e4:
+                raise ConfigError(f"J{joint + 1}: damping must be in [0, 1e4] N·m·s/rad, got {d}")
+            if not 0.0 <= b <= MAX_LOST_MOTION_RAD:
+                raise ConfigError(
+                    f"J{joint + 1}: lost motion must be in [0, 10] arc-minutes, got "
+                    f"{math.degrees(b) * 60:g}'"
+                )
+            if inertia is not None and not 0.0 < inertia <= 100.0:
+                raise ConfigError(
+                    f"J{joint + 1}: motor inertia must be in (0, 100] kg·m², got {inertia}"
+                )
+
+    @property
+    def flexible(self) -> np.ndarray:
+        """Which joints are flexible."""
+        return np.asarray(self.stiffness_nm_rad) > 0.0
+
+    @property
+    def ideal(self) -> bool:
+        """Whether every joint is rigid."""
+        return not self.flexible.any()
+
+
+def dead_band(deflection_rad: np.ndarray, width_rad: np.ndarray) -> np.ndarray:
+    """The deflection the spring feels: 0 inside the band, measured from its edge outside."""
+    half = 0.5 * width_rad
+    return deflection_rad - np.clip(deflection_rad, -half, half)
+
+
+class FlexibleJoints:
+    """The motor side of every flexible joint, with explicit state.
+
+    Rigid joints are carried along with zero stiffness and ignored: their motor state
+    is the link's (:meth:`encoder_state`).
+    """
+
+    def __init__(self, config: JointFlexibility, armature_kg_m2: Sequence[float]) -> None:
+        self.config = config
+        self.mask = config.flexible
+        """Which joints are flexible."""
+        self.stiffness = np.asarray(config.stiffness_nm_rad, dtype=float)
+        self.damping = np.asarray(config.damping_nm_s_rad, dtype=float)
+        self.lost_motion = np.asarray(config.lost_motion_rad, dtype=float)
+        self.inertia = np.array(
+            [
+                armature if given is None else given
+                for given, armature in zip(config.motor_inertia_kg_m2, armature_kg_m2, strict=True)
+            ],
+            dtype=float,
+        )
+        for joint in np.flatnonzero(self.mask & ~(self.inertia > 0.0)):
+            raise ConfigError(
+                f"J{joint + 1}: a flexible joint needs a motor inertia > 0 (the true robot's "
+                "armature is 0 there): give it"
+            )
+        self._inverse_inertia = np.where(self.mask, 1.0 / np.where(self.mask, self.inertia, 1.0), 0)
+        self.positions = np.zeros(len(self.mask))
+        """Motor angles divided by the gear ratio [rad at the joint]."""
+        self.velocities = np.zeros(len(self.mask))
+        """Motor speeds divided by the gear ratio [rad/s at the joint]."""
+
+    def reset(self, link_positions, link_velocities, static_torques_nm) -> None:
+        """Start in static equilibrium: each spring wound up to carry ``static_torques_nm``
+        (gravity at the pose), in contact on that side of its dead band."""
+        torque = np.asarray(static_torques_nm, dtype=float)
+        wind = np.where(self.mask, torque / np.where(self.mask, self.stiffness, 1.0), 0.0)
+        wind += np.where(torque >= 0.0, 0.5, -0.5) * self.lost_motion
+        self.positions = np.where(self.mask, np.asarray(link_positions) + wind, link_positions)
+        self.velocities = np.array(link_velocities, dtype=float)
+
+    def spring_torque(self, link_positions, link_velocities) -> np.ndarray:
+        """τ_s, the torque the reducer passes to each link [N·m] (0 on rigid joints)."""
+        deflection = dead_band(self.positions - link_positions, self.lost_motion)
+        in_contact = deflection != 0.0
+        return self.stiffness * deflection + np.where(
+            in_contact, self.damping * (self.velocities - link_velocities), 0.0
+        )
+
+    def advance(
+        self,
+        substep_s: float,
+        net_torque_nm: np.ndarray,
+        braked: np.ndarray,
+        holding_torque_nm: np.ndarray,
+    ) -> None:
+        """One sub-step of the motor sides under ``net_torque_nm`` (motor torque − spring −
+        friction) [N·m], a closed brake holding up to ``holding_torque_nm``.
+
+        Semi-implicit: the speed first, the angle with the new speed. A closed brake
+        sticks when it can stop the motor within the sub-step, else slips at its torque.
+        """
+        step = substep_s * self._inverse_inertia
+        free = self.velocities + step * net_torque_nm
+        if braked.any():
+            grip = step * holding_torque_nm
+            held = braked & (np.abs(free) <= grip)
+            slipping = braked & ~held
+            free = np.where(held, 0.0, free)
+            free = np.where(slipping, free - np.sign(free) * grip, free)
+        self.velocities = np.where(self.mask, free, self.velocities)
+        self.positions = self.positions + np.where(self.mask, substep_s * self.velocities, 0.0)
+
+    def follow_rigid(self, link_positions, link_velocities) -> None:
+        """Rigid joints' motor state is their link's."""
+        self.positions = np.where(self.mask, self.positions, link_positions)
+        self.velocities = np.where(self.mask, self.velocities, link_velocities)
+
+    def mode_frequencies_rad_s(self, link_inertia_kg_m2: np.ndarray) -> np.ndarray:
+        """ω = √(k·(1/I_m + 1/I_l)) of each flexible joint against a link inertia [rad/s]."""
+        link = np.asarray(link_inertia_kg_m2, dtype=float)
+        return np.sqrt(self.stiffness * (self._inverse_inertia + 1.0 / link))
+
+    def check_integrable(self, link_inertia_kg_m2: np.ndarray, substep_s: float) -> None:
+        """Refuse a spring whose mode the sub-step cannot follow (explicit coupling)."""
+        omega = self.mode_frequencies_rad_s(link_inertia_kg_m2)
+        for joint in np.flatnonzero(self.mask & (omega * substep_s > MAX_MODE_PHASE_PER_SUBSTEP)):
+            limit_hz = MAX_MODE_PHASE_PER_SUBSTEP / substep_s / (2 * math.pi)
+            raise ConfigError(
+                f"J{joint + 1}: a stiffness of {self.stiffness[joint]:g} N·m/rad rings at "
+                f"{omega[joint] / (2 * math.pi):.0f} Hz against the link's "
+                f"{link_inertia_kg_m2[joint]:.2e} kg·m² and the motor's "
+                f"{self.inertia[joint]:.2e} kg·m²; sub-steps of {substep_s * 1e3:g} ms follow "
+                f"at most {limit_hz:.0f} Hz (more sub-steps, or a softer joint)"
+            )
