@@ -21,11 +21,23 @@ import zenoh
 from contract.access_control import AccessControl
 from contract.keys import Keys
 from contract.pacing import Pacing
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES
 from contract.session import SessionConfig, TlsIdentity, log_refusals, open_session
 from contract.stop_signal import StopSignal, ignore_stop_signals
 
 DEFAULT_CYCLE_S = 1e-3
 """Default bus cycle T [s]."""
+
+
+def add_profile_argument(parser: argparse.ArgumentParser) -> None:
+    """``--profile``: which non-idealities the plant or drive has (:mod:`contract.profile`)."""
+    parser.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=DEFAULT_PROFILE,
+        help=f"non-idealities: {' or '.join(PROFILE_NAMES)} (default {DEFAULT_PROFILE}); an "
+        "option of a single layer below overrides the profile's value",
+    )
 
 
 def add_common_arguments(parser: argparse.ArgumentParser) -> None:

@@ -25,6 +25,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib
 
 from contract.errors import ConfigError
+from contract.profile import PROFILE_NAMES
 
 SCENARIO_DIRECTORY = Path(str(resources.files("contract") / "scenarios"))
 """Where the shipped case files live."""
@@ -75,6 +76,9 @@ class Case:
     (idc, ridc, dstc, nsc) or ``package.module:Class``; None: the command's default."""
     gains: str | None = None
     """Gain preset of a built-in law (default, paper, stable); None: the default."""
+    profile: str | None = None
+    """The arm's and drives' non-idealities (:mod:`contract.profile`): ``ideal`` or
+    ``realistic``; None: the command's (``--profile``, else ideal)."""
     faults: tuple = ()
     """Faults on the run's timeline (:class:`contract.fault_timeline.TimedFault`), from the
     file's ``[[faults]]`` tables."""
@@ -112,6 +116,10 @@ class Case:
         if self.law is not None and (not isinstance(self.law, str) or not self.law.strip()):
             raise ConfigError(
                 f"law: expected a law's name or 'package.module:Class', got {self.law!r}"
+            )
+        if self.profile is not None and self.profile not in PROFILE_NAMES:
+            raise ConfigError(
+                f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
             )
         if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
             raise ConfigError(

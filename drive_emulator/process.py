@@ -39,10 +39,12 @@ from contract.process import (
     DropCounter,
     PeerWatch,
     add_common_arguments,
+    add_profile_argument,
     freeze_garbage_collector,
     open_rig_session,
     request_realtime_priority,
 )
+from contract.profile import profile_named
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import (
@@ -54,9 +56,8 @@ from contract.wire import (
     PlantCommandBatch,
     PlantState,
 )
-from drive_emulator.current_loop import CurrentLoopConfig
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
-from drive_emulator.encoder import EncoderConfig
+from drive_emulator.layers import current_loop_for, encoder_for
 
 WATCH_S = 0.01
 """The longest the main loop waits for a message before it looks at the watchdog and
@@ -456,6 +457,63 @@ def report_safe(drive: Drive, why: str) -> None:
     )
 
 
+def add_layer_arguments(parser: argparse.ArgumentParser) -> None:
+    """The profile and the options of single layers (:mod:`drive_emulator.layers`)."""
+    add_profile_argument(parser)
+    layer = "(default: the profile's; ideal: {})"
+    parser.add_argument(
+        "--encoder-noise-counts",
+        type=float,
+        default=None,
+        help="standard deviation of the encoder's noise [counts] " + layer.format(0),
+    )
+    parser.add_argument(
+        "--encoder-latency-us",
+        type=float,
+        default=None,
+        help="the encoder's own latency before the latch [µs] " + layer.format(0),
+    )
+    parser.add_argument(
+        "--current-loop-hz",
+        type=float,
+        default=None,
+        help="bandwidth of the drive's current loop, a first-order torque lag [Hz] "
+        + layer.format("none"),
+    )
+    parser.add_argument(
+        "--torque-ripple",
+        type=float,
+        default=None,
+        help="torque ripple amplitude, a fraction of rated torque " + layer.format(0),
+    )
+    parser.add_argument(
+        "--torque-constant-error",
+        type=float,
+        default=None,
+        help="relative error of the torque constant " + layer.format(0),
+    )
+
+
+def layer_options(args: argparse.Namespace, slave: int) -> dict:
+    """:class:`~drive_emulator.drive.DriveConfig`'s layers for ``slave`` from the options."""
+    profile = profile_named(args.profile)
+    latency_us = args.encoder_latency_us
+    return {
+        "current_loop": current_loop_for(
+            profile,
+            slave,
+            bandwidth_hz=args.current_loop_hz,
+            ripple_fraction=args.torque_ripple,
+            torque_constant_error=args.torque_constant_error,
+        ),
+        "encoder": encoder_for(
+            profile,
+            noise_counts=args.encoder_noise_counts,
+            latency_s=None if latency_us is None else latency_us * 1e-6,
+        ),
+    }
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the drive process."""
     add_common_arguments(parser)
@@ -481,37 +539,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--wait-s", type=float, default=60.0, help="how long to wait for the plant at start [s]"
     )
-    parser.add_argument(
-        "--encoder-noise-counts",
-        type=float,
-        default=0.0,
-        help="standard deviation of the encoder's noise [counts] (default 0)",
-    )
-    parser.add_argument(
-        "--encoder-latency-us",
-        type=float,
-        default=0.0,
-        help="the encoder's own latency before the latch [µs] (default 0)",
-    )
-    parser.add_argument(
-        "--current-loop-hz",
-        type=float,
-        default=None,
-        help="bandwidth of the drive's current loop, a first-order torque lag [Hz] "
-        "(default: none, the ideal drive)",
-    )
-    parser.add_argument(
-        "--torque-ripple",
-        type=float,
-        default=0.0,
-        help="torque ripple amplitude, a fraction of rated torque (default 0)",
-    )
-    parser.add_argument(
-        "--torque-constant-error",
-        type=float,
-        default=0.0,
-        help="relative error of the torque constant (default 0)",
-    )
+    add_layer_arguments(parser)
     parser.add_argument(
         "--batch",
         action="store_true",
@@ -525,11 +553,6 @@ def main(args: argparse.Namespace) -> int:
     stop.install()
     try:
         jitter = parse_jitter(args.jitter)
-        current_loop = CurrentLoopConfig(
-            bandwidth_hz=args.current_loop_hz,
-            torque_constant_error=args.torque_constant_error,
-            ripple_fraction=args.torque_ripple,
-        )
         configs = [
             DriveConfig(
                 slave=slave,
@@ -538,11 +561,7 @@ def main(args: argparse.Namespace) -> int:
                 watchdog_s=args.watchdog_ms * 1e-3,
                 bus_latency_s=args.latency_us * 1e-6,
                 seed=args.seed,
-                current_loop=current_loop,
-                encoder=EncoderConfig(
-                    noise_counts=args.encoder_noise_counts,
-                    latency_s=args.encoder_latency_us * 1e-6,
-                ),
+                **layer_options(args, slave),
             )
             for slave in args.slave
         ]

@@ -27,6 +27,7 @@ from pathlib import Path
 from contract.errors import ConfigError, HilError
 from contract.keys import Keys
 from contract.pacing import Pacing
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES
 from contract.rig_layout import (
     DASHBOARD_ROLE,
     DEFAULT_BASE_PORT,
@@ -90,6 +91,22 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         help="payload on the flange [kg] (default: the case's, or none)",
     )
     parser.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=None,
+        help="the arm's and drives' non-idealities: ideal (none, the bit-exact default) or "
+        "realistic (flexible joints, lost motion, Stribeck and warming friction, brake "
+        "delays, hard stops, current loop, ripple, encoder noise and latency); default: "
+        "the case's, or ideal",
+    )
+    parser.add_argument(
+        "--warm-k",
+        type=float,
+        default=None,
+        help="the joints start this far above ambient [K], with the friction of a warm arm "
+        "(the realistic profile's thermal drift; default 0, a cold arm)",
+    )
+    parser.add_argument(
         "--max-consecutive-failures",
         type=int,
         default=10,
@@ -145,6 +162,18 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
         args.payload_offset_m = case.payload_offset_m
         if args.seed is None:
             args.seed = case.seed
+        if case.profile is not None:
+            if args.profile is not None and args.profile != case.profile:
+                raise ConfigError(
+                    f"case {case.name} sets the profile to {case.profile}; "
+                    f"--profile {args.profile} contradicts it"
+                )
+            args.profile = case.profile
+    args.profile = DEFAULT_PROFILE if args.profile is None else args.profile
+    if args.warm_k is not None:
+        from plant.friction import FrictionLayers
+
+        FrictionLayers(initial_rise_k=args.warm_k)  # a clear error for a bad value
     args.seed = 0 if args.seed is None else args.seed
     args.payload_kg = 0.0 if args.payload_kg is None else args.payload_kg
     if not 0.0 <= args.payload_kg <= 10.0:
@@ -197,6 +226,8 @@ def _recording_config(args: argparse.Namespace, serve: bool) -> str:
             "model": args.model,
             "jitter": args.jitter,
             "payload_kg": args.payload_kg,
+            "profile": args.profile,
+            "warm_k": getattr(args, "warm_k", None),
             "drive_host": args.drive_host,
             "faults": list(getattr(args, "faults", []) or []),
         }
@@ -243,14 +274,20 @@ def _launch(
         launcher.start(ROUTER_ROLE, "hil.router", [])
     if getattr(args, "ethercat", None):
         # The user's master drives the segment: no master, no zenoh drives here.
-        launcher.start_segment(args.ethercat, args.seed, args.cycle_ms, _plant_args(args))
+        launcher.start_segment(
+            args.ethercat,
+            args.seed,
+            args.cycle_ms,
+            _plant_args(args),
+            segment_args=["--profile", args.profile],
+        )
         return launcher, None
     launcher.start_peers(
         args.mode,
         args.seed,
         args.cycle_ms,
         plant_args=_plant_args(args),
-        drive_args=["--jitter", args.jitter],
+        drive_args=["--jitter", args.jitter, "--profile", args.profile],
         drive_host=args.drive_host,
     )
     if getattr(args, "record", None) is not None and launcher.starts(RECORDER_ROLE):
@@ -291,8 +328,12 @@ def _launch(
 
 
 def _plant_args(args: argparse.Namespace) -> list[str]:
-    """The plant's own options: its payload."""
+    """The plant's own options: its profile, warmth and payload."""
+    warm = [] if getattr(args, "warm_k", None) is None else ["--warm-k", repr(args.warm_k)]
     return [
+        *warm,
+        "--profile",
+        args.profile,
         "--payload-kg",
         repr(args.payload_kg),
         "--payload-offset-m",
@@ -508,7 +549,7 @@ def cmd_up(args: argparse.Namespace) -> int:
 def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple[int, dict | None]:
     """Start a rig for one experiment into ``args.out``; return the status and result."""
     args.out.mkdir(parents=True, exist_ok=True)
-    from controller.experiments.run_record import MASTER_RESULT_FILE, RESULT_FILE
+    from controller.experiments.run_record import MASTER_RESULT_FILE, RESULT_FILE, write_json
 
     result_path = args.out / RESULT_FILE
     result_path.unlink(missing_ok=True)
@@ -528,7 +569,11 @@ def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple
     if not result_path.exists():
         print(f"hil: no result written; see the logs in {args.out / 'logs'}", file=sys.stderr)
         return status or 1, None
-    return status, json.loads(result_path.read_text())
+    result = json.loads(result_path.read_text())
+    # What the plant and drives were is the launcher's to say: the master cannot tell.
+    result["profile"] = args.profile
+    write_json(result_path, result)
+    return status, result
 
 
 def _summary(result: dict) -> str:

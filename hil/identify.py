@@ -103,6 +103,7 @@ def identify(
     import pinocchio
 
     from contract.arm import JOINT_NAMES, URDF_PATH
+    from contract.profile import profile_named
     from controller.identification.excitation_design import (
         optimise_excitation,
         validation_excitation,
@@ -121,6 +122,7 @@ def identify(
     from controller.model.identified_model import IdentifiedParameters, save_identified
     from controller.references.excitation_file import save_excitation
     from hil.referee.identification_truth import true_standard_parameters
+    from plant.layers import plant_layers, rigid_equivalent
     from plant.truth import build_true_robot
 
     model_path = Path(args.out)
@@ -165,12 +167,16 @@ def identify(
     _step(5, total, "filtering, least squares, validation", started)
     fit = fit_base_parameters(identification_system(base, model, *records["fit"]))
     validation = validate(fit.values, identification_system(base, model, *records["validation"]))
-    true_base = base.base_values(
-        true_standard_parameters(build_true_robot(seed=args.seed, payload_kg=0.0))
-    )
+    # The truth a rigid model can be held to: the profile's motor inertias and friction at
+    # the joints' starting temperature (plant.layers.rigid_equivalent).
+    layers = plant_layers(profile_named(args.profile), warm_k=getattr(args, "warm_k", None))
+    truth = rigid_equivalent(build_true_robot(seed=args.seed, payload_kg=0.0), layers)
+    true_base = base.base_values(true_standard_parameters(truth))
     report = {
         "model_file": str(model_path),
         "seed": args.seed,
+        "profile": args.profile,
+        "warm_k": getattr(args, "warm_k", None),
         "base_parameter_count": base.count,
         "condition_number": fit.condition_number,
         "design_condition_number": condition_number(fit_excitation, base_regressor),

@@ -197,12 +197,18 @@ class Launcher:
                 f"drive{slave}", "drive_emulator", [*common, "--slave", str(slave), *drive_args]
             )
 
-    def start_segment(self, interface: str, seed: int, cycle_ms: float, plant_args=()) -> None:
+    def start_segment(
+        self, interface: str, seed: int, cycle_ms: float, plant_args=(), segment_args=()
+    ) -> None:
         """Start the plant and the EtherCAT segment on ``interface`` (in the drive host's
         place: its ports, its identity), both in realtime."""
         common = ["--mode", "realtime", "--seed", str(seed), "--cycle-ms", repr(cycle_ms)]
         self.start("plant", "plant", [*common, *plant_args])
-        self.start("drive1", "drive_emulator.ethercat", [*common, "--interface", interface])
+        self.start(
+            "drive1",
+            "drive_emulator.ethercat",
+            [*common, "--interface", interface, *segment_args],
+        )
 
     def start_recorder(
         self,

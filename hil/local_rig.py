@@ -28,6 +28,7 @@ from contract.fault_request import (
 )
 from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
+from contract.profile import DEFAULT_PROFILE, profile_named
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
@@ -37,10 +38,12 @@ from controller.master.bus_cycle import Master, MasterConfig
 from controller.model.dynamics_model import DynamicsModel
 from controller.references.trajectory import Trajectory
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.layers import current_loop_for, encoder_for
 from hil.referee.referee import referee
 from plant.arm import ArmPlant, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
+from plant.layers import plant_layers
 from plant.truth import build_true_robot
 
 
@@ -135,8 +138,11 @@ def local_master(
     trajectory: Trajectory | None = None,
     model: DynamicsModel | None = None,
     faults: Sequence[TimedFault] = (),
+    profile: str = DEFAULT_PROFILE,
 ) -> tuple[Master, LocalBus]:
-    """A master over a local bus with the rig's defaults (the plant at home)."""
+    """A master over a local bus with the rig's defaults (the plant at home), the plant
+    and drives with ``profile``'s layers (:mod:`contract.profile`)."""
+    layers = profile_named(profile)
     drives = [
         Drive(
             DriveConfig(
@@ -144,14 +150,22 @@ def local_master(
                 cycle_s=config.cycle_s,
                 jitter=jitter or NoJitter(),
                 seed=config.seed,
+                current_loop=current_loop_for(layers, slave),
+                encoder=encoder_for(layers),
             )
         )
         for slave in range(1, JOINT_COUNT + 1)
     ]
+    plant = plant_layers(layers)
     arm = ArmPlant(
-        build_true_robot(seed=config.seed, payload_kg=payload_kg),
+        build_true_robot(
+            seed=config.seed,
+            payload_kg=payload_kg,
+            hard_stop_overtravel_rad=plant.hard_stop_overtravel_rad,
+        ),
         cycle_s=config.cycle_s,
         substeps=substeps,
+        **plant.arm_options(),
     )
     arm.reset(np.radians(HOME_POSE_DEG))
     bus = LocalBus(drives, arm)
@@ -167,6 +181,7 @@ def local_experiment(
     spec: ExperimentSpec | None = None,
     jitter: JitterModel | None = None,
     payload_kg: float = 0.0,
+    profile: str = DEFAULT_PROFILE,
 ) -> dict:
     """The full result of one experiment in-process: what ``hil run`` would write.
 
@@ -184,6 +199,7 @@ def local_experiment(
         trajectory=prepared.trajectory,
         model=prepared.model,
         faults=prepared.faults,
+        profile=profile,
     )
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)

@@ -211,12 +211,15 @@ class ArmPlant:
         self._any_closed = False
         self._set_brakes(self._link_brakes(self._brakes), positions, velocities)
         self.temperature_rise_k[:] = self.friction_layers.initial_rise_k
+        self._warm_friction()
         if self._flexible is not None:
             self._reset_flexible(positions, velocities)
 
     def _reset_flexible(self, positions: np.ndarray, velocities: np.ndarray) -> None:
         """Wind the springs up to hold the arm's weight at ``positions``, and check that
         the sub-step follows every spring's mode there."""
+        # PyBullet's default velocity motors would hold the links the brakes leave free.
+        self._command_brake_motors(self._brakes_closed)
         gravity = pinocchio.computeGeneralizedGravity(self._model, self._data, positions)
         self._flexible.reset(positions, velocities, gravity)
         mass = pinocchio.crba(self._model, self._data, positions)
@@ -311,6 +314,7 @@ class ArmPlant:
                 self.temperature_rise_k, loss_w, self.cycle_s, self.friction_layers
             )
             self._friction_loss_j[:] = 0.0
+            self._warm_friction()
         motor_positions, motor_velocities = self.encoder_state()
         return CycleResult(
             positions.copy(), velocities.copy(), applied, motor_positions, motor_velocities
@@ -326,7 +330,22 @@ class ArmPlant:
             friction_velocities, motor_angles = flexible.velocities, flexible.positions
         else:
             friction_velocities, motor_angles = velocities, positions
-        friction = self._friction(friction_velocities, motor_angles)
+        if self.friction_layers.ideal:
+            friction = friction_torque(
+                friction_velocities,
+                self._coulomb_now,
+                self._viscous_now,
+                self.friction_smoothing_rad_s,
+            )
+        else:
+            friction = layered_friction_torque(
+                friction_velocities,
+                motor_angles * self._gear_ratios,
+                self._coulomb_now,
+                self._viscous_now,
+                self.friction_layers,
+                self.friction_smoothing_rad_s,
+            )
         if self.friction_layers.thermal:
             self._friction_loss_j += np.abs(friction * friction_velocities) * self.substep_s
         pushed = motor_torque if external is None else motor_torque + external
@@ -337,25 +356,16 @@ class ArmPlant:
             self.substep_s, motor_torque - spring - friction, brake, self.brake_torque_nm
         )
         link = spring if external is None else spring + external
-        return np.where(flexible.mask, link, pushed - friction)
+        return link if flexible.mask.all() else np.where(flexible.mask, link, pushed - friction)
 
-    def _friction(self, velocities: np.ndarray, motor_angles: np.ndarray) -> np.ndarray:
-        """Friction at the joints' present temperature, with its layers [N·m]."""
-        layers = self.friction_layers
-        coulomb, viscous = self.robot.coulomb_nm, self.robot.viscous_nm_s_rad
-        if layers.thermal or layers.initial_rise_k:
-            coulomb_factor, viscous_factor = drift_factors(layers, self.temperature_rise_k)
-            coulomb, viscous = coulomb * coulomb_factor, viscous * viscous_factor
-        if layers.ideal:
-            return friction_torque(velocities, coulomb, viscous, self.friction_smoothing_rad_s)
-        return layered_friction_torque(
-            velocities,
-            motor_angles * self._gear_ratios,
-            coulomb,
-            viscous,
-            layers,
-            self.friction_smoothing_rad_s,
-        )
+    def _warm_friction(self) -> None:
+        """Friction coefficients at the joints' present temperatures (once a cycle: the
+        temperature moves in minutes)."""
+        self._coulomb_now, self._viscous_now = self.robot.coulomb_nm, self.robot.viscous_nm_s_rad
+        if self.friction_layers.thermal or self.friction_layers.initial_rise_k:
+            coulomb, viscous = drift_factors(self.friction_layers, self.temperature_rise_k)
+            self._coulomb_now = self._coulomb_now * coulomb
+            self._viscous_now = self._viscous_now * viscous
 
     def encoder_state(self) -> tuple[np.ndarray, np.ndarray]:
         """What the encoders see now: motor angles [rad] and speeds [rad/s], both divided

@@ -99,9 +99,10 @@ class JointFlexibility:
 
 
 def dead_band(deflection_rad: np.ndarray, width_rad: np.ndarray) -> np.ndarray:
-    """The deflection the spring feels: 0 inside the band, measured from its edge outside."""
+    """The deflection the spring feels: 0 inside the band, measured from its edge outside
+    (what :meth:`FlexibleJoints.spring_torque` computes, inline for speed)."""
     half = 0.5 * width_rad
-    return deflection_rad - np.clip(deflection_rad, -half, half)
+    return deflection_rad - np.minimum(np.maximum(deflection_rad, -half), half)
 
 
 class FlexibleJoints:
@@ -131,6 +132,9 @@ class FlexibleJoints:
                 "armature is 0 there): give it"
             )
         self._inverse_inertia = np.where(self.mask, 1.0 / np.where(self.mask, self.inertia, 1.0), 0)
+        self._all_flexible = bool(self.mask.all())
+        self._half_band = 0.5 * self.lost_motion if self.lost_motion.any() else None
+        """Half the dead band [rad]; None when there is none (the arithmetic skips it)."""
         self.positions = np.zeros(len(self.mask))
         """Motor angles divided by the gear ratio [rad at the joint]."""
         self.velocities = np.zeros(len(self.mask))
@@ -147,11 +151,14 @@ class FlexibleJoints:
 
     def spring_torque(self, link_positions, link_velocities) -> np.ndarray:
         """τ_s, the torque the reducer passes to each link [N·m] (0 on rigid joints)."""
-        deflection = dead_band(self.positions - link_positions, self.lost_motion)
-        in_contact = deflection != 0.0
-        return self.stiffness * deflection + np.where(
-            in_contact, self.damping * (self.velocities - link_velocities), 0.0
+        deflection = self.positions - link_positions
+        relative = self.velocities - link_velocities
+        if self._half_band is None:
+            return self.stiffness * deflection + self.damping * relative
+        deflection = deflection - np.minimum(
+            np.maximum(deflection, -self._half_band), self._half_band
         )
+        return self.stiffness * deflection + self.damping * relative * (deflection != 0.0)
 
     def advance(
         self,
@@ -165,6 +172,8 @@ class FlexibleJoints:
 
         Semi-implicit: the speed first, the angle with the new speed. A closed brake
         sticks when it can stop the motor within the sub-step, else slips at its torque.
+        Rigid joints' values move meaninglessly here (no inertia of their own): they are
+        their links' again at :meth:`follow_rigid`, before anything reads them.
         """
         step = substep_s * self._inverse_inertia
         free = self.velocities + step * net_torque_nm
@@ -172,13 +181,14 @@ class FlexibleJoints:
             grip = step * holding_torque_nm
             held = braked & (np.abs(free) <= grip)
             slipping = braked & ~held
-            free = np.where(held, 0.0, free)
-            free = np.where(slipping, free - np.sign(free) * grip, free)
-        self.velocities = np.where(self.mask, free, self.velocities)
-        self.positions = self.positions + np.where(self.mask, substep_s * self.velocities, 0.0)
+            free = np.where(held, 0.0, free - slipping * np.sign(free) * grip)
+        self.velocities = free
+        self.positions = self.positions + substep_s * free
 
     def follow_rigid(self, link_positions, link_velocities) -> None:
         """Rigid joints' motor state is their link's."""
+        if self._all_flexible:
+            return
         self.positions = np.where(self.mask, self.positions, link_positions)
         self.velocities = np.where(self.mask, self.velocities, link_velocities)
 

@@ -39,10 +39,12 @@ from contract.process import (
     DropCounter,
     PeerWatch,
     add_common_arguments,
+    add_profile_argument,
     freeze_garbage_collector,
     open_rig_session,
     request_realtime_priority,
 )
+from contract.profile import profile_named
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import MessageType, PlantCommand, PlantCommandBatch, PlantState
@@ -52,7 +54,7 @@ if TYPE_CHECKING:
 from plant.command import HOLD, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
-from plant.spring_brake import BrakeTiming
+from plant.layers import plant_layers
 
 BEHIND_WARNING_S = 0.02
 """Realtime: the plant says so when it integrates this far behind the wall clock [s]."""
@@ -393,17 +395,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="payload centre of mass in the flange frame [m]",
     )
     parser.add_argument("--substeps", type=int, default=4, help="physics sub-steps per cycle")
+    add_profile_argument(parser)
     parser.add_argument(
         "--brake-engage-ms",
         type=float,
-        default=0.0,
-        help="the holding brakes' engagement delay [ms] (default 0: at once)",
+        default=None,
+        help="the holding brakes' engagement delay [ms] (default: the profile's; ideal: 0)",
     )
     parser.add_argument(
         "--brake-release-ms",
         type=float,
-        default=0.0,
-        help="the holding brakes' release delay [ms] (default 0: at once)",
+        default=None,
+        help="the holding brakes' release delay [ms] (default: the profile's; ideal: 0)",
+    )
+    parser.add_argument(
+        "--warm-k",
+        type=float,
+        default=None,
+        help="the joints start this far above ambient [K]: friction at that temperature "
+        "(default 0, a cold arm)",
     )
     parser.add_argument(
         "--home-deg",
@@ -412,6 +422,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=HOME_POSE_DEG,
         help="start pose [deg]",
     )
+
+
+def _seconds(milliseconds: float | None) -> float | None:
+    return None if milliseconds is None else milliseconds * 1e-3
 
 
 def main(args: argparse.Namespace) -> int:
@@ -423,14 +437,20 @@ def main(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     try:
+        layers = plant_layers(
+            profile_named(args.profile),
+            brake_engage_s=_seconds(args.brake_engage_ms),
+            brake_release_s=_seconds(args.brake_release_ms),
+            warm_k=args.warm_k,
+        )
         robot = build_true_robot(
             seed=args.seed,
             payload_kg=args.payload_kg,
             payload_offset_m=tuple(args.payload_offset_m),
+            hard_stop_overtravel_rad=layers.hard_stop_overtravel_rad,
         )
-        timing = BrakeTiming(args.brake_engage_ms * 1e-3, args.brake_release_ms * 1e-3)
         arm = ArmPlant(
-            robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps, brake_timing=timing
+            robot, cycle_s=args.cycle_ms * 1e-3, substeps=args.substeps, **layers.arm_options()
         )
         home = np.radians(args.home_deg)
         for spec, q in zip(JOINTS, home, strict=True):

@@ -51,8 +51,10 @@ from drive_emulator.process import (
     PLANT_LOST_ERROR_CODE,
     STALE_STATE_S,
     DriveInjections,
+    add_layer_arguments,
     fault_enabled_drives,
     fault_on_stale_state,
+    layer_options,
     mailbox_handler,
     report_safe,
 )
@@ -256,6 +258,7 @@ class SegmentNode:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of the segment process."""
     add_common_arguments(parser)
+    add_layer_arguments(parser)
     parser.add_argument(
         "--interface",
         required=True,
@@ -285,6 +288,7 @@ def main(args: argparse.Namespace) -> int:
                 watchdog_s=DRIVE_WATCHDOG_S,
                 faults_on_the_wire=True,
                 seed=args.seed,
+                **layer_options(args, slave),
             )
             for slave in range(1, JOINT_COUNT + 1)
         ]

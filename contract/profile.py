@@ -1,0 +1,155 @@
+"""Profiles: which of the arm's and drives' non-idealities a rig has, with what values.
+
+Every non-ideality is a layer of its own where the real effect lives (the plant:
+:mod:`plant.joint_flexibility`, :mod:`plant.friction`, :mod:`plant.spring_brake`, the hard
+stops of :mod:`plant.truth`; the drive: :mod:`drive_emulator.current_loop`,
+:mod:`drive_emulator.encoder`), off by default. A profile names a coherent set of them:
+
+* ``ideal``: every layer off, the rig as it always was and the default, bit for bit;
+* ``realistic``: every layer on with the typical values of :data:`REALISTIC` (each field's
+  docstring gives its source or range).
+
+The plant and the drives each take the profile's name (``--profile``) and build their
+own layers from these numbers; this module holds numbers only, so that every role may
+read it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from contract.errors import ConfigError
+
+ARC_MINUTE_RAD = math.radians(1.0 / 60.0)
+"""One arc-minute [rad]."""
+
+
+@dataclass(frozen=True)
+class Profile:
+    """The values of every non-ideal layer; the defaults are the ideal rig's."""
+
+    name: str = "ideal"
+    """What the profile is called (:data:`PROFILE_NAMES`)."""
+
+    # ---------------------------------------------------------------- plant
+    joint_stiffness_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """Harmonic-drive torsional stiffness per joint [N·m/rad]; 0: rigid."""
+    joint_damping_nm_s_rad: tuple[float, ...] = (0.0,) * 6
+    """Damping across each reducer [N·m·s/rad]."""
+    lost_motion_rad: tuple[float, ...] = (0.0,) * 6
+    """Total lost motion (backlash) of each reducer [rad]."""
+    motor_inertia_kg_m2: tuple[float | None, ...] = (None,) * 6
+    """Rotor inertia through the gear [kg·m² at the joint]; None: the true robot's armature."""
+    stribeck_ratio: float = 1.0
+    """Breakaway over Coulomb friction; 1: no Stribeck effect."""
+    stribeck_velocity_rad_s: float = 0.05
+    """Speed over which friction falls from breakaway to Coulomb [rad/s at the joint]."""
+    friction_ripple_fraction: float = 0.0
+    """Ripple of the Coulomb friction with the motor's angle, a fraction of it."""
+    friction_ripple_periods_per_motor_revolution: float = 2.0
+    """Periods of that ripple per motor revolution."""
+    heat_capacity_j_k: float = 0.0
+    """A joint's thermal capacity [J/K]; 0: no thermal drift of friction."""
+    thermal_resistance_k_w: float = 0.5
+    """Joint to air [K/W]."""
+    coulomb_per_kelvin: float = 0.0
+    """Relative change of Coulomb friction per kelvin of warming [1/K]."""
+    viscous_per_kelvin: float = 0.0
+    """Relative change of viscous friction per kelvin of warming [1/K]."""
+    brake_engage_s: float = 0.0
+    """Holding brakes' engagement delay [s]."""
+    brake_release_s: float = 0.0
+    """Holding brakes' release delay [s]."""
+    hard_stop_overtravel_rad: float = 0.0
+    """How far beyond each joint's limit its mechanical stop sits [rad]."""
+
+    # ---------------------------------------------------------------- drive
+    current_loop_hz: float | None = None
+    """Bandwidth of the drives' current loops, a first-order torque lag [Hz]; None: none."""
+    torque_ripple_fraction: float = 0.0
+    """Motor torque ripple (cogging), a fraction of the joint's rated torque."""
+    torque_constant_error: tuple[float, ...] = (0.0,) * 6
+    """Each drive's torque-constant error: the torque made is (1 + this) × asked."""
+    encoder_noise_counts: float = 0.0
+    """Standard deviation of the encoders' noise [counts]."""
+    encoder_latency_s: float = 0.0
+    """The encoders' own latency before the latch [s]."""
+
+    def __post_init__(self) -> None:
+        if self.name not in PROFILE_NAMES:
+            raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {self.name!r}")
+        for key in (
+            "joint_stiffness_nm_rad",
+            "joint_damping_nm_s_rad",
+            "lost_motion_rad",
+            "motor_inertia_kg_m2",
+            "torque_constant_error",
+        ):
+            if len(getattr(self, key)) != 6:
+                raise ConfigError(f"profile {self.name}: {key} needs 6 values, one per joint")
+
+
+PROFILE_NAMES = ("ideal", "realistic")
+"""The profiles a rig can be started with (``--profile``, a scenario's ``profile`` key)."""
+
+DEFAULT_PROFILE = "ideal"
+"""The profile of a rig that names none: the regression tests' bit-exact one."""
+
+IDEAL = Profile()
+"""Every layer off."""
+
+REALISTIC = Profile(
+    name="realistic",
+    # Harmonic Drive CSF/CSG catalogues: K₂…K₃ of 0.3·10⁴ (size 14) to 4·10⁴ N·m/rad (size
+    # 25); sizes 25, 25, 20, 17, 17, 14 from base to flange. J6's 0.25·10⁴ keeps its mode
+    # (500 Hz against an empty flange) within what the plant's sub-steps integrate.
+    joint_stiffness_nm_rad=(3.0e4, 3.0e4, 1.3e4, 0.6e4, 0.6e4, 0.25e4),
+    # A damping ratio of 0.1 at the home pose (flexspline and grease: 0.05–0.2 measured).
+    joint_damping_nm_s_rad=(13.0, 26.0, 7.0, 1.1, 0.74, 0.16),
+    # Catalogue lost motion ≤ 1 arc-minute (at ±4 % of rated torque); half of it here.
+    lost_motion_rad=(0.5 * ARC_MINUTE_RAD,) * 6,
+    # J1's identified armature is 0; a 400 W servo's rotor (0.3·10⁻⁴ kg·m²) through 81:1.
+    motor_inertia_kg_m2=(0.2, None, None, None, None, None),
+    # Breakaway 1.1–1.5 × Coulomb, Stribeck speed of some 10 mrad/s at the joint
+    # (harmonic-drive joints: Kennedy & Desai 2005; Wolf et al. 2018).
+    stribeck_ratio=1.3,
+    stribeck_velocity_rad_s=0.05,
+    # Twice per wave-generator revolution, some 10 % of the Coulomb term (Tuttle &
+    # Seering 1996).
+    friction_ripple_fraction=0.1,
+    friction_ripple_periods_per_motor_revolution=2.0,
+    # A joint of a few kg of aluminium and steel (≈ 2 kJ/K) in still air (0.5 K/W): a
+    # time constant of some 17 min; warm grease thins, viscous friction falls ≈ 1 %/K,
+    # Coulomb less (Bittencourt & Gunnarsson 2012).
+    heat_capacity_j_k=2000.0,
+    thermal_resistance_k_w=0.5,
+    coulomb_per_kelvin=-0.003,
+    viscous_per_kelvin=-0.01,
+    # Permanent-magnet servo brakes: engagement 10–50 ms, release 20–100 ms.
+    brake_engage_s=0.030,
+    brake_release_s=0.050,
+    # Mechanical stops a few degrees beyond the software limits.
+    hard_stop_overtravel_rad=math.radians(2.0),
+    # Servo drives close their current loops at 1–4 kHz.
+    current_loop_hz=1500.0,
+    # Cogging and ripple of a few per cent of rated torque.
+    torque_ripple_fraction=0.02,
+    # Torque constants within their ±5 % tolerance, one per drive.
+    torque_constant_error=(0.03, -0.02, 0.015, -0.025, 0.02, -0.01),
+    # A count of noise on a 17-bit encoder; serial absolute encoders (BiSS-C, EnDat 2.2)
+    # answer some 10–60 µs after the request.
+    encoder_noise_counts=1.0,
+    encoder_latency_s=30e-6,
+)
+"""Every layer on, with the typical values its comments cite."""
+
+PROFILES = {profile.name: profile for profile in (IDEAL, REALISTIC)}
+
+
+def profile_named(name: str) -> Profile:
+    """The profile called ``name``, or a ConfigError that lists the names."""
+    try:
+        return PROFILES[name]
+    except (KeyError, TypeError):
+        raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {name!r}") from None
