@@ -10,8 +10,9 @@ stops of :mod:`plant.truth`; the drive: :mod:`drive_emulator.current_loop`,
   docstring gives its source or range).
 
 The plant and the drives each take the profile's name (``--profile``) and build their
-own layers from these numbers; this module holds numbers only, so that every role may
-read it.
+own layers from these numbers; a serving master switches them between runs (a start
+request's ``profile``: the plant's ``sync`` names it, each drive gets it in
+:data:`PROFILE_OBJECT`). This module holds numbers only, so that every role may read it.
 """
 
 from __future__ import annotations
@@ -145,6 +146,11 @@ REALISTIC = Profile(
 """Every layer on, with the typical values its comments cite."""
 
 PROFILES = {profile.name: profile for profile in (IDEAL, REALISTIC)}
+
+PROFILE_OBJECT = 0x2000
+"""The emulated drive's manufacturer-specific object (subindex 0, UNSIGNED8) holding its
+profile's number, the index in :data:`PROFILE_NAMES`: the master writes it by SDO to
+switch a running rig's drives (not while a drive's operation is enabled)."""
 
 
 def profile_named(name: str) -> Profile:

@@ -21,6 +21,7 @@ from contract.fault_request import PLANT, describe_target, target_key
 from contract.fault_text import parse_words
 from contract.json_request import json_request
 from contract.keys import Keys
+from contract.profile import PROFILE_NAMES
 
 COMMAND_TIMEOUT_S = 10.0
 """How long a control waits for an answer [s]: a start prepares its run first."""
@@ -36,6 +37,12 @@ CASES = {
 
 LAWS = ("idc", "ridc", "dstc", "nsc")
 """The built-in laws offered on the page."""
+
+KEEP_PROFILE = "as the rig runs"
+"""The profile choice that leaves the plant's and drives' layers as they are."""
+
+PROFILE_CHOICES = (KEEP_PROFILE, *PROFILE_NAMES)
+"""The profiles offered on the page (:mod:`contract.profile`): switched at the start."""
 
 TARGETS = (*(f"slave {slave}" for slave in range(1, JOINT_COUNT + 1)), PLANT)
 """Where a fault can be injected, as labelled on the page."""
@@ -95,6 +102,7 @@ class RigCommands:
         self._busy = threading.Lock()
         self.laws = LAWS
         self.cases = tuple(CASES)
+        self.profiles = PROFILE_CHOICES
         self.targets = TARGETS
         self.faults = dict(FAULTS)
 
@@ -111,12 +119,19 @@ class RigCommands:
             return Outcome(False, f"refused: {reply.get('error')}")
         return Outcome(True, done)
 
-    def start(self, law: str, case_label: str) -> Outcome:
-        """Start ``law`` on the reference labelled ``case_label`` (a key of :data:`CASES`)."""
+    def start(self, law: str, case_label: str, profile: str = KEEP_PROFILE) -> Outcome:
+        """Start ``law`` on the reference labelled ``case_label`` (a key of :data:`CASES`),
+        the rig switched to ``profile`` first (one of :data:`PROFILE_CHOICES`)."""
         if case_label not in CASES:
             return Outcome(False, f"unknown reference {case_label!r}; one of {list(CASES)}")
+        if profile not in PROFILE_CHOICES:
+            return Outcome(False, f"unknown profile {profile!r}; one of {list(PROFILE_CHOICES)}")
         request = {"op": "start", "law": law, **CASES[case_label]}
-        return self._send(self._keys.master_command, request, f"started {law} on {case_label}")
+        done = f"started {law} on {case_label}"
+        if profile != KEEP_PROFILE:
+            request["profile"] = profile
+            done += f", the {profile} profile"
+        return self._send(self._keys.master_command, request, done)
 
     def stop(self) -> Outcome:
         """End the current run (drives disabled, brakes on)."""

@@ -213,6 +213,9 @@ class DashboardView:
             gui.add_html(f'<p style="font-size: 0.85em">Commands sent as: {controls.identity}</p>')
             law = gui.add_dropdown("law", controls.laws, initial_value=controls.laws[0])
             case = gui.add_dropdown("reference", controls.cases, initial_value=controls.cases[0])
+            profile = gui.add_dropdown(
+                "profile", controls.profiles, initial_value=controls.profiles[0]
+            )
             start = gui.add_button("Start", color="green", icon=viser.Icon.PLAYER_PLAY)
             stop = gui.add_button("Stop", color="red", icon=viser.Icon.PLAYER_STOP)
             enable = gui.add_button("Fault reset & enable", icon=viser.Icon.REFRESH)
@@ -225,7 +228,7 @@ class DashboardView:
             inject = gui.add_button("Inject", color="orange", icon=viser.Icon.BOLT)
         self._outcome = gui.add_html("")
 
-        start.on_click(lambda _: shown(controls.start(law.value, case.value)))
+        start.on_click(lambda _: shown(controls.start(law.value, case.value, profile.value)))
         stop.on_click(lambda _: shown(controls.stop()))
         enable.on_click(lambda _: shown(controls.enable()))
 

@@ -27,7 +27,7 @@ is raised in the power state machine before it steps.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from contract.cia402 import PowerState
 from contract.errors import ConfigError
 from contract.ethercat import AlState
 from contract.jitter import JitterModel, NoJitter
+from contract.profile import PROFILE_NAMES, PROFILE_OBJECT, profile_named
 from contract.wire import (
     InputFrame,
     MailboxRequest,
@@ -55,6 +56,7 @@ from drive_emulator.encoder import (
     velocity_counts_per_s,
 )
 from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
+from drive_emulator.layers import current_loop_for, encoder_for
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
 from drive_emulator.pdo_mapping import RECEIVE_PDO, SYNC_MANAGER_ASSIGNMENT, TRANSMIT_PDO, Pdo
 from drive_emulator.power_state_machine import PowerStateMachine
@@ -112,6 +114,9 @@ class DriveConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     """The encoder's noise and latency (:class:`~drive_emulator.encoder.EncoderConfig`);
     ideal by default."""
+    profile_number: int = 0
+    """The profile ``current_loop`` and ``encoder`` come from, as 0x2000 reports it (the
+    index in :data:`contract.profile.PROFILE_NAMES`; 0, ideal)."""
     current_loop: CurrentLoopConfig = field(default_factory=CurrentLoopConfig)
     """The current loop and motor between the torque asked and the joint's (lag, ripple,
     torque-constant error; :mod:`drive_emulator.current_loop`); ideal by default."""
@@ -123,6 +128,10 @@ class DriveConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.slave, int) or not 1 <= self.slave <= JOINT_COUNT:
             raise ConfigError(f"slave must be 1 to {JOINT_COUNT}, got {self.slave!r}")
+        if not 0 <= self.profile_number < len(PROFILE_NAMES):
+            raise ConfigError(
+                f"profile number must be 0..{len(PROFILE_NAMES) - 1}, got {self.profile_number}"
+            )
         if not 1e-4 <= self.cycle_s <= 0.1:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
         if not 0.0 <= self.output_lead_s <= self.cycle_s:
@@ -177,6 +186,15 @@ class Drive:
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.cycle_faults = NO_FAULTS
         """What the injected faults did to the latest cycle."""
+        self.profile_number = config.profile_number
+        """Which profile's layers the drive has (:data:`contract.profile.PROFILE_NAMES`)."""
+        self._make_layers()
+        self.pdo_assigned = {2: True, 3: True}
+        """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
+        self.od = self._build_dictionary()
+
+    def _make_layers(self) -> None:
+        config = self.config
         # Its own stream, made only for a noisy encoder: the ideal drive's draws stay as
         # they were.
         self._encoder_rng = (
@@ -188,9 +206,6 @@ class Drive:
             config.current_loop, config.cycle_s, self.joint.rated_torque_nm
         )
         """Turns the torque asked into the joint's (:mod:`drive_emulator.current_loop`)."""
-        self.pdo_assigned = {2: True, 3: True}
-        """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
-        self.od = self._build_dictionary()
 
     # ------------------------------------------------------------- cyclic exchange
 
@@ -400,6 +415,15 @@ class Drive:
         od.constant(0x6091, 1, "Gear ratio: motor revolutions", u32, motor_revolutions)
         od.constant(0x6091, 2, "Gear ratio: shaft revolutions", u32, shaft_revolutions)
         od.constant(0x6502, 0, "Supported drive modes (bit 9: CST)", u32, 1 << 9)
+        od.add_writable(
+            PROFILE_OBJECT,
+            0,
+            "Emulation profile (0 ideal, 1 realistic)",
+            u8,
+            get=lambda: self.profile_number,
+            set=self._set_profile,
+            maximum=len(PROFILE_NAMES) - 1,
+        )
         return od
 
     def _add_pdo(self, od: ObjectDictionary, pdo: Pdo) -> None:
@@ -446,6 +470,25 @@ class Drive:
     def _set_max_torque(self, value: int) -> SdoAbort:
         self._max_torque = value
         return SdoAbort.OK
+
+    def _set_profile(self, number: int) -> SdoAbort:
+        """0x2000: take another profile's current loop and encoder (not in motion)."""
+        if self.power.state is PowerState.OPERATION_ENABLED:
+            return SdoAbort.DEVICE_STATE
+        self.set_layers(number)
+        return SdoAbort.OK
+
+    def set_layers(self, profile_number: int) -> None:
+        """The current loop and encoder of profile ``PROFILE_NAMES[profile_number]``, from
+        a fresh state (:mod:`drive_emulator.layers`)."""
+        profile = profile_named(PROFILE_NAMES[profile_number])
+        self.config = replace(
+            self.config,
+            current_loop=current_loop_for(profile, self.config.slave),
+            encoder=encoder_for(profile),
+        )
+        self.profile_number = profile_number
+        self._make_layers()
 
 
 def _gear_fraction(ratio: float) -> tuple[int, int]:

@@ -44,7 +44,7 @@ from contract.process import (
     open_rig_session,
     request_realtime_priority,
 )
-from contract.profile import profile_named
+from contract.profile import PROFILE_NAMES, profile_named
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import (
@@ -499,6 +499,7 @@ def layer_options(args: argparse.Namespace, slave: int) -> dict:
     profile = profile_named(args.profile)
     latency_us = args.encoder_latency_us
     return {
+        "profile_number": PROFILE_NAMES.index(profile.name),
         "current_loop": current_loop_for(
             profile,
             slave,

@@ -923,6 +923,7 @@ def cmd_master_request(args: argparse.Namespace) -> int:
             "trajectory": args.trajectory,
             "duration_s": args.duration,
             "model": args.model,
+            "profile": args.profile,
         }
         request.update({key: value for key, value in fields.items() if value is not None})
     layout = client_layout(args)
@@ -1268,6 +1269,12 @@ def build_parser() -> argparse.ArgumentParser:
             sub.add_argument("--trajectory", default=None, help="joint_test or hold (no case)")
             sub.add_argument("--duration", type=float, default=None, help="run length [s]")
             sub.add_argument("--model", default=None, help="auto, nominal, identified or a file")
+            sub.add_argument(
+                "--profile",
+                choices=PROFILE_NAMES,
+                default=None,
+                help="switch the plant and drives to this profile first (default: as they are)",
+            )
         sub.set_defaults(handler=cmd_master_request)
 
     inject = commands.add_parser(

@@ -28,7 +28,7 @@ from contract.fault_request import (
 )
 from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
-from contract.profile import DEFAULT_PROFILE, profile_named
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
@@ -43,16 +43,18 @@ from hil.referee.referee import referee
 from plant.arm import ArmPlant, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
-from plant.layers import plant_layers
+from plant.layers import plant_layers, switch_profile
 from plant.truth import build_true_robot
 
 
 class LocalBus:
     """Drives and plant called in-process, in the lockstep order of the real rig."""
 
-    def __init__(self, drives: list[Drive], arm: ArmPlant) -> None:
+    def __init__(self, drives: list[Drive], arm: ArmPlant, profile: str = DEFAULT_PROFILE) -> None:
         self.drives = drives
         self.arm = arm
+        self.profile = profile
+        """The profile whose layers the arm has."""
         self.slave_count = len(drives)
         self._positions, self._velocities = arm.encoder_state()
         truth_positions, truth_velocities = arm.joint_state()
@@ -104,8 +106,13 @@ class LocalBus:
         """None: every frame is answered in the call that sends it."""
         return None
 
-    def sync_plant(self, cycle: int, timeout_s: float) -> None:
-        """Nothing to do: the plant's state is read directly."""
+    def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
+        """The plant's state is read directly; a profile other than the arm's switches its
+        layers, as the plant process does."""
+        if profile is not None and profile != self.profile:
+            switch_profile(self.arm, profile_named(profile))
+            self.profile = profile
+            self._positions, self._velocities = self.arm.encoder_state()
 
     def publish_telemetry(self, payload: bytes) -> None:
         """Nobody listens in-process."""
@@ -150,6 +157,7 @@ def local_master(
                 cycle_s=config.cycle_s,
                 jitter=jitter or NoJitter(),
                 seed=config.seed,
+                profile_number=PROFILE_NAMES.index(layers.name),
                 current_loop=current_loop_for(layers, slave),
                 encoder=encoder_for(layers),
             )
@@ -168,7 +176,7 @@ def local_master(
         **plant.arm_options(),
     )
     arm.reset(np.radians(HOME_POSE_DEG))
-    bus = LocalBus(drives, arm)
+    bus = LocalBus(drives, arm, profile)
     model = model or DynamicsModel()
     master = Master(
         bus, law or ComputedTorque(), model, config, trajectory=trajectory, faults=faults
@@ -204,6 +212,7 @@ def local_experiment(
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)
         result, _ = referee(record, master.model, bus.history.window)
+        result["profile"] = bus.profile  # as hil run says it
     finally:
         bus.arm.close()
     return result

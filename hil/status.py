@@ -102,7 +102,10 @@ def rig_status(
         )
     if report["plant"]:
         p = report["plant"]
-        lines.append(f"  plant   cycle {p.get('cycle')}  live joints {p.get('live_joints')}")
+        lines.append(
+            f"  plant   cycle {p.get('cycle')}  live joints {p.get('live_joints')}  "
+            f"profile {p.get('profile')}"
+        )
     for s in report["slaves"]:
         if "error" in s:
             lines.append(f"  slave {s['slave']}  {s['error']}")

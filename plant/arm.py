@@ -105,9 +105,6 @@ class ArmPlant:
             brake_torque_nm if brake_torque_nm is not None else [j.max_torque_nm for j in JOINTS],
             dtype=float,
         )
-        self.spring_brakes = SpringBrakes(brake_timing or BrakeTiming(), cycle_s, JOINT_COUNT)
-        """The brakes' own delays between a drive's command and the joint
-        (:mod:`plant.spring_brake`; none by default)."""
         self._client = pybullet.connect(pybullet.DIRECT)
         pybullet.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=self._client)
         pybullet.setPhysicsEngineParameter(
@@ -119,27 +116,8 @@ class ArmPlant:
         self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
         self._any_closed = False
         self._hold = np.zeros(JOINT_COUNT)
-        self.flexibility = flexibility or JointFlexibility()
-        """The reducers' twist and lost motion (:mod:`plant.joint_flexibility`; rigid by
-        default)."""
-        self.friction_layers = friction_layers or FrictionLayers()
-        """Stribeck, ripple and thermal drift of friction (:mod:`plant.friction`; off by
-        default)."""
-        self._flexible: FlexibleJoints | None = None
-        if not self.flexibility.ideal:
-            self._flexible = FlexibleJoints(self.flexibility, robot.rotor_inertia_kg_m2)
-        self._layered = self._flexible is not None or not self.friction_layers.ideal
-        """Whether a step goes through :meth:`_layered_torques` (the ideal arm does not:
-        its arithmetic, and so its bits, stay as they were)."""
-        self.temperature_rise_k = np.full(JOINT_COUNT, self.friction_layers.initial_rise_k)
-        """Each joint's temperature above ambient [K] (moves only with thermal drift on)."""
         self._friction_loss_j = np.zeros(JOINT_COUNT)
-        # A flexible joint's rotor is on the motor side of its spring, not the link's.
-        rotors = np.asarray(robot.rotor_inertia_kg_m2, dtype=float)
-        self._armature = (
-            rotors if self._flexible is None else np.where(self._flexible.mask, 0.0, rotors)
-        )
-        self._with_armature = bool(self._armature.any())
+        self._take_layers(flexibility, friction_layers, brake_timing)
         self._gear_ratios = np.array([j.gear_ratio for j in JOINTS])
         self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
         """End of each sub-step in the cycle [s], a column."""
@@ -148,6 +126,66 @@ class ArmPlant:
         (the end of a cycle is the start of the next: one query saved per cycle)."""
         self._build_model(robot.urdf)
         self.reset(np.zeros(JOINT_COUNT))
+
+    def _take_layers(
+        self,
+        flexibility: JointFlexibility | None,
+        friction_layers: FrictionLayers | None,
+        brake_timing: BrakeTiming | None,
+    ) -> None:
+        """Set up the non-ideal layers (each None: off) for :attr:`robot`."""
+        self.spring_brakes = SpringBrakes(brake_timing or BrakeTiming(), self.cycle_s, JOINT_COUNT)
+        """The brakes' own delays between a drive's command and the joint
+        (:mod:`plant.spring_brake`; none by default)."""
+        self.flexibility = flexibility or JointFlexibility()
+        """The reducers' twist and lost motion (:mod:`plant.joint_flexibility`; rigid by
+        default)."""
+        self.friction_layers = friction_layers or FrictionLayers()
+        """Stribeck, ripple and thermal drift of friction (:mod:`plant.friction`; off by
+        default)."""
+        self._flexible: FlexibleJoints | None = None
+        if not self.flexibility.ideal:
+            self._flexible = FlexibleJoints(self.flexibility, self.robot.rotor_inertia_kg_m2)
+        self._layered = self._flexible is not None or not self.friction_layers.ideal
+        """Whether a step goes through :meth:`_layered_torques` (the ideal arm does not:
+        its arithmetic, and so its bits, stay as they were)."""
+        self.temperature_rise_k = np.full(JOINT_COUNT, self.friction_layers.initial_rise_k)
+        """Each joint's temperature above ambient [K] (moves only with thermal drift on)."""
+        # A flexible joint's rotor is on the motor side of its spring, not the link's.
+        rotors = np.asarray(self.robot.rotor_inertia_kg_m2, dtype=float)
+        self._armature = (
+            rotors if self._flexible is None else np.where(self._flexible.mask, 0.0, rotors)
+        )
+        self._with_armature = bool(self._armature.any())
+
+    def set_layers(
+        self,
+        robot: TrueRobot,
+        flexibility: JointFlexibility | None,
+        friction_layers: FrictionLayers | None,
+        brake_timing: BrakeTiming | None,
+    ) -> None:
+        """Another set of layers (a profile switched between runs), on ``robot`` (the same
+        arm, its hard stops where the new layers have them): the arm is reset where it
+        stands, at rest, its brakes closed, its joints cold."""
+        positions, _ = self.joint_state()
+        self._reload(robot)
+        self._take_layers(flexibility, friction_layers, brake_timing)
+        self._build_model(robot.urdf)
+        self.reset(positions)
+
+    def _reload(self, robot: TrueRobot) -> None:
+        """Load ``robot`` in place of the arm, in the same joint state."""
+        client = self._client
+        positions, velocities = self.joint_state()
+        pybullet.removeBody(self._body, physicsClientId=client)
+        self._load_body(robot.urdf)
+        for joint, q, v in zip(self._joints, positions, velocities, strict=True):
+            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=client)
+        self._state = None
+        # A fresh body has PyBullet's default velocity motors on every joint.
+        self._command_brake_motors(self._brakes_closed)
+        self.robot = robot
 
     def _load_body(self, urdf: str) -> None:
         """Load the arm into PyBullet from URDF text, undamped."""
@@ -456,17 +494,8 @@ class ArmPlant:
         that payload (see the module docstring for how).
         """
         robot = with_payload(self.robot, mass_kg, offset_m)  # checks the bounds
-        client = self._client
-        positions, velocities = self.joint_state()
-        pybullet.removeBody(self._body, physicsClientId=client)
-        self._load_body(robot.urdf)
-        for joint, q, v in zip(self._joints, positions, velocities, strict=True):
-            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=client)
-        self._state = None
-        # A fresh body has PyBullet's default velocity motors on every joint.
-        self._command_brake_motors(self._brakes_closed)
+        self._reload(robot)
         self._build_model(robot.urdf)
-        self.robot = robot
 
     def set_payload_mass(self, mass_kg: float) -> None:
         """Change the payload's mass at run time [kg] (its offset stays)."""

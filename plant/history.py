@@ -54,6 +54,11 @@ class StateHistory:
         row[1 + 2 * n :] = applied_torques_nm
         self._newest = cycle
 
+    @property
+    def newest_cycle(self) -> int:
+        """The latest cycle recorded (−1: none yet)."""
+        return self._newest
+
     def window(self, first: int, last: int) -> np.ndarray:
         """Rows of cycles ``first``..``last`` inclusive, shape (last − first + 1, 1 + 3n)."""
         if first > last or first < 0:

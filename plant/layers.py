@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,7 +12,10 @@ from contract.profile import Profile
 from plant.friction import FrictionLayers, drift_factors
 from plant.joint_flexibility import JointFlexibility
 from plant.spring_brake import BrakeTiming
-from plant.truth import TrueRobot
+from plant.truth import TrueRobot, with_hard_stops
+
+if TYPE_CHECKING:  # PyBullet prints a banner on import: not for those that only build layers
+    from plant.arm import ArmPlant
 
 
 @dataclass(frozen=True)
@@ -96,3 +100,10 @@ def rigid_equivalent(robot: TrueRobot, layers: PlantLayers) -> TrueRobot:
         coulomb_nm=robot.coulomb_nm * coulomb,
         viscous_nm_s_rad=robot.viscous_nm_s_rad * viscous,
     )
+
+
+def switch_profile(arm: ArmPlant, profile: Profile) -> None:
+    """Give ``arm`` the layers of ``profile`` (its hard stops too), reset where it stands."""
+    layers = plant_layers(profile)
+    robot = with_hard_stops(arm.robot, layers.hard_stop_overtravel_rad)
+    arm.set_layers(robot, **layers.arm_options())

@@ -8,7 +8,9 @@ joint is held by its brake from then on.
 
 The master synchronises the plant before its first frame (``sync`` on the control
 queryable): the plant labels its current state as the master's first cycle and
-publishes it, so the drives have a state to latch at that cycle's Sync0.
+publishes it, so the drives have a state to latch at that cycle's Sync0. A ``sync``
+that names a ``profile`` other than the plant's switches the arm to that profile's
+layers first (:mod:`contract.profile`), the arm reset where it stands.
 
 The plant answers fault-injection requests on ``{prefix}/inject/plant`` (JSON,
 :mod:`contract.fault_request`; pushes and payload changes, :mod:`plant.fault_injection`):
@@ -44,7 +46,7 @@ from contract.process import (
     open_rig_session,
     request_realtime_priority,
 )
-from contract.profile import profile_named
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, Profile, profile_named
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import MessageType, PlantCommand, PlantCommandBatch, PlantState
@@ -54,7 +56,7 @@ if TYPE_CHECKING:
 from plant.command import HOLD, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
-from plant.layers import plant_layers
+from plant.layers import plant_layers, switch_profile
 
 BEHIND_WARNING_S = 0.02
 """Realtime: the plant says so when it integrates this far behind the wall clock [s]."""
@@ -71,8 +73,17 @@ def _check_joint(joint: int) -> None:
 class PlantNode:
     """The PyBullet arm behind zenoh."""
 
-    def __init__(self, arm: ArmPlant, session: zenoh.Session, keys: Keys, pacing: Pacing) -> None:
+    def __init__(
+        self,
+        arm: ArmPlant,
+        session: zenoh.Session,
+        keys: Keys,
+        pacing: Pacing,
+        profile: str = DEFAULT_PROFILE,
+    ) -> None:
         self.arm = arm
+        self.profile = profile
+        """The profile whose layers the arm has (:mod:`contract.profile`)."""
         self.keys = keys
         self.pacing = pacing
         self.dropped = DropCounter("plant")
@@ -278,8 +289,13 @@ class PlantNode:
                 cycle = request.get("cycle")
                 if not isinstance(cycle, int) or cycle < 0:
                     raise ValueError(f"sync needs a cycle ≥ 0, got {cycle!r}")
+                profile = request.get("profile")
+                if profile is not None and profile not in PROFILE_NAMES:
+                    raise ValueError(f"sync: profile must be one of {list(PROFILE_NAMES)}")
                 with self._lock:
                     self._check_open()
+                    if profile is not None and profile != self.profile:
+                        self._switch(profile_named(profile))
                     self._cycle = cycle
                     self._pending.clear()
                     self._pace = (time.monotonic(), cycle)
@@ -296,6 +312,7 @@ class PlantNode:
                         "positions_rad": positions.tolist(),
                         "velocities_rad_s": velocities.tolist(),
                         "live_joints": sorted(j + 1 for j in self._live_joints),
+                        "profile": self.profile,
                         "payload_kg": self.arm.robot.payload_kg,
                         "payload_offset_m": list(self.arm.robot.payload_offset_m),
                         "injected": self.injected.describe(),
@@ -303,11 +320,17 @@ class PlantNode:
                     }
             else:
                 raise ValueError(f"op must be 'sync', 'status' or 'history', got {operation!r}")
-        except (ValueError, TypeError) as error:
+        except (ValueError, TypeError, HilError) as error:
             self.dropped.drop("control request", error)
             reply = {"ok": False, "error": str(error)}
         query.reply(key, json.dumps(reply))
         query.drop()
+
+    def _switch(self, profile: Profile) -> None:
+        """Take ``profile``'s layers (lock held), the arm reset where it stands."""
+        switch_profile(self.arm, profile)
+        print(f"plant: profile {self.profile} → {profile.name}", file=sys.stderr, flush=True)
+        self.profile = profile.name
 
     def _check_open(self) -> None:
         """Raise ValueError once the node is closed (lock held): a query still in flight
@@ -464,7 +487,7 @@ def main(args: argparse.Namespace) -> int:
     except HilError as error:
         print(f"plant: {error}", file=sys.stderr)
         return 2
-    node = PlantNode(arm, session, keys, Pacing(args.mode))
+    node = PlantNode(arm, session, keys, Pacing(args.mode), args.profile)
     stop.add_waker(node.wake)
     try:
         freeze_garbage_collector()

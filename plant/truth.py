@@ -115,11 +115,7 @@ def build_true_robot(
 
     ``hard_stop_overtravel_rad`` puts each joint's mechanical stop that far beyond its
     limits [rad] (0: the stops are at the limits)."""
-    if not 0.0 <= hard_stop_overtravel_rad <= MAX_OVERTRAVEL_RAD:
-        raise ConfigError(
-            f"hard-stop overtravel must be in [0, {math.degrees(MAX_OVERTRAVEL_RAD):g}]°, "
-            f"got {math.degrees(hard_stop_overtravel_rad):g}°"
-        )
+    _check_overtravel(hard_stop_overtravel_rad)
     if not 0.0 <= inertia_perturbation < 1.0:
         raise ConfigError(f"inertia perturbation must be in [0, 1), got {inertia_perturbation}")
     if not 0.0 <= com_perturbation_m <= 0.05:
@@ -130,10 +126,8 @@ def build_true_robot(
     root = ET.fromstring(nominal_urdf if nominal_urdf is not None else URDF_PATH.read_text())
     joints = {j.get("name"): j for j in root.iter("joint")}
     moving = {joints[spec.name].find("child").get("link") for spec in JOINTS}
-    for spec in JOINTS if hard_stop_overtravel_rad else ():
-        limit = joints[spec.name].find("limit")
-        limit.set("lower", repr(spec.position_min_rad - hard_stop_overtravel_rad))
-        limit.set("upper", repr(spec.position_max_rad + hard_stop_overtravel_rad))
+    if hard_stop_overtravel_rad:
+        _set_hard_stops(root, hard_stop_overtravel_rad)
 
     links = []
     for link in root.iter("link"):
@@ -223,6 +217,34 @@ def with_payload(
         payload_kg=float(payload_kg),
         payload_offset_m=offset,
     )
+
+
+def with_hard_stops(robot: TrueRobot, overtravel_rad: float) -> TrueRobot:
+    """``robot`` with its hard stops ``overtravel_rad`` beyond the joints' limits [rad]."""
+    _check_overtravel(overtravel_rad)
+    root = ET.fromstring(robot.urdf)
+    _set_hard_stops(root, overtravel_rad)
+    return dataclasses.replace(
+        robot,
+        urdf=ET.tostring(root, encoding="unicode"),
+        parameters={**robot.parameters, "hard_stop_overtravel_rad": overtravel_rad},
+    )
+
+
+def _check_overtravel(overtravel_rad: float) -> None:
+    if not 0.0 <= overtravel_rad <= MAX_OVERTRAVEL_RAD:
+        raise ConfigError(
+            f"hard-stop overtravel must be in [0, {math.degrees(MAX_OVERTRAVEL_RAD):g}]°, "
+            f"got {math.degrees(overtravel_rad):g}°"
+        )
+
+
+def _set_hard_stops(root: ET.Element, overtravel_rad: float) -> None:
+    joints = {j.get("name"): j for j in root.iter("joint")}
+    for spec in JOINTS:
+        limit = joints[spec.name].find("limit")
+        limit.set("lower", repr(spec.position_min_rad - overtravel_rad))
+        limit.set("upper", repr(spec.position_max_rad + overtravel_rad))
 
 
 def _check_payload(payload_kg: float, payload_offset_m: Sequence[float]) -> None:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from contract.errors import ConfigError
 from contract.fault_timeline import TimedFault
+from contract.profile import PROFILE_NAMES
 from controller.laws.law import ControlLaw
 from controller.laws.registry import GAIN_PRESETS, load_law
 from controller.model.dynamics_model import DynamicsModel
@@ -43,8 +44,13 @@ class ExperimentSpec:
     """An excitation file (:mod:`controller.references.excitation_file`) to follow instead."""
     faults: tuple[TimedFault, ...] = ()
     """Faults on the run's timeline beyond the case's own (``--fault``)."""
+    profile: str | None = None
+    """Switch the plant and drives to this profile before the run (:mod:`contract.profile`);
+    None: leave them as they are."""
 
     def __post_init__(self) -> None:
+        if self.profile is not None and self.profile not in PROFILE_NAMES:
+            raise ConfigError(f"profile must be one of {list(PROFILE_NAMES)}, got {self.profile!r}")
         if self.gains not in GAIN_PRESETS:
             raise ConfigError(f"gains must be one of {list(GAIN_PRESETS)}, got {self.gains!r}")
         if self.repeatability is not None and not 1 <= self.repeatability <= 1000:
@@ -76,6 +82,8 @@ class Prepared:
     """Keys the result gains from the spec (case, payload_kg, …)."""
     faults: tuple[TimedFault, ...] = ()
     """The run's fault timeline: the case's, then the spec's."""
+    profile: str | None = None
+    """The profile the master switches the rig to before the run (None: none)."""
 
 
 def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
@@ -109,4 +117,6 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
         extras["model_file"] = str(model_path(spec.model))
     faults = (*case_faults, *spec.faults)
     extras["faults"] = [fault.describe() for fault in faults]
-    return Prepared(law, model, trajectory, trajectory.name, extras, faults)
+    if spec.profile is not None:
+        extras["profile"] = spec.profile
+    return Prepared(law, model, trajectory, trajectory.name, extras, faults, spec.profile)

@@ -68,8 +68,9 @@ class Bus(Protocol):
         """Processes of the rig that vanished since the bus was opened (empty if none)."""
         ...
 
-    def sync_plant(self, cycle: int, timeout_s: float) -> None:
-        """Tell the plant that the first frame will be for ``cycle``."""
+    def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
+        """Tell the plant that the first frame will be for ``cycle`` (and, if ``profile``
+        is given, to take that profile's layers first)."""
         ...
 
     def publish_telemetry(self, payload: bytes) -> None:

@@ -39,6 +39,7 @@ from contract.ethercat import (
 )
 from contract.fault_timeline import FaultTimeline, TimedFault
 from contract.pacing import Pacing
+from contract.profile import PROFILE_NAMES, PROFILE_OBJECT
 from contract.stop_signal import StopSignal
 from contract.wire import (
     InputFrame,
@@ -50,7 +51,12 @@ from contract.wire import (
     Telemetry,
 )
 from controller.laws.law import ControlInput, ControlLaw, Reference
-from controller.master.bringup import configure_slave, read_slave_state, request_state
+from controller.master.bringup import (
+    configure_slave,
+    read_slave_state,
+    request_state,
+    write_object,
+)
 from controller.master.bus import Bus
 from controller.master.pacer import LockstepPacer, RealtimePacer
 from controller.master.recent_values import RecentValues
@@ -195,15 +201,18 @@ class Master:
         trajectory: Trajectory | None = None,
         first_cycle: int = 0,
         faults: Sequence[TimedFault] = (),
+        profile: str | None = None,
     ) -> None:
         """``first_cycle`` numbers the run's first frame: a master serving several runs
         goes on counting where the previous run ended, as a real master's cycle counter
         and DC time do, so that the slaves and the plant never see time go back.
         ``faults``: the run's fault timeline (:mod:`contract.fault_timeline`), injected as the
-        tracked run time reaches each."""
+        tracked run time reaches each. ``profile``: switch the drives and the plant to it
+        at bring-up (:mod:`contract.profile`; None: leave them as they are)."""
         if first_cycle < 0:
             raise ConfigError(f"first cycle must be ≥ 0, got {first_cycle}")
         self.bus = bus
+        self.profile = profile
         self.law = law
         self.model = model
         self.config = config
@@ -656,7 +665,15 @@ class Master:
                 for slave in self._slaves()
             ]
             self._bus_scaling = BusScaling.of(self.scalings)
-            self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
+            if self.profile is not None:
+                number = bytes([PROFILE_NAMES.index(self.profile)])
+                for slave in self._slaves():
+                    write_object(
+                        self.bus, slave, PROFILE_OBJECT, 0, number, config.mailbox_timeout_s
+                    )
+                self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s, self.profile)
+            else:
+                self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
         except HilError as error:
             self.error = f"bring-up: {error}"
             return self.result(time.perf_counter() - wall_start)

@@ -267,6 +267,7 @@ def main(args: argparse.Namespace) -> int:
                 trajectory=prepared.trajectory,
                 first_cycle=next_cycle,
                 faults=prepared.faults,
+                profile=prepared.profile,
             )
             control.begin(master, prepared)
             if run > 1:

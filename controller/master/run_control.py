@@ -5,7 +5,8 @@ Requests are JSON objects on ``{prefix}/master/cmd`` with an ``op``:
 - ``status``: phase, cycle, law, model, case, counters, and the finished runs' results;
 - ``stop``: end the current run (the drives are disabled, brakes on);
 - ``start`` (serving only): run an experiment: optional ``law``, ``gains``, ``case``,
-  ``trajectory``, ``duration_s``, ``model``, as on the command line;
+  ``trajectory``, ``duration_s``, ``model``, as on the command line, and ``profile``
+  (switch the plant and drives to it first, :mod:`contract.profile`);
 - ``enable`` (serving only): fault reset and re-enable: bring the drives up again and
   hold the pose the arm is in, until stopped.
 
@@ -41,6 +42,7 @@ START_FIELDS = {
     "trajectory": str,
     "duration_s": (int, float),
     "model": str,
+    "profile": str,
 }
 """What a start request may say, and the JSON types each takes."""
 
@@ -244,6 +246,7 @@ class RunControl:
             trajectory=trajectory,
             duration_s=fields.get("duration_s"),
             model=fields.get("model") or defaults.model,
+            profile=fields.get("profile"),
         )
 
 

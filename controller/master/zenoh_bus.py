@@ -8,7 +8,7 @@ import time
 
 import zenoh
 
-from contract.errors import RigTimeoutError, WireError
+from contract.errors import BringUpError, RigTimeoutError, WireError
 from contract.fault_request import FaultRequest, Target, target_key
 from contract.inbox import Inbox
 from contract.json_request import json_request
@@ -208,15 +208,20 @@ class ZenohBus:
             f"slave {slave} did not answer a {request.service.name} request within {timeout_s} s"
         )
 
-    def sync_plant(self, cycle: int, timeout_s: float) -> None:
+    def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
+        request: dict = {"op": "sync", "cycle": cycle}
+        if profile is not None:
+            request["profile"] = profile
         replies = self.session.get(
-            self.keys.plant_control,
-            payload=json.dumps({"op": "sync", "cycle": cycle}),
-            timeout=timeout_s,
+            self.keys.plant_control, payload=json.dumps(request), timeout=timeout_s
         )
         for reply in replies:
-            if reply.ok is not None and json.loads(reply.ok.payload.to_bytes()).get("ok"):
+            if reply.ok is None:
+                continue
+            answer = json.loads(reply.ok.payload.to_bytes())
+            if answer.get("ok"):
                 return
+            raise BringUpError(f"the plant refused the start: {answer.get('error')}")
         raise RigTimeoutError(f"the plant did not confirm the start at cycle {cycle}")
 
     def close(self) -> None:

@@ -752,6 +752,15 @@
                 </Flags>
               </Object>
               <Object>
+                <Index>#x2000</Index>
+                <Name>Emulation profile (0 ideal, 1 realistic)</Name>
+                <Type>USINT</Type>
+                <BitSize>8</BitSize>
+                <Flags>
+                  <Access>rw</Access>
+                </Flags>
+              </Object>
+              <Object>
                 <Index>#x603F</Index>
                 <Name>Error code</Name>
                 <Type>UINT</Type>

@@ -136,3 +136,11 @@ def test_a_case_may_name_its_law_and_gains(tmp_path: Path) -> None:
     assert (case.law, case.gains) == ("my_law:GravityPd", "paper")
     assert "gains: expected one of" in _rejected(tmp_path, GOOD + 'gains = "fast"\n')
     assert "law: expected" in _rejected(tmp_path, GOOD + 'law = ""\n')
+
+
+def test_a_case_may_name_its_profile(tmp_path: Path) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(GOOD + 'profile = "realistic"\n')
+    assert load_case(path).profile == "realistic"
+    assert load_case(1).profile is None  # the shipped cases leave it to the command
+    assert "profile: expected one of" in _rejected(tmp_path, GOOD + 'profile = "rough"\n')

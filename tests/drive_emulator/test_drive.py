@@ -702,3 +702,35 @@ def test_encoder_latency_reports_where_the_joint_was() -> None:
     late = Bench(DriveConfig(slave=1, encoder=EncoderConfig(latency_s=250e-6)))
     counts = late.cycle(None, moving)[0].position_counts
     assert ideal - counts == pytest.approx(2.0 * 250e-6 * joint.counts_per_rad, abs=1)
+
+
+# ---------------------------------------------------------------- profile (0x2000)
+
+
+def test_writing_the_profile_object_gives_the_drive_that_profiles_layers() -> None:
+    from contract.profile import PROFILE_OBJECT, REALISTIC
+
+    bench = Bench(DriveConfig(slave=3))
+    assert bench.al(AlState.PRE_OP).index == AlState.PRE_OP
+    assert bench.upload(PROFILE_OBJECT, 0).data == b"\x00"
+    assert bench.download(PROFILE_OBJECT, 0, b"\x01").abort_code == 0
+    assert bench.upload(PROFILE_OBJECT, 0).data == b"\x01"
+    config = bench.drive.config
+    assert config.current_loop.bandwidth_hz == REALISTIC.current_loop_hz
+    assert config.current_loop.torque_constant_error == REALISTIC.torque_constant_error[2]
+    assert config.encoder.noise_counts == REALISTIC.encoder_noise_counts
+    assert bench.download(PROFILE_OBJECT, 0, b"\x00").abort_code == 0
+    assert bench.drive.config.current_loop.ideal
+    assert bench.drive.config.encoder.noise_counts == bench.drive.config.encoder.latency_s == 0
+
+
+def test_the_profile_cannot_change_in_motion_or_to_a_profile_that_is_not() -> None:
+    from contract.profile import PROFILE_OBJECT
+
+    bench = running(slave=2)
+    assert bench.download(PROFILE_OBJECT, 0, b"\x01").abort_code == ABORT_DEVICE_STATE
+    assert bench.drive.config.current_loop.ideal
+    idle = Bench(DriveConfig(slave=2))
+    idle.al(AlState.PRE_OP)
+    assert idle.download(PROFILE_OBJECT, 0, b"\x02").abort_code == SdoAbort.VALUE_TOO_HIGH
+    assert idle.upload(PROFILE_OBJECT, 0).data == b"\x00"

@@ -178,7 +178,7 @@ def test_a_soem_master_configures_enables_moves_and_loses_the_drives(bench):
         serial = master.ask("sdo_read", slave=4, index=0x1018, subindex=4)
         assert struct.unpack("<I", bytes.fromhex(serial["data"]))[0] == 4
         aborts = {
-            "no object": (master.ask("sdo_read", slave=2, index=0x2000, subindex=0), 0x06020000),
+            "no object": (master.ask("sdo_read", slave=2, index=0x2100, subindex=0), 0x06020000),
             "no subindex": (master.ask("sdo_read", slave=2, index=0x1018, subindex=9), 0x06090011),
             "read only": (
                 master.ask("sdo_write", slave=2, index=0x6041, subindex=0, data="0000"),

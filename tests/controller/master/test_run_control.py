@@ -45,6 +45,8 @@ def test_status_before_any_run_is_idle_with_no_results():
         ({"op": "start", "duration_s": True}, "duration_s has the wrong type"),
         ({"op": "start", "duration_s": -1.0}, "duration must be in"),
         ({"op": "start", "case": "no-such-case"}, "case"),
+        ({"op": "start", "profile": "rough"}, "profile must be one of"),
+        ({"op": "start", "profile": 1}, "profile has the wrong type"),
         ({"op": "enable", "law": "nsc"}, "enable takes no arguments"),
         ({"op": "stop"}, "no run in progress"),
     ],
@@ -71,6 +73,16 @@ def test_an_accepted_start_is_prepared_and_handed_to_the_main_loop_once():
     assert request.spec.law == "nsc" and request.spec.duration_s == 0.5
     assert request.prepared.law.name == "nsc"
     assert commands.wait_for_start(0.0) is None
+
+
+def test_a_start_may_name_the_profile_the_rig_is_switched_to():
+    commands = control()
+    assert commands.handle({"op": "start", "profile": "realistic"})["ok"]
+    request = commands.wait_for_start(0.0)
+    assert request.spec.profile == request.prepared.profile == "realistic"
+    assert request.prepared.extras["profile"] == "realistic"
+    assert commands.handle({"op": "start"})["ok"]
+    assert commands.wait_for_start(0.0).prepared.profile is None  # the rig as it is
 
 
 def test_enable_holds_the_pose_with_the_default_law():

@@ -566,8 +566,8 @@ def test_entry_descriptions_give_type_length_access_and_name(drive_and_server) -
 @pytest.mark.parametrize(
     ("request_data", "code"),
     [
-        (information(3, b"\x00\x20"), NO_OBJECT),
-        (information(5, b"\x00\x20\x00\x07"), NO_OBJECT),
+        (information(3, b"\x00\x21"), NO_OBJECT),
+        (information(5, b"\x00\x21\x00\x07"), NO_OBJECT),
         (information(5, b"\x18\x10\x09\x07"), NO_SUBINDEX),
         (information(5, b"\x32\x1c\x21\x07"), NO_SUBINDEX),
         (information(9, b"\x00\x00"), COMMAND_SPECIFIER),
