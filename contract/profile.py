@@ -42,6 +42,9 @@ class Profile:
     """Total lost motion (backlash) of each reducer [rad]."""
     motor_inertia_kg_m2: tuple[float | None, ...] = (None,) * 6
     """Rotor inertia through the gear [kg·m² at the joint]; None: the true robot's armature."""
+    output_friction_fraction: float = 0.0
+    """The share of each joint's Coulomb friction in its output bearing, on the link's side
+    of the reducer (what holds a link within its lost motion)."""
     stribeck_ratio: float = 1.0
     """Breakaway over Coulomb friction; 1: no Stribeck effect."""
     stribeck_velocity_rad_s: float = 0.05
@@ -112,6 +115,9 @@ REALISTIC = Profile(
     lost_motion_rad=(0.5 * ARC_MINUTE_RAD,) * 6,
     # J1's identified armature is 0; a 400 W servo's rotor (0.3·10⁻⁴ kg·m²) through 81:1.
     motor_inertia_kg_m2=(0.2, None, None, None, None, None),
+    # A crossed-roller output bearing's friction: some 10 % of a joint's (HD catalogues'
+    # no-load running torques against the joints' Coulomb friction).
+    output_friction_fraction=0.1,
     # Breakaway 1.1–1.5 × Coulomb, Stribeck speed of some 10 mrad/s at the joint
     # (harmonic-drive joints: Kennedy & Desai 2005; Wolf et al. 2018).
     stribeck_ratio=1.3,

@@ -26,6 +26,10 @@ Figures (JSON keys):
   with the dashboard and a page reader;
 * ``ethercat``: the EtherCAT segment's processing per frame in-process, and the round trip
   and working counters a pysoem master sees at 1 kHz over a veth pair (:mod:`hil.ethercat_bench`);
+* ``profile``: what the realistic profile (:mod:`contract.profile`) costs: medians of
+  interleaved lockstep runs of the 8 processes with the ideal and the realistic profile
+  (``lockstep_ideal_cycles_per_s``, ``lockstep_realistic_cycles_per_s``), the median of
+  the pairs' relative costs (``realistic_lockstep_cost``), and the same in-process;
 * ``lockstep_without_dashboard_cycles_per_s``, ``lockstep_with_dashboard_cycles_per_s``:
   medians of interleaved lockstep runs without and with the dashboard running and a
   client reading its page (:class:`PageReader`), and ``dashboard_slowdown``, the
@@ -147,6 +151,7 @@ def _rig_run(
     experiment: tuple[str, ...] = (),
     safety_stop: bool = False,
     tls: str | None = None,
+    profile: str = "ideal",
 ) -> dict:
     """One run of the full rig; realtime runs never safety-stop on short working counters
     (unless ``safety_stop``), so that every cycle is measured.
@@ -164,7 +169,14 @@ def _rig_run(
     reader = None
     failures = "10" if mode is Pacing.LOCKSTEP or safety_stop else "0"
     with Launcher(layout, directory / "logs", tls=tls) as launcher:
-        launcher.start_peers(mode.value, 0, cycle_ms, drive_host=drive_host)
+        launcher.start_peers(
+            mode.value,
+            0,
+            cycle_ms,
+            plant_args=["--profile", profile],
+            drive_args=["--profile", profile],
+            drive_host=drive_host,
+        )
         if dashboard:
             port = layout.base_port + len(ROLES) + 2
             launcher.start(DASHBOARD_ROLE, "dashboard", ["--mode", mode.value, "--port", str(port)])
@@ -286,35 +298,81 @@ def _realtime_dashboard(cycle_ms: float, duration_s: float, root: Path) -> dict:
     return figures
 
 
-def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
-    """Lockstep cycles/s without and with the dashboard and a page reader, in pairs.
+def _interleaved_pairs(pairs: int, what: str, duration_s: float, run) -> tuple[list, list]:
+    """``pairs`` pairs of lockstep runs, ``run(variant, name)`` → the result, without and
+    with the variant.
 
     The two runs of a pair follow each other, in alternating order from pair to pair, so
-    that a machine busy for a while, or a drift, weighs on both alike. Figures: the
-    medians of each, and the median of the pairs' relative slowdowns.
+    that a machine busy for a while, or a drift, weighs on both alike. Returns the
+    baseline's and the variant's results, pair by pair.
     """
-    plain, watched, slowdowns, page_bytes = [], [], [], []
+    baseline, variant = [], []
     for pair in range(pairs):
-        print(
-            f"bench: dashboard cost, pair {pair + 1}/{pairs}, {duration_s} s each…",
-            file=sys.stderr,
-        )
-        rates = {}
-        for dashboard in (False, True) if pair % 2 == 0 else (True, False):
-            name = f"{'watched' if dashboard else 'plain'}-{pair}"
-            result = _rig_run(Pacing.LOCKSTEP, duration_s, root / name, dashboard=dashboard)
-            rates[dashboard] = result["timing"]["cycles_per_s"]
-            if dashboard:
-                page_bytes.append(result["page_bytes"])
-        plain.append(rates[False])
-        watched.append(rates[True])
-        slowdowns.append(1.0 - rates[True] / rates[False])
+        print(f"bench: {what}, pair {pair + 1}/{pairs}, {duration_s} s each…", file=sys.stderr)
+        results = {}
+        for chosen in (False, True) if pair % 2 == 0 else (True, False):
+            results[chosen] = run(chosen, f"{'variant' if chosen else 'baseline'}-{pair}")
+        baseline.append(results[False])
+        variant.append(results[True])
+    return baseline, variant
+
+
+def _rates(results: list[dict]) -> list[float]:
+    return [result["timing"]["cycles_per_s"] for result in results]
+
+
+def _slowdowns(baseline: list[dict], variant: list[dict]) -> list[float]:
+    return [1.0 - b / a for a, b in zip(_rates(baseline), _rates(variant), strict=True)]
+
+
+def _dashboard_cost(duration_s: float, root: Path, pairs: int) -> dict:
+    """Lockstep cycles/s without and with the dashboard and a page reader, in pairs:
+    the medians of each, and the median of the pairs' relative slowdowns."""
+    plain, watched = _interleaved_pairs(
+        pairs,
+        "dashboard cost",
+        duration_s,
+        lambda dashboard, name: _rig_run(
+            Pacing.LOCKSTEP, duration_s, root / f"dashboard-{name}", dashboard=dashboard
+        ),
+    )
+    slowdowns = _slowdowns(plain, watched)
     return {
-        "lockstep_without_dashboard_cycles_per_s": round(statistics.median(plain), 1),
-        "lockstep_with_dashboard_cycles_per_s": round(statistics.median(watched), 1),
+        "lockstep_without_dashboard_cycles_per_s": round(statistics.median(_rates(plain)), 1),
+        "lockstep_with_dashboard_cycles_per_s": round(statistics.median(_rates(watched)), 1),
         "dashboard_slowdown": round(statistics.median(slowdowns), 4),
         "dashboard_slowdowns": [round(value, 4) for value in slowdowns],
-        "dashboard_page_bytes_per_run": round(statistics.median(page_bytes)),
+        "dashboard_page_bytes_per_run": round(
+            statistics.median(result["page_bytes"] for result in watched)
+        ),
+    }
+
+
+def _profile_cost(duration_s: float, root: Path, pairs: int) -> dict:
+    """What the realistic profile costs: lockstep cycles/s of the 8 processes with the
+    ideal and the realistic profile in pairs, and in-process beside them (its medians,
+    and the median of the pairs' relative costs)."""
+    ideal, realistic = _interleaved_pairs(
+        pairs,
+        "realistic profile cost",
+        duration_s,
+        lambda real, name: _rig_run(
+            Pacing.LOCKSTEP,
+            duration_s,
+            root / f"profile-{name}",
+            profile="realistic" if real else "ideal",
+        ),
+    )
+    costs = _slowdowns(ideal, realistic)
+    inprocess = {name: _inprocess_rate(duration_s, name) for name in ("ideal", "realistic")}
+    return {
+        "lockstep_ideal_cycles_per_s": round(statistics.median(_rates(ideal)), 1),
+        "lockstep_realistic_cycles_per_s": round(statistics.median(_rates(realistic)), 1),
+        "realistic_lockstep_cost": round(statistics.median(costs), 4),
+        "realistic_lockstep_costs": [round(value, 4) for value in costs],
+        "inprocess_ideal_cycles_per_s": round(inprocess["ideal"], 1),
+        "inprocess_realistic_cycles_per_s": round(inprocess["realistic"], 1),
+        "realistic_inprocess_cost": round(1.0 - inprocess["realistic"] / inprocess["ideal"], 4),
     }
 
 
@@ -327,6 +385,7 @@ def run_bench(
     dashboard_cycle_ms: float = 2.0,
     ethercat_s: float = 60.0,
     ethercat_cycle_ms: float = 1.0,
+    profile_pairs: int = 3,
 ) -> dict:
     """Run the measurements and return the figures (module docstring)."""
     figures: dict = {}
@@ -369,6 +428,8 @@ def run_bench(
             )
         if dashboard_pairs:
             figures.update(_dashboard_cost(lockstep_s, root, dashboard_pairs))
+        if profile_pairs:
+            figures["profile"] = _profile_cost(lockstep_s, root, profile_pairs)
         if ethercat_s > 0:
             from hil.ethercat_bench import ethercat_figures
 
@@ -377,9 +438,9 @@ def run_bench(
     return figures
 
 
-def _inprocess_rate(duration_s: float) -> float:
-    """The in-process rate again, at the end: how far the machine drifted meanwhile."""
-    master, bus = local_master(MasterConfig(duration_s=duration_s))
+def _inprocess_rate(duration_s: float, profile: str = "ideal") -> float:
+    """The in-process rate (again, at the end: how far the machine drifted meanwhile)."""
+    master, bus = local_master(MasterConfig(duration_s=duration_s), profile=profile)
     try:
         return master.run()["timing"]["cycles_per_s"]
     finally:

@@ -1017,8 +1017,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     for name in ("lockstep_s", "realtime_s", "messaging_s", "dashboard_cycle_ms"):
         if getattr(args, name) < 0:
             raise ConfigError(f"--{name.replace('_', '-')} must be ≥ 0, got {getattr(args, name)}")
-    if args.dashboard_pairs < 0:
-        raise ConfigError(f"--dashboard-pairs must be ≥ 0, got {args.dashboard_pairs}")
+    for name in ("dashboard_pairs", "profile_pairs"):
+        if getattr(args, name) < 0:
+            raise ConfigError(f"--{name.replace('_', '-')} must be ≥ 0, got {getattr(args, name)}")
     figures = run_bench(
         lockstep_s=args.lockstep_s,
         realtime_s=args.realtime_s,
@@ -1028,6 +1029,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         dashboard_cycle_ms=args.dashboard_cycle_ms,
         ethercat_s=args.ethercat_s,
         ethercat_cycle_ms=args.ethercat_cycle_ms,
+        profile_pairs=args.profile_pairs,
     )
     text = json.dumps(figures, indent=2)
     print(text)
@@ -1337,6 +1339,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=5,
         help="pairs of lockstep runs without and with the dashboard (default 5; 0 skips)",
+    )
+    bench.add_argument(
+        "--profile-pairs",
+        type=int,
+        default=3,
+        help="pairs of lockstep runs with the ideal and the realistic profile (default 3; 0 skips)",
     )
     bench.set_defaults(handler=cmd_bench)
 

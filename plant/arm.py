@@ -157,6 +157,10 @@ class ArmPlant:
             rotors if self._flexible is None else np.where(self._flexible.mask, 0.0, rotors)
         )
         self._with_armature = bool(self._armature.any())
+        self._free_link_friction = (
+            np.zeros(JOINT_COUNT) if self._flexible is None else self._flexible.output_friction
+        )
+        """What holds a free link in PyBullet [N·m]: a flexible joint's output bearing."""
 
     def set_layers(
         self,
@@ -400,6 +404,9 @@ class ArmPlant:
         """Friction coefficients at the joints' present temperatures (once a cycle: the
         temperature moves in minutes)."""
         self._coulomb_now, self._viscous_now = self.robot.coulomb_nm, self.robot.viscous_nm_s_rad
+        if self._flexible is not None and self._flexible.output_friction.any():
+            # The output bearing's share acts on the link (PyBullet's motors), not here.
+            self._coulomb_now = np.maximum(0.0, self._coulomb_now - self._flexible.output_friction)
         if self.friction_layers.thermal or self.friction_layers.initial_rise_k:
             coulomb, viscous = drift_factors(self.friction_layers, self.temperature_rise_k)
             self._coulomb_now = self._coulomb_now * coulomb
@@ -478,7 +485,7 @@ class ArmPlant:
                 joints[~brakes].tolist(),
                 pybullet.VELOCITY_CONTROL,
                 targetVelocities=[0.0] * int((~brakes).sum()),
-                forces=[0.0] * int((~brakes).sum()),
+                forces=self._free_link_friction[~brakes].tolist(),
                 physicsClientId=client,
             )
 

@@ -56,10 +56,20 @@ class JointFlexibility:
     motor_inertia_kg_m2: tuple[float | None, ...] = (None,) * 6
     """Rotor inertia reflected through the gear [kg·m² at the joint]; None: the true
     robot's armature for that joint."""
+    output_friction_nm: tuple[float, ...] = (0.0,) * 6
+    """Coulomb friction of the output bearing, on the link's side of the spring [N·m]: part
+    of the joint's Coulomb friction (the motor side keeps the rest). It holds a link in
+    its dead band; PyBullet applies it implicitly (a velocity motor to 0 capped at it),
+    which stays stable on the lightest link."""
 
     def __post_init__(self) -> None:
         count = len(self.stiffness_nm_rad)
-        for name in ("damping_nm_s_rad", "lost_motion_rad", "motor_inertia_kg_m2"):
+        for name in (
+            "damping_nm_s_rad",
+            "lost_motion_rad",
+            "motor_inertia_kg_m2",
+            "output_friction_nm",
+        ):
             if len(getattr(self, name)) != count:
                 raise ConfigError(
                     f"flexibility: {name} has {len(getattr(self, name))} values, "
@@ -81,6 +91,11 @@ class JointFlexibility:
                 raise ConfigError(
                     f"J{joint + 1}: lost motion must be in [0, 10] arc-minutes, got "
                     f"{math.degrees(b) * 60:g}'"
+                )
+            if not 0.0 <= self.output_friction_nm[joint] <= 1e3:
+                raise ConfigError(
+                    f"J{joint + 1}: output friction must be in [0, 1000] N·m, got "
+                    f"{self.output_friction_nm[joint]}"
                 )
             if inertia is not None and not 0.0 < inertia <= 100.0:
                 raise ConfigError(
@@ -116,6 +131,8 @@ class FlexibleJoints:
         self.config = config
         self.mask = config.flexible
         """Which joints are flexible."""
+        self.output_friction = np.where(self.mask, config.output_friction_nm, 0.0)
+        """The link side's Coulomb friction [N·m] (0 on rigid joints)."""
         self.stiffness = np.asarray(config.stiffness_nm_rad, dtype=float)
         self.damping = np.asarray(config.damping_nm_s_rad, dtype=float)
         self.lost_motion = np.asarray(config.lost_motion_rad, dtype=float)

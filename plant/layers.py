@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from contract.arm import JOINTS
 from contract.profile import Profile
 from plant.friction import FrictionLayers, drift_factors
 from plant.joint_flexibility import JointFlexibility
@@ -54,6 +55,9 @@ def plant_layers(
             damping_nm_s_rad=profile.joint_damping_nm_s_rad,
             lost_motion_rad=profile.lost_motion_rad,
             motor_inertia_kg_m2=profile.motor_inertia_kg_m2,
+            output_friction_nm=tuple(
+                profile.output_friction_fraction * joint.coulomb_nm for joint in JOINTS
+            ),
         ),
         friction_layers=FrictionLayers(
             stribeck_ratio=profile.stribeck_ratio,

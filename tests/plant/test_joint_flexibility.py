@@ -19,15 +19,21 @@ from plant.truth import build_true_robot
 HELD = [JointCommand(0.0, 0.0, True)] * JOINT_COUNT
 
 
-def one_joint(joint: int, stiffness: float, damping: float = 0.0, lost_motion: float = 0.0):
+def one_joint(
+    joint: int,
+    stiffness: float,
+    damping: float = 0.0,
+    lost_motion: float = 0.0,
+    output_friction: float = 0.0,
+):
     """Only ``joint`` (0-based) flexible, the motor's inertia 0.2 kg·m² where the robot has
     none."""
     values = [0.0] * JOINT_COUNT
-    k, d, b = list(values), list(values), list(values)
-    k[joint], d[joint], b[joint] = stiffness, damping, lost_motion
+    k, d, b, f = list(values), list(values), list(values), list(values)
+    k[joint], d[joint], b[joint], f[joint] = stiffness, damping, lost_motion, output_friction
     inertia = [None] * JOINT_COUNT
     inertia[0] = 0.2
-    return JointFlexibility(tuple(k), tuple(d), tuple(b), tuple(inertia))
+    return JointFlexibility(tuple(k), tuple(d), tuple(b), tuple(inertia), tuple(f))
 
 
 def arm_with(flexibility: JointFlexibility, substeps: int = 4) -> ArmPlant:
@@ -136,3 +142,25 @@ def test_the_motor_brake_holds_and_the_link_hangs_on_the_spring() -> None:
         last = arm.step(HELD)
     assert last.motor_positions_rad[1] == first.motor_positions_rad[1]
     assert last.motor_velocities_rad_s[1] == 0.0
+
+
+def test_the_output_bearing_holds_a_link_in_its_dead_band_up_to_its_friction() -> None:
+    """J1 in the middle of a 2' dead band, its motor braked: a push under the bearing's
+    0.9 N·m leaves the link where it is; one above takes it to the band's edge."""
+    band = math.radians(2.0 / 60.0)
+    arm = arm_with(one_joint(0, 3e4, 11.0, band, output_friction=0.9))
+    arm.reset(np.radians(HOME_POSE_DEG))
+    start, _ = arm.joint_state()
+    push = np.zeros(JOINT_COUNT)
+    push[0] = 0.8
+    for _ in range(500):
+        held = arm.step(HELD, push)
+    # PyBullet's velocity motor holds to its solver's slack: well under 1 % of the band.
+    assert abs(held.positions_rad[0] - start[0]) < 0.01 * band
+    push[0] = 1.2
+    for _ in range(1500):
+        moved = arm.step(HELD, push)
+    # Across the band (reset at its edge, in contact on the side of the static torque,
+    # here 0) onto the other flank, the spring then carrying what the bearing does not.
+    travel = moved.positions_rad[0] - start[0]
+    assert band + 0.3 / 3e4 - 1e-7 <= travel <= band + 1.2 / 3e4 + 1e-7
