@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import os
 import sys
 import threading
@@ -19,9 +20,16 @@ from collections.abc import Callable
 import zenoh
 
 from contract.access_control import AccessControl
+from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.pacing import Pacing
-from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES
+from contract.profile import (
+    DEFAULT_PROFILE,
+    PROFILE_NAMES,
+    Profile,
+    profile_named,
+    with_overrides,
+)
 from contract.session import SessionConfig, TlsIdentity, log_refusals, open_session
 from contract.stop_signal import StopSignal, ignore_stop_signals
 
@@ -30,7 +38,8 @@ DEFAULT_CYCLE_S = 1e-3
 
 
 def add_profile_argument(parser: argparse.ArgumentParser) -> None:
-    """``--profile``: which non-idealities the plant or drive has (:mod:`contract.profile`)."""
+    """``--profile`` and ``--layers``: which non-idealities the plant or drive has
+    (:mod:`contract.profile`); read them back with :func:`profile_from_arguments`."""
     parser.add_argument(
         "--profile",
         choices=PROFILE_NAMES,
@@ -38,6 +47,26 @@ def add_profile_argument(parser: argparse.ArgumentParser) -> None:
         help=f"non-idealities: {' or '.join(PROFILE_NAMES)} (default {DEFAULT_PROFILE}); an "
         "option of a single layer below overrides the profile's value",
     )
+    parser.add_argument(
+        "--layers",
+        default=None,
+        metavar="JSON",
+        help="some of the profile's values replaced, e.g. '{\"brake_engage_s\": 0.02}'",
+    )
+
+
+def profile_from_arguments(args: argparse.Namespace) -> Profile:
+    """The profile ``--profile`` names with the values ``--layers`` replaces."""
+    profile = profile_named(args.profile)
+    if not args.layers:
+        return profile
+    try:
+        overrides = json.loads(args.layers)
+    except json.JSONDecodeError as error:
+        raise ConfigError(
+            f"--layers: expected a JSON object, got {args.layers!r}: {error}"
+        ) from None
+    return with_overrides(profile, overrides)
 
 
 def add_common_arguments(parser: argparse.ArgumentParser) -> None:

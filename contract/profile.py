@@ -18,7 +18,7 @@ request's ``profile``: the plant's ``sync`` names it, each drive gets it in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 from contract.errors import ConfigError
 
@@ -165,3 +165,36 @@ def profile_named(name: str) -> Profile:
         return PROFILES[name]
     except (KeyError, TypeError):
         raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {name!r}") from None
+
+
+def with_overrides(profile: Profile, overrides: dict) -> Profile:
+    """``profile`` with some of its values replaced (a scenario's ``[layers]`` table,
+    ``--layers``): keys are :class:`Profile` fields but ``name``; a per-joint value is a
+    list of 6. The layers check their ranges when they are built."""
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"layers: expected a table of profile values, got {overrides!r}")
+    known = {f.name: f for f in fields(Profile) if f.name != "name"}
+    changes = {}
+    for key, value in overrides.items():
+        if key not in known:
+            raise ConfigError(f"layers: unknown key {key!r}; expected one of {sorted(known)}")
+        default = getattr(IDEAL, key)
+        if isinstance(default, tuple):
+            if not isinstance(value, (list, tuple)) or len(value) != len(default):
+                raise ConfigError(
+                    f"layers: {key} expected {len(default)} values, one per joint, got {value!r}"
+                )
+            value = tuple(value)
+            entries = value
+        else:
+            entries = (value,)
+        for entry in entries:
+            number = isinstance(entry, (int, float)) and not isinstance(entry, bool)
+            if not (number and math.isfinite(entry)) and not (entry is None and key in NULLABLE):
+                raise ConfigError(f"layers: {key} expected numbers, got {value!r}")
+        changes[key] = value
+    return replace(profile, **changes)
+
+
+NULLABLE = frozenset({"motor_inertia_kg_m2", "current_loop_hz"})
+"""Profile values that may be None (the robot's own armature, no current-loop lag)."""

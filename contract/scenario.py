@@ -14,7 +14,7 @@ by :func:`controller.references.cartesian_trajectory.case_trajectory`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -25,7 +25,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser as a package
     import tomli as tomllib
 
 from contract.errors import ConfigError
-from contract.profile import PROFILE_NAMES
+from contract.profile import IDEAL, PROFILE_NAMES, with_overrides
 
 SCENARIO_DIRECTORY = Path(str(resources.files("contract") / "scenarios"))
 """Where the shipped case files live."""
@@ -79,6 +79,9 @@ class Case:
     profile: str | None = None
     """The arm's and drives' non-idealities (:mod:`contract.profile`): ``ideal`` or
     ``realistic``; None: the command's (``--profile``, else ideal)."""
+    layers: dict = field(default_factory=dict)
+    """Some of the profile's values replaced (the file's ``[layers]`` table, keys of
+    :class:`contract.profile.Profile`, e.g. ``brake_engage_s = 0.02``)."""
     faults: tuple = ()
     """Faults on the run's timeline (:class:`contract.fault_timeline.TimedFault`), from the
     file's ``[[faults]]`` tables."""
@@ -121,6 +124,7 @@ class Case:
             raise ConfigError(
                 f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
             )
+        with_overrides(IDEAL, self.layers)  # names and types; ranges when built
         if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
             raise ConfigError(
                 f"gains: expected one of {list(GAIN_PRESET_NAMES)}, got {self.gains!r}"

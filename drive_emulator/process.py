@@ -42,9 +42,10 @@ from contract.process import (
     add_profile_argument,
     freeze_garbage_collector,
     open_rig_session,
+    profile_from_arguments,
     request_realtime_priority,
 )
-from contract.profile import PROFILE_NAMES, profile_named
+from contract.profile import PROFILE_NAMES
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import (
@@ -460,43 +461,28 @@ def report_safe(drive: Drive, why: str) -> None:
 def add_layer_arguments(parser: argparse.ArgumentParser) -> None:
     """The profile and the options of single layers (:mod:`drive_emulator.layers`)."""
     add_profile_argument(parser)
-    layer = "(default: the profile's; ideal: {})"
-    parser.add_argument(
-        "--encoder-noise-counts",
-        type=float,
-        default=None,
-        help="standard deviation of the encoder's noise [counts] " + layer.format(0),
-    )
-    parser.add_argument(
-        "--encoder-latency-us",
-        type=float,
-        default=None,
-        help="the encoder's own latency before the latch [µs] " + layer.format(0),
-    )
-    parser.add_argument(
-        "--current-loop-hz",
-        type=float,
-        default=None,
-        help="bandwidth of the drive's current loop, a first-order torque lag [Hz] "
-        + layer.format("none"),
-    )
-    parser.add_argument(
-        "--torque-ripple",
-        type=float,
-        default=None,
-        help="torque ripple amplitude, a fraction of rated torque " + layer.format(0),
-    )
-    parser.add_argument(
-        "--torque-constant-error",
-        type=float,
-        default=None,
-        help="relative error of the torque constant " + layer.format(0),
-    )
+    for option, what, ideal in (
+        ("--encoder-noise-counts", "standard deviation of the encoder's noise [counts]", 0),
+        ("--encoder-latency-us", "the encoder's own latency before the latch [µs]", 0),
+        (
+            "--current-loop-hz",
+            "bandwidth of the drive's current loop, a first-order torque lag [Hz]",
+            "none",
+        ),
+        ("--torque-ripple", "torque ripple amplitude, a fraction of rated torque", 0),
+        ("--torque-constant-error", "relative error of the torque constant", 0),
+    ):
+        parser.add_argument(
+            option,
+            type=float,
+            default=None,
+            help=f"{what} (default: the profile's; ideal: {ideal})",
+        )
 
 
 def layer_options(args: argparse.Namespace, slave: int) -> dict:
     """:class:`~drive_emulator.drive.DriveConfig`'s layers for ``slave`` from the options."""
-    profile = profile_named(args.profile)
+    profile = profile_from_arguments(args)
     latency_us = args.encoder_latency_us
     return {
         "profile_number": PROFILE_NAMES.index(profile.name),

@@ -100,6 +100,13 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         "the case's, or ideal",
     )
     parser.add_argument(
+        "--layers",
+        default=None,
+        metavar="JSON",
+        help="some of the profile's values replaced, e.g. '{\"brake_engage_s\": 0.02}' (on "
+        "top of a case's [layers] table; the keys of contract/profile.py)",
+    )
+    parser.add_argument(
         "--warm-k",
         type=float,
         default=None,
@@ -170,10 +177,7 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
                 )
             args.profile = case.profile
     args.profile = DEFAULT_PROFILE if args.profile is None else args.profile
-    if args.warm_k is not None:
-        from plant.friction import FrictionLayers
-
-        FrictionLayers(initial_rise_k=args.warm_k)  # a clear error for a bad value
+    _resolve_layers(args, {} if case is None else case.layers)
     args.seed = 0 if args.seed is None else args.seed
     args.payload_kg = 0.0 if args.payload_kg is None else args.payload_kg
     if not 0.0 <= args.payload_kg <= 10.0:
@@ -183,6 +187,27 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
         prepare(spec, cycle_s)
     else:
         load_law(spec.law, spec.gains)
+
+
+def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
+    """The profile's values a case's ``[layers]`` and ``--layers`` replace (the latter
+    last), as ``args.layer_values``; built once here, so that a bad value fails now."""
+    from contract.process import profile_from_arguments
+    from drive_emulator.layers import current_loop_for, encoder_for
+    from plant.layers import plant_layers
+
+    given = getattr(args, "layers", None)
+    if isinstance(given, str):
+        profile_from_arguments(args)  # a clear error for bad JSON or an unknown key
+        given = json.loads(given)
+    values = {**case_layers, **(given or {})}
+    args.layers = json.dumps(values) if values else None
+    profile = profile_from_arguments(args)
+    plant_layers(profile, warm_k=getattr(args, "warm_k", None))
+    for slave in range(1, 7):
+        current_loop_for(profile, slave)
+    encoder_for(profile)
+    args.layer_values = values
 
 
 def _layout(args: argparse.Namespace) -> RigLayout:
@@ -227,6 +252,7 @@ def _recording_config(args: argparse.Namespace, serve: bool) -> str:
             "jitter": args.jitter,
             "payload_kg": args.payload_kg,
             "profile": args.profile,
+            "layers": getattr(args, "layer_values", None) or None,
             "warm_k": getattr(args, "warm_k", None),
             "drive_host": args.drive_host,
             "faults": list(getattr(args, "faults", []) or []),
@@ -279,7 +305,7 @@ def _launch(
             args.seed,
             args.cycle_ms,
             _plant_args(args),
-            segment_args=["--profile", args.profile],
+            segment_args=_profile_args(args),
         )
         return launcher, None
     launcher.start_peers(
@@ -287,7 +313,7 @@ def _launch(
         args.seed,
         args.cycle_ms,
         plant_args=_plant_args(args),
-        drive_args=["--jitter", args.jitter, "--profile", args.profile],
+        drive_args=["--jitter", args.jitter, *_profile_args(args)],
         drive_host=args.drive_host,
     )
     if getattr(args, "record", None) is not None and launcher.starts(RECORDER_ROLE):
@@ -327,13 +353,18 @@ def _launch(
     return launcher, master
 
 
+def _profile_args(args: argparse.Namespace) -> list[str]:
+    """``--profile`` and ``--layers`` for the plant and the drives."""
+    layers = getattr(args, "layers", None)
+    return ["--profile", args.profile, *(["--layers", layers] if layers else [])]
+
+
 def _plant_args(args: argparse.Namespace) -> list[str]:
     """The plant's own options: its profile, warmth and payload."""
     warm = [] if getattr(args, "warm_k", None) is None else ["--warm-k", repr(args.warm_k)]
     return [
         *warm,
-        "--profile",
-        args.profile,
+        *_profile_args(args),
         "--payload-kg",
         repr(args.payload_kg),
         "--payload-offset-m",
@@ -572,6 +603,8 @@ def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple
     result = json.loads(result_path.read_text())
     # What the plant and drives were is the launcher's to say: the master cannot tell.
     result["profile"] = args.profile
+    if getattr(args, "layer_values", None):
+        result["layers"] = args.layer_values
     write_json(result_path, result)
     return status, result
 

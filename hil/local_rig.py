@@ -28,7 +28,7 @@ from contract.fault_request import (
 )
 from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
-from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named, with_overrides
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
@@ -146,10 +146,12 @@ def local_master(
     model: DynamicsModel | None = None,
     faults: Sequence[TimedFault] = (),
     profile: str = DEFAULT_PROFILE,
+    layers: dict | None = None,
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home), the plant
-    and drives with ``profile``'s layers (:mod:`contract.profile`)."""
-    layers = profile_named(profile)
+    and drives with ``profile``'s layers (:mod:`contract.profile`), ``layers`` replacing
+    some of its values."""
+    layers = with_overrides(profile_named(profile), layers or {})
     drives = [
         Drive(
             DriveConfig(
@@ -190,6 +192,7 @@ def local_experiment(
     jitter: JitterModel | None = None,
     payload_kg: float = 0.0,
     profile: str = DEFAULT_PROFILE,
+    layers: dict | None = None,
 ) -> dict:
     """The full result of one experiment in-process: what ``hil run`` would write.
 
@@ -208,11 +211,14 @@ def local_experiment(
         model=prepared.model,
         faults=prepared.faults,
         profile=profile,
+        layers=layers,
     )
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)
         result, _ = referee(record, master.model, bus.history.window)
         result["profile"] = bus.profile  # as hil run says it
+        if layers:
+            result["layers"] = layers
     finally:
         bus.arm.close()
     return result

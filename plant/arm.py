@@ -24,6 +24,15 @@ centre of mass alike. PyBullet's ``changeDynamics`` can set a link's mass and pr
 inertia but not its centre of mass, so the arm is reloaded from the new URDF in the
 same joint state (positions, velocities, brakes and their hold points), and
 pinocchio's model, which the armature correction uses, is rebuilt from it too.
+
+The non-ideal layers (:mod:`contract.profile`; all off by default, when a step runs the
+ideal arithmetic exactly as before) sit around that core: the brakes' delays
+(:mod:`plant.spring_brake`) on the commands; friction's Stribeck bump, ripple and
+thermal drift (:mod:`plant.friction`); and flexible joints
+(:mod:`plant.joint_flexibility`), whose motor side is integrated here beside PyBullet's
+links: a flexible joint's link gets the spring's torque instead of the motor's, its
+rotor inertia, friction and brake act on the motor, and what the encoders see
+(:attr:`CycleResult.motor_positions_rad`) is the motor, not the link.
 """
 
 from __future__ import annotations

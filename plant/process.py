@@ -44,6 +44,7 @@ from contract.process import (
     add_profile_argument,
     freeze_garbage_collector,
     open_rig_session,
+    profile_from_arguments,
     request_realtime_priority,
 )
 from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, Profile, profile_named
@@ -461,7 +462,7 @@ def main(args: argparse.Namespace) -> int:
     stop.install()
     try:
         layers = plant_layers(
-            profile_named(args.profile),
+            profile_from_arguments(args),
             brake_engage_s=_seconds(args.brake_engage_ms),
             brake_release_s=_seconds(args.brake_release_ms),
             warm_k=args.warm_k,

@@ -51,3 +51,22 @@ def test_a_single_layers_option_overrides_the_profile() -> None:
     assert current_loop_for(REALISTIC, 1, bandwidth_hz=3000.0).bandwidth_hz == 3000.0
     assert encoder_for(REALISTIC, latency_s=0.0).latency_s == 0.0
     assert dataclasses.replace(REALISTIC).name == "realistic"
+
+
+def test_overrides_replace_values_by_name_and_refuse_what_is_not_a_value() -> None:
+    from contract.profile import with_overrides
+
+    changed = with_overrides(REALISTIC, {"brake_engage_s": 0.02, "lost_motion_rad": [0] * 6})
+    assert changed.brake_engage_s == 0.02 and changed.lost_motion_rad == (0,) * 6
+    assert changed.joint_stiffness_nm_rad == REALISTIC.joint_stiffness_nm_rad
+    assert with_overrides(REALISTIC, {"current_loop_hz": None}).current_loop_hz is None
+    for bad, message in (
+        ({"brake": 0.1}, "unknown key 'brake'"),
+        ({"lost_motion_rad": [0.0]}, "6 values, one per joint"),
+        ({"stribeck_ratio": "high"}, "expected numbers"),
+        ({"stribeck_ratio": None}, "expected numbers"),
+        ({"name": "ideal"}, "unknown key 'name'"),
+        ([1, 2], "expected a table"),
+    ):
+        with pytest.raises(ConfigError, match=message):
+            with_overrides(REALISTIC, bad)

@@ -144,3 +144,10 @@ def test_a_case_may_name_its_profile(tmp_path: Path) -> None:
     assert load_case(path).profile == "realistic"
     assert load_case(1).profile is None  # the shipped cases leave it to the command
     assert "profile: expected one of" in _rejected(tmp_path, GOOD + 'profile = "rough"\n')
+
+
+def test_a_case_may_replace_some_of_the_profiles_values(tmp_path: Path) -> None:
+    path = tmp_path / "mine.toml"
+    path.write_text(GOOD + 'profile = "realistic"\n[layers]\nbrake_engage_s = 0.02\n')
+    assert load_case(path).layers == {"brake_engage_s": 0.02}
+    assert "layers: unknown key 'brakes'" in _rejected(tmp_path, GOOD + "[layers]\nbrakes = 1\n")

@@ -81,3 +81,30 @@ def test_a_served_rig_is_switched_between_runs_without_restarting_a_process(rig)
     rig.process.send_signal(signal.SIGINT)
     assert rig.wait(60) == 0, rig.output()
     assert_nothing_left(rig)
+
+
+def test_a_scenarios_layers_and_the_command_lines_replace_the_profiles_values(rig, tmp_path):
+    """A case's [layers] table, then --layers on top: the processes get both, the same
+    bits as in-process with the merged values; result.json names them."""
+    case = tmp_path / "soft.toml"
+    case.write_text(
+        'name = "soft"\ncurve = "figure_eight"\npayload_kg = 0.0\nspeed = 1.0\nloops = 1\n'
+        'seed = 3\nprofile = "realistic"\n[layers]\nbrake_engage_s = 0.01\n'
+        "lost_motion_rad = [0, 0, 0, 0, 0, 0]\n"
+    )
+    layers = '{"current_loop_hz": 3000}'
+    code = rig.run("--case", str(case), "--layers", layers, "--duration", "1.5", "--drive-host")
+    assert code == 0, rig.output()
+    result = rig.result()
+    merged = {"brake_engage_s": 0.01, "lost_motion_rad": [0] * 6, "current_loop_hz": 3000}
+    assert result["profile"] == "realistic" and result["layers"] == merged
+    local = local_experiment(
+        MasterConfig(duration_s=1.5, seed=3),
+        ExperimentSpec(case=str(case), duration_s=1.5, model="nominal"),
+        profile="realistic",
+        layers=merged,
+    )
+    assert without_timing(result) == without_timing(local)
+    refused = rig.run("--profile", "realistic", "--layers", '{"brake_engage_s": 0.6}')
+    assert refused == 2 and "brake engage delay must be in [0, 500] ms" in rig.output()
+    assert_nothing_left(rig)
