@@ -918,6 +918,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
     args.seed = 0 if args.seed is None else args.seed
     if args.payload_kg not in (None, 0.0):
         raise ConfigError("identification runs without a payload (it is not part of the model)")
+    args.profile = DEFAULT_PROFILE if args.profile is None else args.profile
+    _resolve_layers(args, {})
 
     def run_experiment(run_args: argparse.Namespace) -> int:
         _resolve(run_args)

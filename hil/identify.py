@@ -103,7 +103,7 @@ def identify(
     import pinocchio
 
     from contract.arm import JOINT_NAMES, URDF_PATH
-    from contract.profile import profile_named
+    from contract.process import profile_from_arguments
     from controller.identification.excitation_design import (
         optimise_excitation,
         validation_excitation,
@@ -169,13 +169,14 @@ def identify(
     validation = validate(fit.values, identification_system(base, model, *records["validation"]))
     # The truth a rigid model can be held to: the profile's motor inertias and friction at
     # the joints' starting temperature (plant.layers.rigid_equivalent).
-    layers = plant_layers(profile_named(args.profile), warm_k=getattr(args, "warm_k", None))
+    layers = plant_layers(profile_from_arguments(args), warm_k=getattr(args, "warm_k", None))
     truth = rigid_equivalent(build_true_robot(seed=args.seed, payload_kg=0.0), layers)
     true_base = base.base_values(true_standard_parameters(truth))
     report = {
         "model_file": str(model_path),
         "seed": args.seed,
         "profile": args.profile,
+        "layers": getattr(args, "layer_values", None) or None,
         "warm_k": getattr(args, "warm_k", None),
         "base_parameter_count": base.count,
         "condition_number": fit.condition_number,

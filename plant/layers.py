@@ -98,10 +98,12 @@ def rigid_equivalent(robot: TrueRobot, layers: PlantLayers) -> TrueRobot:
     coulomb, viscous = drift_factors(
         layers.friction_layers, np.full(len(armature), layers.friction_layers.initial_rise_k)
     )
+    # The output bearing's share does not drift (the plant warms the motor side's).
+    bearing = np.where(flexibility.flexible, flexibility.output_friction_nm, 0.0)
     return dataclasses.replace(
         robot,
         rotor_inertia_kg_m2=armature,
-        coulomb_nm=robot.coulomb_nm * coulomb,
+        coulomb_nm=bearing + (robot.coulomb_nm - bearing) * coulomb,
         viscous_nm_s_rad=robot.viscous_nm_s_rad * viscous,
     )
 
