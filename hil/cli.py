@@ -36,6 +36,7 @@ from contract.rig_layout import (
     RigLayout,
 )
 from contract.stop_signal import StopSignal
+from hil.campaigns.run_config import RIGS
 from hil.deployment import add_client_options, add_tls_option, client_layout
 from hil.launcher import Launcher, free_base_port
 from hil.one_shot import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
@@ -816,6 +817,38 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     return status
 
 
+def cmd_campaign_run(args: argparse.Namespace) -> int:
+    """``hil campaign run FILE``: every run of the file without a result, on Dask."""
+    from hil.campaigns.campaign_file import load_campaign
+    from hil.campaigns.campaign_runner import check_bits, dask_client, run_campaign
+    from hil.campaigns.campaign_table import write_tables
+    from hil.campaigns.run_store import RunStore
+
+    campaign = load_campaign(args.file, args.rig)
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    store = RunStore(args.out or Path(args.file.stem))
+    stop = StopSignal()
+    stop.install()
+    if args.check_sample < 0:
+        raise ConfigError(f"--check-sample must be ≥ 0, got {args.check_sample}")
+
+    def say(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    with dask_client(args.scheduler, args.workers) as client:
+        progress = run_campaign(campaign, store, client, say)
+        check = check_bits(campaign, store, client, args.check_sample, say)
+    paths = write_tables(campaign, store, notes=[check.line()] if args.check_sample else [])
+    print(
+        f"hil campaign: {progress.line(campaign.name)} in {progress.elapsed_s:.0f} s; "
+        f"{paths['parquet']}, {paths['csv']}, {paths['summary']}",
+        file=sys.stderr,
+    )
+    print(paths["summary"].read_text())
+    return 1 if progress.failed or check.differing else 0
+
+
 def cmd_soak(args: argparse.Namespace) -> int:
     from hil.soak import MemorySampler, recording_checks, trace_fill_s, verdict
 
@@ -1187,10 +1220,42 @@ def build_parser() -> argparse.ArgumentParser:
     _add_drive_processes_option(reproduce)
     reproduce.set_defaults(handler=cmd_reproduce)
 
-    campaign = commands.add_parser(
-        "campaign", help="sweep a fault's size for each law: a table and a figure of the error"
+    campaigns = commands.add_parser(
+        "campaign", help="many runs: a campaign file on Dask (run), or the jitter sweep (jitter)"
+    ).add_subparsers(dest="kind", required=True)
+    sweep = campaigns.add_parser(
+        "run", help="run a campaign file (TOML) on a Dask cluster; resumable, cached"
     )
-    campaign.add_argument("kind", choices=["jitter"], help="jitter: Sync0 jitter and frame loss")
+    sweep.add_argument("file", type=Path, help="the campaign file (hil/campaigns/campaign_file.py)")
+    sweep.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="where the runs and tables go (default: the file's name without .toml)",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)",
+    )
+    sweep.add_argument(
+        "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
+    )
+    sweep.add_argument(
+        "--rig", choices=RIGS, default=None, help="override the file's rig for every run"
+    )
+    sweep.add_argument(
+        "--check-sample",
+        type=int,
+        default=1,
+        help="in-process runs run again on the drive-host rig and compared, bit for bit "
+        "(default 1; 0: none)",
+    )
+    sweep.set_defaults(handler=cmd_campaign_run)
+    campaign = campaigns.add_parser(
+        "jitter", help="sweep Sync0 jitter and frame loss for each law: a table and a figure"
+    )
     _add_rig_options(campaign, None)
     campaign.add_argument("--out", type=Path, required=True, help="directory for the results")
     campaign.add_argument(

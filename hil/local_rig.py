@@ -46,6 +46,10 @@ from plant.history import StateHistory
 from plant.layers import plant_layers, switch_profile
 from plant.truth import build_true_robot
 
+DEFAULT_PAYLOAD_OFFSET_M = (0.0, 0.0, 0.03)
+"""The payload's centre of mass in the flange frame when none is given [m] (the plant's
+and the cases' default)."""
+
 
 class LocalBus:
     """Drives and plant called in-process, in the lockstep order of the real rig."""
@@ -147,6 +151,7 @@ def local_master(
     faults: Sequence[TimedFault] = (),
     profile: str = DEFAULT_PROFILE,
     layers: dict | None = None,
+    payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M,
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home), the plant
     and drives with ``profile``'s layers (:mod:`contract.profile`), ``layers`` replacing
@@ -171,6 +176,7 @@ def local_master(
         build_true_robot(
             seed=config.seed,
             payload_kg=payload_kg,
+            payload_offset_m=payload_offset_m,
             hard_stop_overtravel_rad=plant.hard_stop_overtravel_rad,
         ),
         cycle_s=config.cycle_s,
@@ -193,6 +199,7 @@ def local_experiment(
     payload_kg: float = 0.0,
     profile: str = DEFAULT_PROFILE,
     layers: dict | None = None,
+    payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M,
 ) -> dict:
     """The full result of one experiment in-process: what ``hil run`` would write.
 
@@ -212,6 +219,7 @@ def local_experiment(
         faults=prepared.faults,
         profile=profile,
         layers=layers,
+        payload_offset_m=payload_offset_m,
     )
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)

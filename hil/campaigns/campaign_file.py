@@ -1,0 +1,190 @@
+"""A campaign file (TOML): the base run, the grids to sweep, the metrics, the rig.
+
+.. code-block:: toml
+
+    name = "jitter"                      # in messages and file names
+    rig = "inprocess"                    # inprocess (default), processes or drive-host
+    metrics = ["mrmse_joint_deg", "mrmse_cart_mm", "wkc_errors", "error"]
+
+    [base]                               # what every run shares (RunConfig's keys)
+    case = "1"
+    duration_s = 6.0
+
+    [[grid]]                             # one product of lists; several grids: their union
+    law = ["idc", "nsc"]
+    jitter_std_us = [0, 50, 100]         # a Gaussian Sync0 jitter [µs] (0: none)
+    seed = {first = 0, count = 10}       # seeds 0..9
+
+    [[grid]]
+    law = ["idc", "nsc"]
+    loss_percent = [1, 5]                # frame loss on every slave from t = 0 [%]
+
+A grid's keys are :class:`~hil.campaigns.run_config.RunConfig`'s fields, plus
+``jitter_std_us`` and ``loss_percent``, which become its jitter model and fault timeline
+(and stay as columns of the table). Every key and value is checked when the file is read;
+a run that would be the same as another (the same identity) is kept once.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
+
+from contract.errors import ConfigError
+from hil.campaigns.run_config import RIGS, RunConfig, frame_loss_faults, gaussian_jitter
+
+DEFAULT_METRICS = (
+    "mrmse_joint_deg",
+    "mrmse_cart_mm",
+    "mrmse_cart_true_mm",
+    "cycles",
+    "wkc_errors",
+    "missed_cycles",
+    "error",
+)
+"""What a campaign collects from each run's result when its file names nothing."""
+
+DERIVED_KEYS = ("jitter_std_us", "loss_percent")
+"""Grid keys that are not RunConfig fields but set some (and label the run)."""
+
+SETTING_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("rig", "extra"))
+"""What a base table or a grid may set."""
+
+SHIPPED_DIRECTORY = Path(__file__).with_name("files")
+"""The campaign files shipped with the project (``jitter``, ``reproduce``, ``seeds``)."""
+
+MAX_RUNS = 100_000
+"""Most runs one file may expand to: a typo in a grid should not start a week of work."""
+
+
+@dataclass(frozen=True)
+class CampaignFile:
+    """A campaign, read and expanded."""
+
+    name: str
+    """What it is called."""
+    runs: tuple[RunConfig, ...]
+    """Every run, each once, in the file's order."""
+    metrics: tuple[str, ...]
+    """The result keys collected into the table."""
+    source: str
+    """Where it was read from."""
+
+
+def load_campaign(path: Path, rig: str | None = None) -> CampaignFile:
+    """Read and expand ``path``; ``rig`` overrides the file's."""
+    try:
+        with Path(path).open("rb") as stream:
+            table = tomllib.load(stream)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such campaign file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    return campaign_from_table(table, str(path), rig)
+
+
+def campaign_from_table(table: dict, source: str, rig: str | None = None) -> CampaignFile:
+    """A campaign from a parsed TOML table (messages name ``source``)."""
+    unknown = sorted(set(table) - {"name", "rig", "metrics", "base", "grid"})
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown key {unknown[0]!r} (expected name, rig, metrics, base, grid)"
+        )
+    name = table.get("name", Path(source).stem)
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
+    rig = rig or table.get("rig", "inprocess")
+    if rig not in RIGS:
+        raise ConfigError(f"{source}: rig: expected one of {list(RIGS)}, got {rig!r}")
+    metrics = table.get("metrics", list(DEFAULT_METRICS))
+    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
+        raise ConfigError(f"{source}: metrics: expected a list of result keys, got {metrics!r}")
+    base = table.get("base", {})
+    _check_settings(base, f"{source}: base")
+    grids = table.get("grid", [{}])
+    if isinstance(grids, dict):
+        grids = [grids]
+    if not isinstance(grids, list) or not all(isinstance(g, dict) for g in grids):
+        raise ConfigError(f"{source}: grid: expected [[grid]] tables, got {grids!r}")
+    runs: dict[str, RunConfig] = {}
+    for number, grid in enumerate(grids, start=1):
+        where = f"{source}: grid {number}"
+        axes = {key: _axis(value, f"{where}: {key}") for key, value in grid.items()}
+        _check_settings({key: values[0] for key, values in axes.items()}, where, DERIVED_KEYS)
+        count = math.prod(len(values) for values in axes.values())
+        if len(runs) + count > MAX_RUNS:
+            raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
+        for combination in itertools.product(*axes.values()):
+            settings = {**base, **dict(zip(axes, combination, strict=True))}
+            run = _run(settings, rig, where)
+            runs.setdefault(run.run_id(), run)
+    return CampaignFile(name, tuple(runs.values()), tuple(metrics), source)
+
+
+def _axis(value, where: str) -> list:
+    """A grid key's values: a list, a ``{first, count}`` range of seeds, or one value."""
+    if isinstance(value, dict):
+        if set(value) != {"first", "count"} or not all(
+            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value.values()
+        ):
+            raise ConfigError(f"{where}: expected {{first = N, count = M}}, got {value!r}")
+        return list(range(value["first"], value["first"] + value["count"]))
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise ConfigError(f"{where}: expected at least one value")
+    return values
+
+
+def _check_settings(settings, where: str, also: tuple[str, ...] = ()) -> None:
+    if not isinstance(settings, dict):
+        raise ConfigError(f"{where}: expected a table, got {settings!r}")
+    allowed = (*SETTING_KEYS, *also)
+    for key in settings:
+        if key not in allowed:
+            raise ConfigError(f"{where}: unknown key {key!r} (expected one of {sorted(allowed)})")
+
+
+def _run(settings: dict, rig: str, where: str) -> RunConfig:
+    """One run's configuration from merged settings (ConfigError naming ``where``)."""
+    values = dict(settings)
+    extra = []
+    faults = tuple(values.pop("faults", ()))
+    try:
+        if "jitter_std_us" in values:
+            std = values.pop("jitter_std_us")
+            values["jitter"] = gaussian_jitter(float(std))
+            extra.append(("jitter_std_us", float(std)))
+        if "loss_percent" in values:
+            loss = values.pop("loss_percent")
+            faults = (*faults, *frame_loss_faults(float(loss)))
+            extra.append(("loss_percent", float(loss)))
+        if "case" in values and values["case"] is not None:
+            values["case"] = str(values["case"])
+        if "duration_s" in values and values["duration_s"] is not None:
+            values["duration_s"] = float(values["duration_s"])
+        if "payload_kg" in values and values["payload_kg"] is not None:
+            values["payload_kg"] = float(values["payload_kg"])
+        layers = values.pop("layers", {})
+        if not isinstance(layers, dict):
+            raise ConfigError(f"layers: expected a table, got {layers!r}")
+        return RunConfig(
+            **values,
+            faults=faults,
+            layers=tuple(sorted((k, _frozen(v)) for k, v in layers.items())),
+            rig=rig,
+            extra=tuple(extra),
+        )
+    except (ConfigError, TypeError, ValueError) as error:
+        raise ConfigError(f"{where}: {error}") from None
+
+
+def _frozen(value):
+    """Lists as tuples, so that a configuration can be hashed."""
+    return tuple(value) if isinstance(value, list) else value

@@ -1,0 +1,134 @@
+"""Run one campaign run where it is called (a Dask worker, or this process).
+
+:func:`execute_run` takes a run's configuration as plain JSON and returns an
+:class:`Outcome`-like dict, never raising: a failed run is a row of the campaign, with
+its error and its logs kept. The in-process rig calls the same master, drive and plant
+code as the processes (:mod:`hil.local_rig`); the processes rigs are a ``hil run`` in a
+subprocess on its own free ports and prefix, so that runs on one machine never meet.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+import traceback
+import uuid
+from pathlib import Path
+
+from hil.campaigns.run_config import RunConfig
+
+ATTEMPTS_FILE = "attempts.log"
+"""A line per start and per end of the run, in its directory: a run a dead worker took
+down shows a start without an end, then the start and end of its second attempt."""
+
+PROCESSES_TIMEOUT_S = 3600.0
+"""Longest a processes run may take before it is killed and counted as failed [s]."""
+
+
+def execute_run(config_json: dict, directory: str) -> dict:
+    """Run ``config_json`` (:meth:`RunConfig.as_json`); its files go to ``directory``.
+
+    Returns ``{"ok": True, "result": …, "wall_s": …}`` or ``{"ok": False, "error": …,
+    "wall_s": …}``.
+    """
+    started = time.monotonic()
+    attempts = Path(directory) / ATTEMPTS_FILE
+    try:
+        config = config_from_json(config_json)
+        Path(directory).mkdir(parents=True, exist_ok=True)
+        with attempts.open("a") as log:
+            log.write(f"started in process {os.getpid()}\n")
+        if config.rig == "inprocess":
+            result = _inprocess(config)
+        else:
+            result = _processes(config, Path(directory))
+        with attempts.open("a") as log:
+            log.write(f"finished in process {os.getpid()}\n")
+        return {"ok": True, "result": result, "wall_s": time.monotonic() - started}
+    except Exception as error:  # a failed run is a finding, not a crash
+        text = f"{type(error).__name__}: {error}"
+        (Path(directory) / "failure.log").write_text(traceback.format_exc())
+        return {"ok": False, "error": text, "wall_s": time.monotonic() - started}
+
+
+def config_from_json(values: dict) -> RunConfig:
+    """The inverse of :meth:`RunConfig.as_json`."""
+    values = dict(values)
+    values["layers"] = tuple(
+        sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in values["layers"].items())
+    )
+    values["extra"] = tuple(values["extra"].items())
+    values["faults"] = tuple(values["faults"])
+    return RunConfig(**values)
+
+
+def _inprocess(config: RunConfig) -> dict:
+    """The run in this process, resolved as ``hil run`` resolves it."""
+    from contract.fault_timeline import parse_timed_fault
+    from contract.jitter import parse_jitter
+    from contract.scenario import load_case
+    from controller.experiments.spec import ExperimentSpec
+    from controller.master.bus_cycle import MasterConfig
+    from hil.local_rig import DEFAULT_PAYLOAD_OFFSET_M, local_experiment
+
+    payload_kg, offset = config.payload_kg, DEFAULT_PAYLOAD_OFFSET_M
+    layers = dict(config.layers)
+    if config.case is not None:
+        case = load_case(config.case)
+        if payload_kg is None:
+            payload_kg, offset = case.payload_kg, case.payload_offset_m
+        layers = {**case.layers, **layers}
+    spec = ExperimentSpec(
+        law=config.law,
+        gains=config.gains,
+        case=config.case,
+        trajectory=config.trajectory,
+        duration_s=config.duration_s,
+        model=config.model,
+        faults=tuple(parse_timed_fault(text) for text in config.faults),
+    )
+    result = local_experiment(
+        MasterConfig(duration_s=config.duration_s, seed=config.seed),
+        spec,
+        jitter=parse_jitter(config.jitter),
+        payload_kg=payload_kg or 0.0,
+        profile=config.profile,
+        layers={k: list(v) if isinstance(v, tuple) else v for k, v in layers.items()} or None,
+        payload_offset_m=offset,
+    )
+    return json.loads(json.dumps(result, default=float))
+
+
+def _processes(config: RunConfig, directory: Path) -> dict:
+    """The run as ``hil run`` in a subprocess, on free ports and a prefix of its own."""
+    command = [sys.executable, "-m", "hil.cli", "run", "--out", str(directory)]
+    command += ["--prefix", f"c{uuid.uuid4().hex[:12]}", "--law", config.law]
+    command += ["--gains", config.gains, "--model", config.model, "--seed", str(config.seed)]
+    command += ["--profile", config.profile, "--jitter", config.jitter]
+    if config.case is not None:
+        command += ["--case", config.case]
+    else:
+        command += ["--trajectory", config.trajectory]
+    if config.duration_s is not None:
+        command += ["--duration", repr(config.duration_s)]
+    if config.payload_kg is not None:
+        command += ["--payload-kg", repr(config.payload_kg)]
+    if config.layers:
+        command += ["--layers", json.dumps(dict(config.layers))]
+    for fault in config.faults:
+        command += ["--fault", fault]
+    if config.rig == "drive-host":
+        command.append("--drive-host")
+    with (directory / "run.log").open("w") as log:
+        completed = subprocess.run(
+            command, stdout=log, stderr=subprocess.STDOUT, timeout=PROCESSES_TIMEOUT_S
+        )
+    result_path = directory / "result.json"
+    if not result_path.exists():
+        raise RuntimeError(
+            f"hil run exited {completed.returncode} without a result; see {directory}"
+        )
+    return json.loads(result_path.read_text())

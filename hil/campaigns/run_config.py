@@ -1,0 +1,115 @@
+"""One run of a campaign, as data: everything that decides its numbers, and its identity.
+
+A :class:`RunConfig` says what ``hil run`` would be told (law, gains, reference, seed,
+profile, jitter, faults, …) and on which rig. :meth:`RunConfig.run_id` hashes all of it
+with the project's version: two runs with the same identity give the same bits in
+lockstep, so a campaign never runs one twice (:mod:`hil.campaigns.run_store`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+
+from contract import __version__
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
+from contract.profile import PROFILE_NAMES
+
+RIGS = ("inprocess", "processes", "drive-host")
+"""How a run is executed: master, drives and plant in one process with no zenoh (the
+fastest, bit-identical in lockstep), eight processes over zenoh, or three (the drive
+host)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What one run is; every field is part of its identity."""
+
+    law: str = "idc"
+    """A built-in law's name or ``package.module:Class``."""
+    gains: str = "default"
+    """Gain preset of a built-in law."""
+    case: str | None = None
+    """Tracking case (1–4, I–IV or a scenario file); None: ``trajectory``."""
+    trajectory: str = "joint_test"
+    """Named joint-space trajectory when there is no case."""
+    duration_s: float | None = None
+    """Cut the run after this long [s]; None: the reference's end."""
+    model: str = "nominal"
+    """The controller's model (nominal by default: a campaign's numbers must not depend
+    on an identified_model.json a worker happens to find)."""
+    seed: int = 0
+    """Seed of every draw of the run."""
+    profile: str = "ideal"
+    """The arm's and drives' non-idealities (:mod:`contract.profile`)."""
+    layers: tuple[tuple[str, object], ...] = ()
+    """Profile values replaced, as sorted (key, value) pairs."""
+    payload_kg: float | None = None
+    """Payload on the flange [kg]; None: the case's, or none."""
+    jitter: str = "none"
+    """The drives' Sync0 jitter model (``--jitter``)."""
+    faults: tuple[str, ...] = ()
+    """Timed faults (``--fault`` texts)."""
+    rig: str = "inprocess"
+    """One of :data:`RIGS`."""
+    extra: tuple[tuple[str, object], ...] = ()
+    """Labels of the grid that are not settings (e.g. ``loss_percent``), kept for tables."""
+
+    def __post_init__(self) -> None:
+        if self.rig not in RIGS:
+            raise ConfigError(f"rig: expected one of {list(RIGS)}, got {self.rig!r}")
+        if self.profile not in PROFILE_NAMES:
+            raise ConfigError(
+                f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
+            )
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed: expected an integer ≥ 0, got {self.seed!r}")
+        if self.duration_s is not None and not 0 < self.duration_s <= 86400:
+            raise ConfigError(f"duration_s: expected (0, 86400] s, got {self.duration_s!r}")
+
+    def as_json(self) -> dict:
+        """Plain JSON: what is hashed, stored beside the result and tabulated."""
+        values = asdict(self)
+        values["layers"] = dict(self.layers)
+        values["extra"] = dict(self.extra)
+        values["faults"] = list(self.faults)
+        return values
+
+    def run_id(self) -> str:
+        """SHA-256 of the configuration and the project's version, 16 hex digits; the
+        grid's labels (:attr:`extra`) are not part of it: the jitter sweep's zero and the
+        loss sweep's zero are one run."""
+        settings = {key: value for key, value in self.as_json().items() if key != "extra"}
+        text = json.dumps({"version": __version__, **settings}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def describe(self) -> str:
+        """One line for progress messages."""
+        reference = f"case {self.case}" if self.case is not None else self.trajectory
+        words = [self.law.upper(), reference, f"seed {self.seed}", self.profile]
+        if self.jitter != "none":
+            words.append(f"jitter {self.jitter}")
+        words += [f"{key} {value}" for key, value in self.extra]
+        return ", ".join(words)
+
+
+def frame_loss_faults(loss_percent: float) -> tuple[str, ...]:
+    """Frame loss on every slave from t = 0 with this probability per cycle [%]."""
+    if not 0.0 <= loss_percent <= 100.0:
+        raise ConfigError(f"loss_percent: expected [0, 100], got {loss_percent!r}")
+    if loss_percent == 0:
+        return ()
+    probability = loss_percent / 100.0
+    return tuple(
+        f"0 slave {slave} frame_loss probability={probability:g}"
+        for slave in range(1, JOINT_COUNT + 1)
+    )
+
+
+def gaussian_jitter(std_us: float) -> str:
+    """The ``--jitter`` model of a Gaussian Sync0 jitter of this standard deviation [µs]."""
+    if not 0.0 <= std_us <= 5000.0:
+        raise ConfigError(f"jitter_std_us: expected [0, 5000] µs, got {std_us!r}")
+    return "none" if std_us == 0 else f"gaussian:std={std_us:g}us"

@@ -1,0 +1,78 @@
+"""A campaign on a real Dask LocalCluster (hil/campaigns/campaign_runner.py): a worker
+killed in the middle, every run's result all the same and none done twice; a second
+start runs nothing; the Dask path gives the in-process rig's bits."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pytest
+
+from controller.experiments.spec import ExperimentSpec
+from controller.master.bus_cycle import MasterConfig
+from hil.campaigns.campaign_file import campaign_from_table
+from hil.campaigns.campaign_runner import dask_client, run_campaign
+from hil.campaigns.campaign_table import write_tables
+from hil.campaigns.execute import ATTEMPTS_FILE
+from hil.campaigns.run_store import RunStore
+from hil.local_rig import local_experiment
+
+pytestmark = pytest.mark.integration
+
+CAMPAIGN = {
+    "name": "kill",
+    "metrics": ["mrmse_joint_deg", "cycles", "error"],
+    "base": {"duration_s": 1.5},
+    "grid": {"law": ["idc", "nsc"], "seed": {"first": 0, "count": 3}},
+}
+
+
+def test_a_worker_killed_mid_campaign_loses_no_run_and_repeats_none(tmp_path) -> None:
+    campaign = campaign_from_table(CAMPAIGN, "kill.toml")
+    store = RunStore(tmp_path / "kill")
+    lines: list[str] = []
+    with dask_client(None, 2) as client:
+        before = client.run(os.getpid)
+        victim = sorted(before.values())[0]
+
+        def report(line: str) -> None:
+            lines.append(line)
+            if "1/6 done" in line:  # the first result is in: the others are running
+                os.kill(victim, signal.SIGKILL)
+
+        progress = run_campaign(campaign, store, client, report)
+        client.wait_for_workers(2, timeout=60)
+        after = client.run(os.getpid)
+    assert victim not in after.values()  # the worker did die (and its nanny started another)
+    assert (progress.done, progress.failed, progress.cached) == (6, 0, 0), lines
+    for run in campaign.runs:
+        outcome = store.outcome(run)
+        assert outcome["ok"] and outcome["result"]["cycles"] == 1501, outcome
+        attempts = (store.directory(run) / ATTEMPTS_FILE).read_text().splitlines()
+        assert sum(line.startswith("finished") for line in attempts) == 1, attempts
+
+    # Started again: nothing left to run, nothing run again.
+    with dask_client(None, 1) as client:
+        again = run_campaign(campaign, store, client, lines.append)
+    assert (again.cached, again.done, again.failed) == (6, 0, 0)
+
+    # The Dask path is the in-process rig, bit for bit.
+    run = campaign.runs[-1]
+    local = local_experiment(
+        MasterConfig(duration_s=1.5, seed=run.seed),
+        ExperimentSpec(law=run.law, duration_s=1.5, model="nominal"),
+    )
+    result = store.outcome(run)["result"]
+    assert result["mrmse_joint_deg"] == local["mrmse_joint_deg"]
+    assert {k: v for k, v in result.items() if k != "timing"} == {
+        k: v for k, v in local.items() if k != "timing"
+    }
+
+    paths = write_tables(campaign, store)
+    import pandas as pd
+
+    table = pd.read_parquet(paths["parquet"])
+    assert len(table) == 6 and table["ok"].all()
+    assert set(table["law"]) == {"idc", "nsc"} and sorted(set(table["seed"])) == [0, 1, 2]
+    assert "| idc |" in paths["summary"].read_text()
