@@ -1,6 +1,6 @@
 """A campaign's results as tables: every run's configuration and metrics in one table
-(Parquet and CSV, through pandas and pyarrow), and a summary per law and fault size with
-the spread over seeds (Markdown)."""
+(Parquet and CSV, through pandas and pyarrow), a summary per law and fault size with the
+spread over seeds (Markdown), and the figures (:mod:`hil.campaigns.campaign_figures`)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from hil.campaigns.campaign_figures import campaign_figures
 from hil.campaigns.campaign_file import CampaignFile
 from hil.campaigns.run_store import RunStore
 
@@ -113,4 +114,6 @@ def write_tables(campaign: CampaignFile, store: RunStore, notes=()) -> dict[str,
     frame.to_parquet(paths["parquet"], index=False)
     frame.to_csv(paths["csv"], index=False)
     paths["summary"].write_text(summary_markdown(campaign, frame, notes))
+    for figure in campaign_figures(frame, campaign.metrics, store.root, campaign.name):
+        paths[figure.stem] = figure
     return paths

@@ -1,0 +1,51 @@
+"""A campaign's figures: each metric against each swept fault size, a line per law, the
+spread over seeds as a band (mean ± one standard deviation), one PNG per metric."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import pandas as pd
+
+SWEEPS = {"jitter_std_us": "Sync0 jitter σ [µs]", "loss_percent": "frame loss [%]"}
+"""The swept sizes a figure's x axis can be, and their labels."""
+
+
+def campaign_figures(frame: pd.DataFrame, metrics, directory: Path, name: str) -> list[Path]:
+    """Write ``DIR/figure_<metric>.png`` for each numeric metric with a sweep to plot
+    against (none: no figure); return the paths."""
+    sweeps = [key for key in SWEEPS if key in frame and frame[key].nunique(dropna=True) > 1]
+    if not sweeps:
+        return []
+    frame = frame[frame["ok"]]
+    paths = []
+    for metric in metrics:
+        if metric not in frame or not pd.api.types.is_numeric_dtype(frame[metric]):
+            continue
+        figure, axes = plt.subplots(1, len(sweeps), figsize=(5.5 * len(sweeps), 4), squeeze=False)
+        for axis, sweep in zip(axes[0], sweeps, strict=True):
+            others = [key for key in sweeps if key != sweep]
+            # The sweep's own runs: the other sweeps at their zero.
+            rows = frame[(frame[others] == 0).all(axis=1)] if others else frame
+            for law, runs in rows.groupby("law", sort=False):
+                stats = runs.groupby(sweep)[metric].agg(["mean", "std", "count"]).sort_index()
+                axis.plot(stats.index, stats["mean"], marker="o", label=law.upper())
+                spread = stats["std"].fillna(0.0)
+                axis.fill_between(
+                    stats.index, stats["mean"] - spread, stats["mean"] + spread, alpha=0.2
+                )
+            axis.set_xlabel(SWEEPS[sweep])
+            axis.set_ylabel(metric)
+            axis.grid(True, alpha=0.3)
+            axis.legend()
+        figure.suptitle(f"{name}: {metric} (mean ± std over seeds)")
+        figure.tight_layout()
+        path = Path(directory) / f"figure_{metric}.png"
+        figure.savefig(path, dpi=110)
+        plt.close(figure)
+        paths.append(path)
+    return paths
