@@ -1,10 +1,15 @@
 """Run one campaign run where it is called (a Dask worker, or this process).
 
-:func:`execute_run` takes a run's configuration as plain JSON and returns an
-:class:`Outcome`-like dict, never raising: a failed run is a row of the campaign, with
-its error and its logs kept. The in-process rig calls the same master, drive and plant
-code as the processes (:mod:`hil.local_rig`); the processes rigs are a ``hil run`` in a
-subprocess on its own free ports and prefix, so that runs on one machine never meet.
+:func:`execute_run` takes a run's configuration as plain JSON and returns its outcome
+dict, never raising: a failed run is a row of the campaign, with its error and its logs
+kept. A successful outcome is also written where the run ran, so that Dask running the
+task again (its worker died after the run ended, before the result got back) finds it
+instead of running the run twice: exactly once on a campaign directory every worker
+sees (this machine, or a shared filesystem), at least once otherwise.
+
+The in-process rig calls the same master, drive and plant code as the processes
+(:mod:`hil.local_rig`); the processes rigs are a ``hil run`` in a subprocess on its own
+free ports and prefix, so that runs on one machine never meet.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import uuid
 from pathlib import Path
 
 from hil.campaigns.run_config import RunConfig
+from hil.campaigns.run_store import OUTCOME_FILE
 
 ATTEMPTS_FILE = "attempts.log"
 """A line per start and per end of the run, in its directory: a run a dead worker took
@@ -39,19 +45,44 @@ def execute_run(config_json: dict, directory: str) -> dict:
     try:
         config = config_from_json(config_json)
         Path(directory).mkdir(parents=True, exist_ok=True)
+        # A worker that died after the run ended but before Dask heard of it has its task
+        # run again: the outcome it left is the run's, not a reason to run it twice.
+        earlier = _earlier_outcome(Path(directory))
+        if earlier is not None:
+            with attempts.open("a") as log:
+                log.write(f"reused in process {os.getpid()}\n")
+            return earlier
         with attempts.open("a") as log:
             log.write(f"started in process {os.getpid()}\n")
         if config.rig == "inprocess":
             result = _inprocess(config)
         else:
             result = _processes(config, Path(directory))
+        outcome = {"ok": True, "result": result, "wall_s": time.monotonic() - started}
+        _keep(Path(directory), outcome)
         with attempts.open("a") as log:
             log.write(f"finished in process {os.getpid()}\n")
-        return {"ok": True, "result": result, "wall_s": time.monotonic() - started}
+        return outcome
     except Exception as error:  # a failed run is a finding, not a crash
         text = f"{type(error).__name__}: {error}"
         (Path(directory) / "failure.log").write_text(traceback.format_exc())
         return {"ok": False, "error": text, "wall_s": time.monotonic() - started}
+
+
+def _earlier_outcome(directory: Path) -> dict | None:
+    """A successful outcome this run's directory already holds (None: none)."""
+    try:
+        outcome = json.loads((directory / OUTCOME_FILE).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    return outcome if outcome.get("ok") else None
+
+
+def _keep(directory: Path, outcome: dict) -> None:
+    """Write the outcome where the run ran, whole or not at all."""
+    partial = directory / (OUTCOME_FILE + ".partial")
+    partial.write_text(json.dumps(outcome, default=float) + "\n")
+    os.replace(partial, directory / OUTCOME_FILE)
 
 
 def config_from_json(values: dict) -> RunConfig:

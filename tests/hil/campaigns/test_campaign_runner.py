@@ -32,25 +32,33 @@ def test_a_worker_killed_mid_campaign_loses_no_run_and_repeats_none(tmp_path) ->
     campaign = campaign_from_table(CAMPAIGN, "kill.toml")
     store = RunStore(tmp_path / "kill")
     lines: list[str] = []
+    killed: list[int] = []
     with dask_client(None, 2) as client:
-        before = client.run(os.getpid)
-        victim = sorted(before.values())[0]
+        pids = client.run(os.getpid)
 
         def report(line: str) -> None:
             lines.append(line)
-            if "1/6 done" in line:  # the first result is in: the others are running
-                os.kill(victim, signal.SIGKILL)
+            if "1/6 done" in line and not killed:
+                # A worker with a run in flight, killed as a crashed machine would be.
+                busy = [address for address, keys in client.processing().items() if keys]
+                killed.append(pids[busy[0]])
+                os.kill(killed[0], signal.SIGKILL)
 
         progress = run_campaign(campaign, store, client, report)
         client.wait_for_workers(2, timeout=60)
         after = client.run(os.getpid)
-    assert victim not in after.values()  # the worker did die (and its nanny started another)
+    assert killed and killed[0] not in after.values()  # it died; its nanny started another
     assert (progress.done, progress.failed, progress.cached) == (6, 0, 0), lines
+    restarts = 0
     for run in campaign.runs:
         outcome = store.outcome(run)
         assert outcome["ok"] and outcome["result"]["cycles"] == 1501, outcome
         attempts = (store.directory(run) / ATTEMPTS_FILE).read_text().splitlines()
         assert sum(line.startswith("finished") for line in attempts) == 1, attempts
+        # A second attempt: the run again (killed mid-run), or the outcome found where it
+        # was left (killed after the run, before its result got back).
+        restarts += sum(line.startswith(("started", "reused")) for line in attempts) - 1
+    assert restarts >= 1  # the killed worker's run was taken up again elsewhere
 
     # Started again: nothing left to run, nothing run again.
     with dask_client(None, 1) as client:
