@@ -125,12 +125,46 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
             settings = {**base, **dict(zip(axes, combination, strict=True))}
             run = _run(settings, rig, where)
             runs.setdefault(run.run_id(), run)
-    return CampaignFile(name, tuple(runs.values()), tuple(metrics), source)
+    campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source)
+    check_runs(campaign)
+    return campaign
+
+
+def check_runs(campaign: CampaignFile) -> None:
+    """Everything a run will be built from, checked once per distinct value, so that a
+    typo fails here and not in the thousandth run (ConfigError naming the file)."""
+    from contract.fault_timeline import parse_timed_fault
+    from contract.jitter import parse_jitter
+    from contract.profile import profile_named, with_overrides
+    from contract.scenario import load_case
+    from controller.experiments.spec import ExperimentSpec
+    from controller.laws.registry import load_law
+
+    def distinct(attribute: str) -> set:
+        return {getattr(run, attribute) for run in campaign.runs}
+
+    try:
+        for law, gains in {(run.law, run.gains) for run in campaign.runs}:
+            load_law(law, gains)
+        for case in distinct("case") - {None}:
+            load_case(case)
+        for trajectory in distinct("trajectory"):
+            ExperimentSpec(trajectory=trajectory)
+        for jitter in distinct("jitter"):
+            parse_jitter(jitter)
+        for faults in distinct("faults"):
+            for text in faults:
+                parse_timed_fault(text)
+        for profile, layers in {(run.profile, run.layers) for run in campaign.runs}:
+            with_overrides(profile_named(profile), {k: v for k, v in layers})
+    except ConfigError as error:
+        raise ConfigError(f"{campaign.source}: {error}") from None
 
 
 def _axis(value, where: str) -> list:
-    """A grid key's values: a list, a ``{first, count}`` range of seeds, or one value."""
-    if isinstance(value, dict):
+    """A grid key's values: a list, a ``{first, count}`` range of seeds, or one value (a
+    table, such as ``layers``, is one value)."""
+    if isinstance(value, dict) and {"first", "count"} & set(value):
         if set(value) != {"first", "count"} or not all(
             isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value.values()
         ):

@@ -90,3 +90,19 @@ def test_the_shipped_campaign_files_expand_as_they_say(name, runs) -> None:
 
     campaign = load_campaign(SHIPPED_DIRECTORY / f"{name}.toml")
     assert campaign.name == name and len(campaign.runs) == runs
+
+
+@pytest.mark.parametrize(
+    ("grid", "message"),
+    [
+        ({"law": ["xyz"]}, "law must be one of"),
+        ({"case": ["9"]}, "case: expected 1–4"),
+        ({"jitter": ["wobbly"]}, "jitter"),
+        ({"faults": [["1.0 slave 9 drive_fault"]]}, "slave"),
+        ({"trajectory": ["loop"]}, "trajectory must be one of"),
+        ({"profile": "realistic", "layers": {"brakes": 1}}, "layers: unknown key 'brakes'"),
+    ],
+)
+def test_what_a_run_is_built_from_is_checked_when_the_file_is_read(grid, message) -> None:
+    with pytest.raises(ConfigError, match=f"bad.toml: .*{message}"):
+        campaign_from_table({"grid": [grid]}, "bad.toml")
