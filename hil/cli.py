@@ -193,6 +193,7 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
     """The profile's values a case's ``[layers]`` and ``--layers`` replace (the latter
     last), as ``args.layer_values``; built once here, so that a bad value fails now."""
+    from contract.arm import JOINT_COUNT
     from contract.process import profile_from_arguments
     from drive_emulator.layers import current_loop_for, encoder_for
     from plant.layers import plant_layers
@@ -205,7 +206,7 @@ def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
     args.layers = json.dumps(values) if values else None
     profile = profile_from_arguments(args)
     plant_layers(profile, warm_k=getattr(args, "warm_k", None))
-    for slave in range(1, 7):
+    for slave in range(1, JOINT_COUNT + 1):
         current_loop_for(profile, slave)
     encoder_for(profile)
     args.layer_values = values

@@ -156,7 +156,7 @@ def local_master(
     """A master over a local bus with the rig's defaults (the plant at home), the plant
     and drives with ``profile``'s layers (:mod:`contract.profile`), ``layers`` replacing
     some of its values."""
-    layers = with_overrides(profile_named(profile), layers or {})
+    chosen = with_overrides(profile_named(profile), layers or {})
     drives = [
         Drive(
             DriveConfig(
@@ -164,14 +164,14 @@ def local_master(
                 cycle_s=config.cycle_s,
                 jitter=jitter or NoJitter(),
                 seed=config.seed,
-                profile_number=PROFILE_NAMES.index(layers.name),
-                current_loop=current_loop_for(layers, slave),
-                encoder=encoder_for(layers),
+                profile_number=PROFILE_NAMES.index(chosen.name),
+                current_loop=current_loop_for(chosen, slave),
+                encoder=encoder_for(chosen),
             )
         )
         for slave in range(1, JOINT_COUNT + 1)
     ]
-    plant = plant_layers(layers)
+    plant = plant_layers(chosen)
     arm = ArmPlant(
         build_true_robot(
             seed=config.seed,

@@ -671,9 +671,7 @@ class Master:
                     write_object(
                         self.bus, slave, PROFILE_OBJECT, 0, number, config.mailbox_timeout_s
                     )
-                self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s, self.profile)
-            else:
-                self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s)
+            self.bus.sync_plant(self._first_cycle, config.mailbox_timeout_s, self.profile)
         except HilError as error:
             self.error = f"bring-up: {error}"
             return self.result(time.perf_counter() - wall_start)

@@ -24,7 +24,7 @@ import uuid
 from pathlib import Path
 
 from hil.campaigns.run_config import RunConfig
-from hil.campaigns.run_store import OUTCOME_FILE
+from hil.campaigns.run_store import read_outcome, write_outcome
 
 ATTEMPTS_FILE = "attempts.log"
 """A line per start and per end of the run, in its directory: a run a dead worker took
@@ -47,8 +47,8 @@ def execute_run(config_json: dict, directory: str) -> dict:
         Path(directory).mkdir(parents=True, exist_ok=True)
         # A worker that died after the run ended but before Dask heard of it has its task
         # run again: the outcome it left is the run's, not a reason to run it twice.
-        earlier = _earlier_outcome(Path(directory))
-        if earlier is not None:
+        earlier = read_outcome(Path(directory))
+        if earlier is not None and earlier.get("ok"):
             with attempts.open("a") as log:
                 log.write(f"reused in process {os.getpid()}\n")
             return earlier
@@ -59,7 +59,7 @@ def execute_run(config_json: dict, directory: str) -> dict:
         else:
             result = _processes(config, Path(directory))
         outcome = {"ok": True, "result": result, "wall_s": time.monotonic() - started}
-        _keep(Path(directory), outcome)
+        write_outcome(Path(directory), outcome)
         with attempts.open("a") as log:
             log.write(f"finished in process {os.getpid()}\n")
         return outcome
@@ -67,22 +67,6 @@ def execute_run(config_json: dict, directory: str) -> dict:
         text = f"{type(error).__name__}: {error}"
         (Path(directory) / "failure.log").write_text(traceback.format_exc())
         return {"ok": False, "error": text, "wall_s": time.monotonic() - started}
-
-
-def _earlier_outcome(directory: Path) -> dict | None:
-    """A successful outcome this run's directory already holds (None: none)."""
-    try:
-        outcome = json.loads((directory / OUTCOME_FILE).read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    return outcome if outcome.get("ok") else None
-
-
-def _keep(directory: Path, outcome: dict) -> None:
-    """Write the outcome where the run ran, whole or not at all."""
-    partial = directory / (OUTCOME_FILE + ".partial")
-    partial.write_text(json.dumps(outcome, default=float) + "\n")
-    os.replace(partial, directory / OUTCOME_FILE)
 
 
 def config_from_json(values: dict) -> RunConfig:

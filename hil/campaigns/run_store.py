@@ -9,13 +9,27 @@ only the runs without a successful outcome. The outcome is written whole or not 
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
+from controller.experiments.run_record import write_json
 from hil.campaigns.run_config import RunConfig
 
 OUTCOME_FILE = "outcome.json"
 """A run's outcome, in its directory."""
+
+
+def read_outcome(directory: Path) -> dict | None:
+    """The outcome a run's directory holds (None: never run, or cut off mid-run)."""
+    try:
+        return json.loads((Path(directory) / OUTCOME_FILE).read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def write_outcome(directory: Path, outcome: dict) -> None:
+    """Keep ``outcome`` in a run's directory, whole or not at all."""
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    write_json(Path(directory) / OUTCOME_FILE, outcome)
 
 
 class RunStore:
@@ -31,12 +45,8 @@ class RunStore:
         return self.root / "runs" / run.run_id()
 
     def outcome(self, run: RunConfig) -> dict | None:
-        """The run's outcome, if it has ended (None: never run, or cut off mid-run)."""
-        path = self.directory(run) / OUTCOME_FILE
-        try:
-            return json.loads(path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError):
-            return None
+        """The run's outcome, if it has ended."""
+        return read_outcome(self.directory(run))
 
     def done(self, run: RunConfig) -> bool:
         """Whether the run has a successful outcome."""
@@ -44,10 +54,7 @@ class RunStore:
         return bool(outcome and outcome.get("ok"))
 
     def record(self, run: RunConfig, outcome: dict) -> None:
-        """Keep ``outcome`` (atomically: a reader never sees half of it)."""
+        """Keep ``outcome`` and the run's configuration beside it."""
         directory = self.directory(run)
-        directory.mkdir(parents=True, exist_ok=True)
-        (directory / "config.json").write_text(json.dumps(run.as_json(), indent=2) + "\n")
-        partial = directory / (OUTCOME_FILE + ".partial")
-        partial.write_text(json.dumps(outcome, indent=2, default=float) + "\n")
-        os.replace(partial, directory / OUTCOME_FILE)
+        write_outcome(directory, outcome)
+        write_json(directory / "config.json", run.as_json())
