@@ -45,6 +45,10 @@ MAX_PAYLOAD_KG = 10.0
 MAX_PAYLOAD_OFFSET_M = 0.3
 """Largest payload offset from the flange per axis [m] (the plant's bound)."""
 
+DEFAULT_PAYLOAD_OFFSET_M = (0.0, 0.0, 0.03)
+"""The payload's centre of mass in the flange frame when none is given [m] (the plant's
+and the cases' default)."""
+
 
 @dataclass(frozen=True)
 class Case:
@@ -67,7 +71,7 @@ class Case:
     """Time of one loop at speed 1 [s] (> 0)."""
     ramp_s: float = 2.0
     """Rise and fall time of the phase rate [s] (> 0, at most loops · loop_s / speed)."""
-    payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.03)
+    payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M
     """Payload centre of mass in the flange frame [m], each within ±0.3."""
     description: str = ""
     """One line for humans."""
@@ -140,6 +144,61 @@ class Case:
     def duration_s(self) -> float:
         """Total length of the reference, ramps included [s]."""
         return self.loops_time_s + self.ramp_s
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """What a run's rig is given: a case's values where nothing else is said."""
+
+    seed: int
+    """Seed of every draw of the run."""
+    payload_kg: float
+    """Payload on the flange [kg]."""
+    payload_offset_m: tuple[float, float, float]
+    """Its centre of mass in the flange frame [m]."""
+    profile: str
+    """The arm's and drives' profile (:mod:`contract.profile`)."""
+    layers: dict
+    """Profile values replaced: the case's ``[layers]``, then the given ones."""
+
+
+def run_settings(
+    case: Case | None,
+    seed: int | None = None,
+    payload_kg: float | None = None,
+    profile: str | None = None,
+    layers: dict | None = None,
+) -> RunSettings:
+    """The one rule for what a case decides: a given seed or payload replaces the case's
+    (a payload sweep over a case is a question campaigns ask); a given profile must agree
+    with a case that names one (the case is about that arm); given layers go on top of
+    the case's. Without a case: seed 0, no payload, the default profile."""
+    from contract.profile import DEFAULT_PROFILE
+
+    offset = DEFAULT_PAYLOAD_OFFSET_M
+    case_layers: dict = {}
+    if case is not None:
+        seed = case.seed if seed is None else seed
+        if payload_kg is None:
+            payload_kg = case.payload_kg
+        offset = case.payload_offset_m
+        if case.profile is not None:
+            if profile is not None and profile != case.profile:
+                raise ConfigError(
+                    f"case {case.name} sets the profile to {case.profile}; "
+                    f"--profile {profile} contradicts it"
+                )
+            profile = case.profile
+        case_layers = case.layers
+    payload_kg = 0.0 if payload_kg is None else float(payload_kg)
+    _check_number("payload_kg", payload_kg, 0.0, MAX_PAYLOAD_KG, "kg")
+    return RunSettings(
+        seed=0 if seed is None else seed,
+        payload_kg=payload_kg,
+        payload_offset_m=offset,
+        profile=DEFAULT_PROFILE if profile is None else profile,
+        layers={**case_layers, **(layers or {})},
+    )
 
 
 def _is_number(value: object) -> bool:

@@ -35,6 +35,7 @@ from contract.rig_layout import (
     ROUTER_ROLE,
     RigLayout,
 )
+from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
 from contract.stop_signal import StopSignal
 from hil.campaigns.run_config import RIGS
 from hil.deployment import add_client_options, add_tls_option, client_layout
@@ -46,9 +47,6 @@ STATUS_PERIOD_S = 0.5
 
 MASTER_REACTION_S = 30.0
 """How long the master may take to stop the drives and report after a peer died."""
-
-PAYLOAD_OFFSET_M = (0.0, 0.0, 0.03)
-"""Payload centre of mass in the flange frame without a case [m] (the plant's default)."""
 
 DEFAULT_RUN_S = 10.0
 """``hil run`` without a case: how long to follow the joint-space trajectory [s]."""
@@ -89,7 +87,7 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
         "--payload-kg",
         type=float,
         default=None,
-        help="payload on the flange [kg] (default: the case's, or none)",
+        help="payload on the flange [kg], in place of a case's (default: the case's, or none)",
     )
     parser.add_argument(
         "--profile",
@@ -156,33 +154,13 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
         raise ConfigError(
             f"max consecutive failures must be ≥ 0, got {args.max_consecutive_failures}"
         )
-    case = None
-    if args.case is not None:
-        from contract.scenario import load_case
+    from contract.scenario import load_case, run_settings
 
-        case = load_case(args.case)
-        if args.payload_kg is not None and args.payload_kg != case.payload_kg:
-            raise ConfigError(
-                f"case {case.name} sets the payload to {case.payload_kg} kg; "
-                f"--payload-kg {args.payload_kg} contradicts it"
-            )
-        args.payload_kg = case.payload_kg
-        args.payload_offset_m = case.payload_offset_m
-        if args.seed is None:
-            args.seed = case.seed
-        if case.profile is not None:
-            if args.profile is not None and args.profile != case.profile:
-                raise ConfigError(
-                    f"case {case.name} sets the profile to {case.profile}; "
-                    f"--profile {args.profile} contradicts it"
-                )
-            args.profile = case.profile
-    args.profile = DEFAULT_PROFILE if args.profile is None else args.profile
-    _resolve_layers(args, {} if case is None else case.layers)
-    args.seed = 0 if args.seed is None else args.seed
-    args.payload_kg = 0.0 if args.payload_kg is None else args.payload_kg
-    if not 0.0 <= args.payload_kg <= 10.0:
-        raise ConfigError(f"payload must be in [0, 10] kg, got {args.payload_kg}")
+    case = load_case(args.case) if args.case is not None else None
+    settings = run_settings(case, args.seed, args.payload_kg, args.profile)
+    args.seed, args.payload_kg = settings.seed, settings.payload_kg
+    args.payload_offset_m, args.profile = settings.payload_offset_m, settings.profile
+    _resolve_layers(args, settings.layers)
     spec = experiment_spec(args)
     if build:
         prepare(spec, cycle_s)
@@ -370,7 +348,7 @@ def _plant_args(args: argparse.Namespace) -> list[str]:
         "--payload-kg",
         repr(args.payload_kg),
         "--payload-offset-m",
-        *(repr(v) for v in getattr(args, "payload_offset_m", PAYLOAD_OFFSET_M)),
+        *(repr(v) for v in getattr(args, "payload_offset_m", DEFAULT_PAYLOAD_OFFSET_M)),
     ]
 
 
@@ -605,6 +583,8 @@ def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple
     result = json.loads(result_path.read_text())
     # What the plant and drives were is the launcher's to say: the master cannot tell.
     result["profile"] = args.profile
+    if result.get("case") is not None:
+        result["payload_kg"] = args.payload_kg  # the plant's, which may replace the case's
     if getattr(args, "layer_values", None):
         result["layers"] = args.layer_values
     write_json(result_path, result)

@@ -29,6 +29,7 @@ from contract.fault_request import (
 from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
 from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named, with_overrides
+from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
 from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
@@ -45,10 +46,6 @@ from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
 from plant.layers import plant_layers, switch_profile
 from plant.truth import build_true_robot
-
-DEFAULT_PAYLOAD_OFFSET_M = (0.0, 0.0, 0.03)
-"""The payload's centre of mass in the flange frame when none is given [m] (the plant's
-and the cases' default)."""
 
 
 class LocalBus:
@@ -225,6 +222,8 @@ def local_experiment(
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)
         result, _ = referee(record, master.model, bus.history.window)
         result["profile"] = bus.profile  # as hil run says it
+        if result.get("case") is not None:
+            result["payload_kg"] = payload_kg  # the plant's, which may replace the case's
         if layers:
             result["layers"] = layers
     finally:

@@ -29,7 +29,8 @@ class ExperimentSpec:
     law: str = "idc"
     """A built-in law's name or ``package.module:Class``."""
     gains: str = "default"
-    """Gain preset of a built-in law: default, paper or stable."""
+    """Gain preset of a built-in law (default, paper or stable) or a gain file's path
+    (:mod:`controller.laws.gain_file`)."""
     case: str | None = None
     """Tracking case (1–4, I–IV or a scenario file); overrides ``trajectory``."""
     trajectory: str = "joint_test"
@@ -51,8 +52,10 @@ class ExperimentSpec:
     def __post_init__(self) -> None:
         if self.profile is not None and self.profile not in PROFILE_NAMES:
             raise ConfigError(f"profile must be one of {list(PROFILE_NAMES)}, got {self.profile!r}")
-        if self.gains not in GAIN_PRESETS:
-            raise ConfigError(f"gains must be one of {list(GAIN_PRESETS)}, got {self.gains!r}")
+        if not isinstance(self.gains, str) or not self.gains:
+            raise ConfigError(
+                f"gains must be one of {list(GAIN_PRESETS)} or a gain file, got {self.gains!r}"
+            )
         if self.repeatability is not None and not 1 <= self.repeatability <= 1000:
             raise ConfigError(f"repeatability stops must be 1..1000, got {self.repeatability}")
         chosen = [self.case is not None, self.repeatability is not None, bool(self.excitation)]

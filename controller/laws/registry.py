@@ -14,7 +14,8 @@ from contract.scenario import GAIN_PRESET_NAMES
 from controller.laws.law import ControlLaw
 
 GAIN_PRESETS = GAIN_PRESET_NAMES
-"""Gain presets of the built-in laws (see :mod:`controller.laws.gains`)."""
+"""Gain presets of the built-in laws (see :mod:`controller.laws.gains`); a gain file's
+path is taken wherever these are."""
 
 
 def builtin_laws() -> dict[str, type]:
@@ -30,16 +31,29 @@ def is_module_path(spec: str) -> bool:
 
 
 def load_law(spec: str, preset: str = "default") -> ControlLaw:
-    """A fresh law from a built-in name or ``module:Class`` (preset: built-ins only)."""
-    if preset not in GAIN_PRESETS:
-        raise ConfigError(f"gain preset must be one of {list(GAIN_PRESETS)}, got {preset!r}")
+    """A fresh law from a built-in name or ``module:Class``; ``preset`` is a gain
+    preset's name or a gain file's path (:mod:`controller.laws.gain_file`), built-in
+    laws only."""
+    from controller.laws.gain_file import is_gain_file, read_gain_file
+
+    gain_file = is_gain_file(preset)
     if not is_module_path(spec):
         laws = builtin_laws()
         if spec not in laws:
             raise ConfigError(
                 f"law must be one of {sorted(laws)} or 'package.module:Class', got {spec!r}"
             )
-        return laws[spec](preset=preset)
+        if not gain_file:
+            return laws[spec](preset=preset)
+        law_name, gains = read_gain_file(preset)
+        if law_name != spec:
+            raise ConfigError(f"gain file {preset} holds {law_name}'s gains; the law is {spec}")
+        return laws[spec](gains=gains)
+    if gain_file:
+        raise ConfigError(
+            f"law {spec!r}: a gain file ({preset}) is for the built-in laws; yours takes "
+            "its gains from its own module"
+        )
     module_name, _, class_name = spec.partition(":")
     if not module_name or not class_name.isidentifier():
         raise ConfigError(f"law path must look like 'package.module:Class', got {spec!r}")

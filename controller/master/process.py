@@ -38,7 +38,6 @@ from contract.stop_signal import StopSignal
 from controller.experiments.master_report import master_report
 from controller.experiments.run_record import write_record
 from controller.experiments.spec import ExperimentSpec, prepare
-from controller.laws.registry import GAIN_PRESETS
 from controller.master.bus_cycle import Master, MasterConfig
 from controller.master.run_control import RunControl
 from controller.master.status_publisher import StatusPublisher
@@ -93,10 +92,11 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--gains",
-        choices=GAIN_PRESETS,
         default=None,
-        help="gain preset of a built-in law (default: the paper's where its observer check "
-        "passes, the stable variant where not)",
+        metavar="PRESET|FILE",
+        help="gain preset of a built-in law, default, paper or stable (default: the paper's "
+        "where its observer check passes, the stable variant where not), or a gain file "
+        "(TOML, as hil tune writes it)",
     )
     parser.add_argument(
         "--case", default=None, help="tracking case 1–4 (I–IV) or a scenario file (TOML)"

@@ -38,7 +38,13 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from contract.errors import ConfigError
-from hil.campaigns.run_config import RIGS, RunConfig, frame_loss_faults, gaussian_jitter
+from hil.campaigns.run_config import (
+    RIGS,
+    RunConfig,
+    frame_loss_faults,
+    gain_pairs,
+    gaussian_jitter,
+)
 
 DEFAULT_METRICS = (
     "mrmse_joint_deg",
@@ -123,7 +129,7 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
             raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
         for combination in itertools.product(*axes.values()):
             settings = {**base, **dict(zip(axes, combination, strict=True))}
-            run = _run(settings, rig, where)
+            run = _run(settings, rig, where, Path(source).parent)
             runs.setdefault(run.run_id(), run)
     campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source)
     check_runs(campaign)
@@ -136,8 +142,9 @@ def check_runs(campaign: CampaignFile) -> None:
     from contract.fault_timeline import parse_timed_fault
     from contract.jitter import parse_jitter
     from contract.profile import profile_named, with_overrides
-    from contract.scenario import load_case
+    from contract.scenario import load_case, run_settings
     from controller.experiments.spec import ExperimentSpec
+    from controller.laws.gain_file import gains_from_table
     from controller.laws.registry import load_law
 
     def distinct(attribute: str) -> set:
@@ -145,9 +152,11 @@ def check_runs(campaign: CampaignFile) -> None:
 
     try:
         for law, gains in {(run.law, run.gains) for run in campaign.runs}:
-            load_law(law, gains)
-        for case in distinct("case") - {None}:
-            load_case(case)
+            if isinstance(gains, str):
+                load_law(law, gains)
+            else:
+                gains_from_table(law, dict(gains), "gains")
+        cases = {case: load_case(case) for case in distinct("case") - {None}}
         for trajectory in distinct("trajectory"):
             ExperimentSpec(trajectory=trajectory)
         for jitter in distinct("jitter"):
@@ -155,8 +164,13 @@ def check_runs(campaign: CampaignFile) -> None:
         for faults in distinct("faults"):
             for text in faults:
                 parse_timed_fault(text)
-        for profile, layers in {(run.profile, run.layers) for run in campaign.runs}:
-            with_overrides(profile_named(profile), {k: v for k, v in layers})
+        for case, payload_kg, profile, layers in {
+            (run.case, run.payload_kg, run.profile, run.layers) for run in campaign.runs
+        }:
+            settings = run_settings(
+                cases.get(case), None, payload_kg, profile, {k: v for k, v in layers}
+            )
+            with_overrides(profile_named(settings.profile), settings.layers)
     except ConfigError as error:
         raise ConfigError(f"{campaign.source}: {error}") from None
 
@@ -185,12 +199,25 @@ def _check_settings(settings, where: str, also: tuple[str, ...] = ()) -> None:
             raise ConfigError(f"{where}: unknown key {key!r} (expected one of {sorted(allowed)})")
 
 
-def _run(settings: dict, rig: str, where: str) -> RunConfig:
-    """One run's configuration from merged settings (ConfigError naming ``where``)."""
+def _run(settings: dict, rig: str, where: str, directory: Path) -> RunConfig:
+    """One run's configuration from merged settings (ConfigError naming ``where``); a
+    gain file is read (relative to ``directory``, the campaign file's), so that the run's
+    identity is its gains, not a path."""
+    from controller.laws.gain_file import is_gain_file, read_gain_file
+
     values = dict(settings)
     extra = []
     faults = tuple(values.pop("faults", ()))
     try:
+        gains = values.get("gains", "default")
+        if isinstance(gains, str) and is_gain_file(gains):
+            law, read = read_gain_file(directory / gains)
+            if law != values.get("law", "idc"):
+                raise ConfigError(
+                    f"gain file {gains} holds {law}'s gains, not {values.get('law', 'idc')}'s"
+                )
+            values["gains"] = gain_pairs(read.as_dict())
+            extra.append(("gain_file", gains))
         if "jitter_std_us" in values:
             std = values.pop("jitter_std_us")
             values["jitter"] = gaussian_jitter(float(std))

@@ -23,12 +23,15 @@ import traceback
 import uuid
 from pathlib import Path
 
-from hil.campaigns.run_config import RunConfig
+from hil.campaigns.run_config import RunConfig, gain_pairs
 from hil.campaigns.run_store import read_outcome, write_outcome
 
 ATTEMPTS_FILE = "attempts.log"
 """A line per start and per end of the run, in its directory: a run a dead worker took
 down shows a start without an end, then the start and end of its second attempt."""
+
+GAIN_FILE = "gains.toml"
+"""A run with gains of its own (not a preset) has them written here, in its directory."""
 
 PROCESSES_TIMEOUT_S = 3600.0
 """Longest a processes run may take before it is killed and counted as failed [s]."""
@@ -54,10 +57,11 @@ def execute_run(config_json: dict, directory: str) -> dict:
             return earlier
         with attempts.open("a") as log:
             log.write(f"started in process {os.getpid()}\n")
+        gains = _gains_argument(config, Path(directory))
         if config.rig == "inprocess":
-            result = _inprocess(config)
+            result = _inprocess(config, gains)
         else:
-            result = _processes(config, Path(directory))
+            result = _processes(config, gains, Path(directory))
         outcome = {"ok": True, "result": result, "wall_s": time.monotonic() - started}
         write_outcome(Path(directory), outcome)
         with attempts.open("a") as log:
@@ -76,29 +80,41 @@ def config_from_json(values: dict) -> RunConfig:
         sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in values["layers"].items())
     )
     values["extra"] = tuple(values["extra"].items())
+    if isinstance(values["gains"], dict):
+        values["gains"] = gain_pairs(values["gains"])
     values["faults"] = tuple(values["faults"])
     return RunConfig(**values)
 
 
-def _inprocess(config: RunConfig) -> dict:
+def _gains_argument(config: RunConfig, directory: Path) -> str:
+    """What ``--gains`` is told: the preset, or a gain file of the run's own gains
+    written into its directory (so a processes run's master reads the same)."""
+    if isinstance(config.gains, str):
+        return config.gains
+    from controller.laws.gain_file import gains_from_table, write_gain_file
+
+    path = directory / GAIN_FILE
+    gains = gains_from_table(config.law, dict(config.gains), "the run's gains")
+    write_gain_file(path, config.law, gains, [f"the gains of campaign run {config.run_id()}"])
+    return str(path.resolve())
+
+
+def _inprocess(config: RunConfig, gains: str) -> dict:
     """The run in this process, resolved as ``hil run`` resolves it."""
     from contract.fault_timeline import parse_timed_fault
     from contract.jitter import parse_jitter
-    from contract.scenario import load_case
+    from contract.scenario import load_case, run_settings
     from controller.experiments.spec import ExperimentSpec
     from controller.master.bus_cycle import MasterConfig
-    from hil.local_rig import DEFAULT_PAYLOAD_OFFSET_M, local_experiment
+    from hil.local_rig import local_experiment
 
-    payload_kg, offset = config.payload_kg, DEFAULT_PAYLOAD_OFFSET_M
-    layers = dict(config.layers)
-    if config.case is not None:
-        case = load_case(config.case)
-        if payload_kg is None:
-            payload_kg, offset = case.payload_kg, case.payload_offset_m
-        layers = {**case.layers, **layers}
+    case = load_case(config.case) if config.case is not None else None
+    settings = run_settings(
+        case, config.seed, config.payload_kg, config.profile, _plain(dict(config.layers))
+    )
     spec = ExperimentSpec(
         law=config.law,
-        gains=config.gains,
+        gains=gains,
         case=config.case,
         trajectory=config.trajectory,
         duration_s=config.duration_s,
@@ -106,23 +122,31 @@ def _inprocess(config: RunConfig) -> dict:
         faults=tuple(parse_timed_fault(text) for text in config.faults),
     )
     result = local_experiment(
-        MasterConfig(duration_s=config.duration_s, seed=config.seed),
+        MasterConfig(duration_s=config.duration_s, seed=settings.seed),
         spec,
         jitter=parse_jitter(config.jitter),
-        payload_kg=payload_kg or 0.0,
-        profile=config.profile,
-        layers={k: list(v) if isinstance(v, tuple) else v for k, v in layers.items()} or None,
-        payload_offset_m=offset,
+        payload_kg=settings.payload_kg,
+        profile=settings.profile,
+        layers=settings.layers or None,
+        payload_offset_m=settings.payload_offset_m,
     )
     return json.loads(json.dumps(result, default=float))
 
 
-def _processes(config: RunConfig, directory: Path) -> dict:
+def _plain(values: dict) -> dict:
+    """Tuples (hashable in a configuration) as the lists a profile takes."""
+    return {key: list(v) if isinstance(v, tuple) else v for key, v in values.items()}
+
+
+def _processes(config: RunConfig, gains: str, directory: Path) -> dict:
     """The run as ``hil run`` in a subprocess, on free ports and a prefix of its own."""
     command = [sys.executable, "-m", "hil.cli", "run", "--out", str(directory)]
     command += ["--prefix", f"c{uuid.uuid4().hex[:12]}", "--law", config.law]
-    command += ["--gains", config.gains, "--model", config.model, "--seed", str(config.seed)]
-    command += ["--profile", config.profile, "--jitter", config.jitter]
+    command += ["--gains", gains, "--model", config.model, "--jitter", config.jitter]
+    if config.seed is not None:
+        command += ["--seed", str(config.seed)]
+    if config.profile is not None:
+        command += ["--profile", config.profile]
     if config.case is not None:
         command += ["--case", config.case]
     else:

@@ -29,8 +29,9 @@ class RunConfig:
 
     law: str = "idc"
     """A built-in law's name or ``package.module:Class``."""
-    gains: str = "default"
-    """Gain preset of a built-in law."""
+    gains: str | tuple[tuple[str, object], ...] = "default"
+    """Gain preset of a built-in law, or its gains themselves as sorted (field, value)
+    pairs (a tuning trial's, or a gain file's read when the campaign is)."""
     case: str | None = None
     """Tracking case (1–4, I–IV or a scenario file); None: ``trajectory``."""
     trajectory: str = "joint_test"
@@ -40,10 +41,11 @@ class RunConfig:
     model: str = "nominal"
     """The controller's model (nominal by default: a campaign's numbers must not depend
     on an identified_model.json a worker happens to find)."""
-    seed: int = 0
-    """Seed of every draw of the run."""
-    profile: str = "ideal"
-    """The arm's and drives' non-idealities (:mod:`contract.profile`)."""
+    seed: int | None = None
+    """Seed of every draw of the run; None: the case's (0 without a case)."""
+    profile: str | None = None
+    """The arm's and drives' non-idealities (:mod:`contract.profile`); None: the
+    case's, or ideal."""
     layers: tuple[tuple[str, object], ...] = ()
     """Profile values replaced, as sorted (key, value) pairs."""
     payload_kg: float | None = None
@@ -60,12 +62,16 @@ class RunConfig:
     def __post_init__(self) -> None:
         if self.rig not in RIGS:
             raise ConfigError(f"rig: expected one of {list(RIGS)}, got {self.rig!r}")
-        if self.profile not in PROFILE_NAMES:
+        if self.profile is not None and self.profile not in PROFILE_NAMES:
             raise ConfigError(
                 f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
             )
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+        if self.seed is not None and (
+            isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
+        ):
             raise ConfigError(f"seed: expected an integer ≥ 0, got {self.seed!r}")
+        if self.payload_kg is not None and not 0.0 <= self.payload_kg <= 10.0:
+            raise ConfigError(f"payload_kg: expected [0, 10] kg, got {self.payload_kg!r}")
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration_s: expected (0, 86400] s, got {self.duration_s!r}")
 
@@ -73,6 +79,8 @@ class RunConfig:
         """Plain JSON: what is hashed, stored beside the result and tabulated."""
         values = asdict(self)
         values["layers"] = dict(self.layers)
+        if not isinstance(self.gains, str):
+            values["gains"] = {key: _plain(value) for key, value in self.gains}
         values["extra"] = dict(self.extra)
         values["faults"] = list(self.faults)
         return values
@@ -88,11 +96,27 @@ class RunConfig:
     def describe(self) -> str:
         """One line for progress messages."""
         reference = f"case {self.case}" if self.case is not None else self.trajectory
-        words = [self.law.upper(), reference, f"seed {self.seed}", self.profile]
+        words = [self.law.upper(), reference]
+        if not isinstance(self.gains, str) or self.gains != "default":
+            words.append(f"gains {self.gains}" if isinstance(self.gains, str) else "own gains")
+        words += [f"seed {self.seed}"] if self.seed is not None else []
+        words += [self.profile] if self.profile is not None else []
+        if self.payload_kg is not None:
+            words.append(f"payload {self.payload_kg:g} kg")
         if self.jitter != "none":
             words.append(f"jitter {self.jitter}")
         words += [f"{key} {value}" for key, value in self.extra]
         return ", ".join(words)
+
+
+def gain_pairs(gains: dict) -> tuple[tuple[str, object], ...]:
+    """A law's gains (field → value or per-joint list) as :attr:`RunConfig.gains` holds
+    them: sorted pairs, lists as tuples."""
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in gains.items()))
+
+
+def _plain(value):
+    return list(value) if isinstance(value, tuple) else value
 
 
 def frame_loss_faults(loss_percent: float) -> tuple[str, ...]:
