@@ -631,203 +631,147 @@ def _experiment_args(args: argparse.Namespace, out: Path, **changes) -> argparse
     return argparse.Namespace(**values)
 
 
-def _table(results: list[dict], cases: list[str], laws: list[str]) -> str:
-    """Markdown: one table per case, one row per law."""
-
-    def cell(value, digits: int) -> str:
-        return "—" if value is None else f"{value:.{digits}f}"
-
-    lines = ["# Tracking comparison", ""]
-    for case in cases:
-        rows = [r for r in results if r.get("case") == case]
-        lines += [
-            f"## Case {case}",
-            "",
-            "| law | MRMSE_J [deg] | MRMSE_C [mm] | MRMSE_C, ground truth [mm] | error |",
-            "|---|---|---|---|---|",
-        ]
-        for law in laws:
-            found = [r for r in rows if r["law"] == law]
-            if not found:
-                lines.append(f"| {law.upper()} | — | — | — | not run |")
-                continue
-            r = found[0]
-            lines.append(
-                f"| {law.upper()} | {cell(r['mrmse_joint_deg'], 4)} | "
-                f"{cell(r.get('mrmse_cart_mm'), 3)} | {cell(r.get('mrmse_cart_true_mm'), 3)} | "
-                f"{r['error'] or ''} |"
-            )
-        lines.append("")
-    return "\n".join(lines)
+def _say(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
 
 
-def _series_progress(index: int, total: int, what: str, started: float) -> None:
-    elapsed = time.monotonic() - started
-    remaining = elapsed / index * (total - index) if index else 0.0
-    print(
-        f"hil: [{index + 1}/{total}] {what}  (elapsed {elapsed:.0f} s"
-        + (f", about {remaining:.0f} s left)" if index else ")"),
-        file=sys.stderr,
-        flush=True,
+def _execute_campaign(campaign, out: Path, args: argparse.Namespace, notes: list[str] = ()):
+    """Run ``campaign`` into ``out`` on Dask with its bit check; write its tables. Returns
+    the store, the progress, the check and the notes for a report (the check's line)."""
+    from hil.campaigns.campaign_runner import dask_client, run_checked
+    from hil.campaigns.campaign_table import write_tables
+    from hil.campaigns.run_store import RunStore
+
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    if args.check_sample < 0:
+        raise ConfigError(f"--check-sample must be ≥ 0, got {args.check_sample}")
+    store = RunStore(out)
+    stop = StopSignal()
+    stop.install()
+    with dask_client(args.scheduler, args.workers) as client:
+        progress, check = run_checked(campaign, store, client, args.check_sample, _say, stop)
+    notes = [*notes, check.line()] if args.check_sample else list(notes)
+    if args.check_sample:
+        _say(f"hil campaign: {check.line()}")
+    paths = write_tables(campaign, store, notes=notes)
+    _say(
+        f"hil campaign: {progress.line(campaign.name)} in {progress.elapsed_s:.0f} s; "
+        f"{paths['parquet']}, {paths['csv']}, {paths['summary']}"
     )
+    return store, progress, check, notes
+
+
+def _campaign_status(progress, check) -> int:
+    """1 when a run failed, the bit check found a difference, or the campaign was
+    stopped; else 0."""
+    return 1 if progress.failed or progress.stopped or check.differing else 0
+
+
+def _shipped_base(args: argparse.Namespace) -> dict:
+    """What the shipped campaigns' wrappers put in the file's base (None: the file's)."""
+    from controller.laws.gain_file import is_gain_file
+
+    model = args.model
+    if model not in (None, "auto", "nominal", "identified"):
+        model = str(Path(model).resolve())
+    gains = args.gains
+    if gains is not None and is_gain_file(gains):
+        gains = str(Path(gains).resolve())
+    layers = json.loads(args.layers) if args.layers else None
+    if layers is not None and not isinstance(layers, dict):
+        raise ConfigError(f"--layers: expected a JSON object, got {args.layers!r}")
+    return {
+        "seed": args.seed,
+        "profile": args.profile,
+        "layers": layers,
+        "model": model,
+        "gains": gains,
+    }
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from hil.figures import comparison_figure
-
-    stop = StopSignal()
-    stop.install()
+    """``hil reproduce``: the shipped ``reproduce.toml`` with the cases and laws given."""
     from contract.scenario import load_case
+    from hil.campaigns.campaign_file import shipped_campaign
+    from hil.campaigns.comparison import run_name, write_comparison
 
-    # A case is given as 1–4, I–IV or a file; results and tables use its name.
-    specs = {load_case(c.strip()).name: c.strip() for c in args.cases.split(",") if c.strip()}
-    cases = list(specs)
+    given = [case.strip() for case in args.cases.split(",") if case.strip()]
     laws = [law.strip() for law in args.laws.split(",") if law.strip()]
-    if not cases or not laws:
+    if not given or not laws:
         raise ConfigError(f"need at least one case and one law, got {args.cases!r}, {args.laws!r}")
-    runs = [(case, law) for case in cases for law in laws]
-    # Check every case and law before the first run starts.
-    for case in cases:
-        _resolve(_experiment_args(args, args.out, case=specs[case], law=laws[0], seed=args.seed))
-    for law in laws:
-        _resolve(
-            _experiment_args(args, args.out, case=specs[cases[0]], law=law, seed=args.seed), False
-        )
-    args.out.mkdir(parents=True, exist_ok=True)
-    results: list[dict] = []
-    status = 0
-    started = time.monotonic()
-    for index, (case, law) in enumerate(runs):
-        _series_progress(index, len(runs), f"case {case}, {law.upper()}", started)
-        run_args = _experiment_args(
-            args, args.out / f"case_{case}_{law}", case=specs[case], law=law, seed=args.seed
-        )
-        _resolve(run_args, build=False)
-        run_status, result = _run_once(run_args, stop)
-        status = status or run_status
-        if result is not None:
-            print(f"hil:   {_summary(result)}", file=sys.stderr, flush=True)
-            results.append(result)
-        if stop.is_set():
-            print("hil: reproduce interrupted; writing what was run", file=sys.stderr)
-            break
-    (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
-    (args.out / "table.md").write_text(_table(results, cases, laws))
-    for key, label, name in (
-        ("mrmse_joint_deg", "MRMSE_J [deg]", "mrmse_joint.png"),
-        ("mrmse_cart_mm", "MRMSE_C [mm]", "mrmse_cart.png"),
-    ):
-        table = {
-            f"case {case}": {r["law"]: r.get(key) for r in results if r.get("case") == case}
-            for case in cases
-        }
-        comparison_figure(args.out / name, table, label)
-    print(_table(results, cases, laws))
-    print(
-        f"hil: {len(results)}/{len(runs)} runs in {time.monotonic() - started:.0f} s; "
-        f"{args.out / 'table.md'}",
-        file=sys.stderr,
+    # A case is given as 1–4, I–IV or a file; a file's path is the same from every worker.
+    given = [str(Path(case).resolve()) if Path(case).suffix else case for case in given]
+    names = {case: load_case(case).name for case in given}
+    campaign = shipped_campaign(
+        "reproduce", _shipped_base(args), {"case": given, "law": laws}, args.rig
     )
-    return status
+    store, progress, check, notes = _execute_campaign(campaign, args.out, args)
+    results = []
+    for run in campaign.runs:
+        outcome = store.outcome(run)
+        if outcome and outcome.get("ok"):
+            results.append(outcome["result"])
+            store.link(run, run_name(run, names))
+    cases = list(dict.fromkeys(names.values()))
+    table = write_comparison(args.out, results, cases, laws, notes)
+    print(table)
+    _say(f"hil: {len(results)}/{len(campaign.runs)} runs; {args.out / 'table.md'}")
+    return _campaign_status(progress, check)
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
-    from hil.campaign import (
-        JITTER_STD_US,
-        LOSS_PERCENT,
+    """``hil campaign jitter``: the shipped ``jitter.toml`` with the levels given."""
+    from hil.campaigns.campaign_file import shipped_campaign
+    from hil.campaigns.fault_sweep import (
         campaign_figure,
         campaign_row,
-        campaign_runs,
         campaign_table,
         parse_levels,
+        run_name,
     )
 
-    stop = StopSignal()
-    stop.install()
     laws = [law.strip() for law in args.laws.split(",") if law.strip()]
-    jitters = (
-        parse_levels(args.jitter_us, "--jitter-us", 5000.0) if args.jitter_us else JITTER_STD_US
-    )
-    losses = (
-        parse_levels(args.loss_percent, "--loss-percent", 100.0)
-        if args.loss_percent
-        else LOSS_PERCENT
-    )
     if not laws:
         raise ConfigError(f"need at least one law, got {args.laws!r}")
-    runs = campaign_runs(laws, jitters, losses)
-    for law in laws:  # every law checked before the first run
-        _resolve(_experiment_args(args, args.out, case=args.case, law=law, seed=args.seed), False)
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows: list[dict] = []
-    status = 0
-    started = time.monotonic()
-    for index, run in enumerate(runs):
-        what = f"{run.law.upper()}, jitter σ {run.jitter_std_us:g} µs, loss {run.loss_percent:g} %"
-        _series_progress(index, len(runs), what, started)
-        run_args = _experiment_args(
-            args,
-            args.out / run.name,
-            case=args.case,
-            law=run.law,
-            seed=args.seed,
-            duration=args.duration,
-            jitter=run.jitter_model,
-            faults=run.faults,
-        )
-        _resolve(run_args, build=False)
-        run_status, result = _run_once(run_args, stop)
-        # A safety stop is a finding of the campaign, not a failure of the command.
-        status = status or (run_status if result is None else 0)
+    grid = {
+        "law": laws,
+        "jitter_std_us": args.jitter_us and list(parse_levels(args.jitter_us, "--jitter-us", 5000)),
+        "loss_percent": args.loss_percent
+        and list(parse_levels(args.loss_percent, "--loss-percent", 100)),
+    }
+    case = args.case
+    if case is not None and Path(case).suffix:
+        case = str(Path(case).resolve())
+    base = {**_shipped_base(args), "case": case, "duration_s": args.duration}
+    campaign = shipped_campaign("jitter", base, {k: v for k, v in grid.items() if v}, args.rig)
+    store, progress, check, notes = _execute_campaign(campaign, args.out, args)
+    rows = []
+    for run in campaign.runs:
+        outcome = store.outcome(run)
+        result = outcome.get("result") if outcome and outcome.get("ok") else None
         rows.append(campaign_row(run, result))
         if result is not None:
-            print(f"hil:   {_summary(result)}", file=sys.stderr, flush=True)
-        if stop.is_set():
-            print("hil: campaign interrupted; writing what was run", file=sys.stderr)
-            break
+            store.link(run, run_name(run))
     (args.out / "campaign.json").write_text(json.dumps(rows, indent=2) + "\n")
-    table = campaign_table(rows)
+    table = campaign_table(rows) + "".join(f"\n{note}\n" for note in notes)
     (args.out / "table.md").write_text(table)
     campaign_figure(args.out / "campaign.png", rows)
     print(table)
-    print(
-        f"hil: {len(rows)}/{len(runs)} runs in {time.monotonic() - started:.0f} s; "
-        f"{args.out / 'table.md'}, {args.out / 'campaign.png'}",
-        file=sys.stderr,
-    )
-    return status
+    _say(f"hil: {len(rows)} runs; {args.out / 'table.md'}, {args.out / 'campaign.png'}")
+    # A safety stop is a finding of the campaign, not a failure of the command.
+    return _campaign_status(progress, check)
 
 
 def cmd_campaign_run(args: argparse.Namespace) -> int:
     """``hil campaign run FILE``: every run of the file without a result, on Dask."""
     from hil.campaigns.campaign_file import load_campaign
-    from hil.campaigns.campaign_runner import check_bits, dask_client, run_campaign
-    from hil.campaigns.campaign_table import write_tables
-    from hil.campaigns.run_store import RunStore
 
     campaign = load_campaign(args.file, args.rig)
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
-    store = RunStore(args.out or Path(args.file.stem))
-    stop = StopSignal()
-    stop.install()
-    if args.check_sample < 0:
-        raise ConfigError(f"--check-sample must be ≥ 0, got {args.check_sample}")
-
-    def say(line: str) -> None:
-        print(line, file=sys.stderr, flush=True)
-
-    with dask_client(args.scheduler, args.workers) as client:
-        progress = run_campaign(campaign, store, client, say)
-        check = check_bits(campaign, store, client, args.check_sample, say)
-    paths = write_tables(campaign, store, notes=[check.line()] if args.check_sample else [])
-    print(
-        f"hil campaign: {progress.line(campaign.name)} in {progress.elapsed_s:.0f} s; "
-        f"{paths['parquet']}, {paths['csv']}, {paths['summary']}",
-        file=sys.stderr,
-    )
-    print(paths["summary"].read_text())
-    return 1 if progress.failed or check.differing else 0
+    out = args.out or Path(args.file.stem)
+    store, progress, check, _ = _execute_campaign(campaign, out, args)
+    print((store.root / "summary.md").read_text())
+    return _campaign_status(progress, check)
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
@@ -1106,6 +1050,64 @@ def _add_drive_processes_option(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(drive_host=True)
 
 
+def _add_campaign_options(parser: argparse.ArgumentParser) -> None:
+    """Where a campaign's runs go (Dask) and how they are checked."""
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
+    )
+    parser.add_argument(
+        "--rig",
+        choices=RIGS,
+        default=None,
+        help="run every run on this rig (default: the file's; the shipped files: inprocess, "
+        "bit-identical to the processes in lockstep and several times faster)",
+    )
+    parser.add_argument(
+        "--check-sample",
+        type=int,
+        default=1,
+        help="in-process runs also run on the drive-host rig and compared, bit for bit "
+        "(default 1; 0: none)",
+    )
+
+
+def _add_shipped_options(parser: argparse.ArgumentParser) -> None:
+    """What the shipped campaigns' wrappers let a user change in the file's base."""
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed of every run (default: the case's)"
+    )
+    parser.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=None,
+        help="the arm's and drives' non-idealities (default: the case's, or ideal)",
+    )
+    parser.add_argument(
+        "--layers",
+        default=None,
+        metavar="JSON",
+        help="some of the profile's values replaced (the keys of contract/profile.py)",
+    )
+    parser.add_argument(
+        "--model",
+        default=None,
+        help="the controller's model: auto, nominal, identified or a model file (default: "
+        "the file's)",
+    )
+    parser.add_argument(
+        "--gains",
+        default=None,
+        metavar="PRESET|FILE",
+        help="gain preset (default, paper, stable) or gain file of every run",
+    )
+
+
 def _add_record_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--record",
@@ -1190,17 +1192,18 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(handler=cmd_run)
 
     reproduce = commands.add_parser(
-        "reproduce", help="the paper's comparison: every law on every case, a table, figures"
+        "reproduce",
+        help="the paper's comparison: every law on every case, a table, figures (the shipped "
+        "campaign reproduce.toml)",
     )
-    _add_rig_options(reproduce, None)
     reproduce.add_argument("--out", type=Path, required=True, help="directory for the results")
     reproduce.add_argument("--cases", default="1,2,3,4", help="cases to run (default 1,2,3,4)")
     reproduce.add_argument(
         "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
     )
-    _add_drive_processes_option(reproduce)
-    reproduce.set_defaults(handler=cmd_reproduce)
-
+    _add_shipped_options(reproduce)
+    _add_campaign_options(reproduce)
+    reproduce.set_defaults(handler=cmd_reproduce, model="auto")
     campaigns = commands.add_parser(
         "campaign", help="many runs: a campaign file on Dask (run), or the jitter sweep (jitter)"
     ).add_subparsers(dest="kind", required=True)
@@ -1214,33 +1217,19 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="where the runs and tables go (default: the file's name without .toml)",
     )
-    sweep.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)",
-    )
-    sweep.add_argument(
-        "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
-    )
-    sweep.add_argument(
-        "--rig", choices=RIGS, default=None, help="override the file's rig for every run"
-    )
-    sweep.add_argument(
-        "--check-sample",
-        type=int,
-        default=1,
-        help="in-process runs run again on the drive-host rig and compared, bit for bit "
-        "(default 1; 0: none)",
-    )
+    _add_campaign_options(sweep)
     sweep.set_defaults(handler=cmd_campaign_run)
     campaign = campaigns.add_parser(
-        "jitter", help="sweep Sync0 jitter and frame loss for each law: a table and a figure"
+        "jitter",
+        help="sweep Sync0 jitter and frame loss for each law: a table and a figure (the "
+        "shipped campaign jitter.toml)",
     )
-    _add_rig_options(campaign, None)
     campaign.add_argument("--out", type=Path, required=True, help="directory for the results")
     campaign.add_argument(
         "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
+    )
+    campaign.add_argument(
+        "--case", default=None, help="tracking case 1–4 or a scenario file (default 1)"
     )
     campaign.add_argument(
         "--jitter-us", default=None, help="jitter σ levels [µs] (default 0,50,100,200,500)"
@@ -1249,10 +1238,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--loss-percent", default=None, help="frame-loss levels [%%] (default 0,1,5,10)"
     )
     campaign.add_argument(
-        "--duration", type=float, default=None, help="cut each run after this long [s]"
+        "--duration", type=float, default=None, help="cut each run after this long [s] (default 6)"
     )
-    _add_drive_processes_option(campaign)
-    campaign.set_defaults(handler=cmd_campaign, case="1")
+    _add_shipped_options(campaign)
+    _add_campaign_options(campaign)
+    campaign.set_defaults(handler=cmd_campaign)
 
     repeatability = commands.add_parser(
         "repeatability", help="experiment 2: stop at one target N times, measure the spread"

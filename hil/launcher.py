@@ -40,13 +40,19 @@ queue's rest and the footer (about 0.5 s measured on a loaded 2-core machine).""
 _PR_SET_PDEATHSIG = 1
 
 
-def _prepare_child() -> None:  # pragma: no cover - runs in the child
-    """Before the child's exec: SIGTERM to it when the launcher dies (Linux), and the stop
-    signals blocked, as the mask survives exec, until the child's Python has its handlers
-    in place (:func:`contract.stop_signal.hold_stop_signals`): a stop signal sent as it starts
-    waits for them instead of killing it with a traceback."""
+def die_with_parent() -> None:  # pragma: no cover - runs in the child
+    """Before a child's exec: SIGTERM to it when the thread that started it dies (Linux),
+    so that a launcher killed outright leaves no process behind."""
     with contextlib.suppress(OSError):
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _prepare_child() -> None:  # pragma: no cover - runs in the child
+    """Before the child's exec: :func:`die_with_parent`, and the stop signals blocked, as
+    the mask survives exec, until the child's Python has its handlers in place
+    (:func:`contract.stop_signal.hold_stop_signals`): a stop signal sent as it starts
+    waits for them instead of killing it with a traceback."""
+    die_with_parent()
     signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from controller.model.dynamics_model import DynamicsModel
 from controller.references.trajectory import Trajectory
 from drive_emulator.drive import Drive, DriveConfig, SyncInput
 from drive_emulator.layers import current_loop_for, encoder_for
-from hil.referee.referee import referee
+from hil.referee.referee import referee, write_refereed
 from plant.arm import ArmPlant, JointCommand
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
@@ -197,10 +198,13 @@ def local_experiment(
     profile: str = DEFAULT_PROFILE,
     layers: dict | None = None,
     payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M,
+    out: Path | None = None,
 ) -> dict:
     """The full result of one experiment in-process: what ``hil run`` would write.
 
-    ``spec`` defaults to the configuration's trajectory and duration with IDC.
+    ``spec`` defaults to the configuration's trajectory and duration with IDC. With
+    ``out``, the run's files go there as ``hil run`` writes them (``trace.npz`` with the
+    truth, ``tracking.png``, ``result.json``).
     """
     spec = spec or ExperimentSpec(
         trajectory=config.trajectory, duration_s=config.duration_s, model="nominal"
@@ -220,12 +224,15 @@ def local_experiment(
     )
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)
-        result, _ = referee(record, master.model, bus.history.window)
+        result, truth = referee(record, master.model, bus.history.window)
         result["profile"] = bus.profile  # as hil run says it
         if result.get("case") is not None:
             result["payload_kg"] = payload_kg  # the plant's, which may replace the case's
         if layers:
             result["layers"] = layers
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
+            write_refereed(out, record, result, truth, master.model)
     finally:
         bus.arm.close()
     return result

@@ -38,9 +38,12 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 from contract.errors import ConfigError
+from hil.campaigns.random_draws import DRAW_KEYS, draw_settings
 from hil.campaigns.run_config import (
+    DEFAULT_BURST_AT_S,
     RIGS,
     RunConfig,
+    frame_loss_burst_faults,
     frame_loss_faults,
     gain_pairs,
     gaussian_jitter,
@@ -57,14 +60,19 @@ DEFAULT_METRICS = (
 )
 """What a campaign collects from each run's result when its file names nothing."""
 
-DERIVED_KEYS = ("jitter_std_us", "loss_percent")
-"""Grid keys that are not RunConfig fields but set some (and label the run)."""
+DERIVED_KEYS = ("jitter_std_us", "loss_percent", "burst_cycles", "burst_at_s")
+"""Grid and draw keys that are not RunConfig fields but set some (and label the run):
+a Gaussian Sync0 jitter [µs], frame loss on every slave from t = 0 [%], a burst of
+lost frames on every slave [cycles] at ``burst_at_s`` (default 1 s)."""
 
 SETTING_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("rig", "extra"))
 """What a base table or a grid may set."""
 
 SHIPPED_DIRECTORY = Path(__file__).with_name("files")
 """The campaign files shipped with the project (``jitter``, ``reproduce``, ``seeds``)."""
+
+TOP_KEYS = ("name", "rig", "metrics", "run_files", "base", "grid", "draw")
+"""What a campaign file holds."""
 
 MAX_RUNS = 100_000
 """Most runs one file may expand to: a typo in a grid should not start a week of work."""
@@ -82,27 +90,49 @@ class CampaignFile:
     """The result keys collected into the table."""
     source: str
     """Where it was read from."""
+    run_files: bool = False
+    """Whether an in-process run keeps its trace and figures (``trace.npz``,
+    ``tracking.png``) as ``hil run`` does; a processes run always does."""
 
 
 def load_campaign(path: Path, rig: str | None = None) -> CampaignFile:
     """Read and expand ``path``; ``rig`` overrides the file's."""
+    return campaign_from_table(read_campaign_table(path), str(path), rig)
+
+
+def read_campaign_table(path: Path) -> dict:
+    """A campaign file's TOML, not yet expanded (ConfigError when it cannot be read)."""
     try:
         with Path(path).open("rb") as stream:
-            table = tomllib.load(stream)
+            return tomllib.load(stream)
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such campaign file") from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from None
+
+
+def shipped_campaign(name: str, base: dict, grid: dict, rig: str | None = None) -> CampaignFile:
+    """A shipped campaign (``SHIPPED_DIRECTORY/name.toml``) with ``base`` keys set (None:
+    the file's) and the values of ``grid`` keys replaced in every grid that has them."""
+    path = SHIPPED_DIRECTORY / f"{name}.toml"
+    table = read_campaign_table(path)
+    table["base"] = {
+        **table.get("base", {}),
+        **{key: value for key, value in base.items() if value is not None},
+    }
+    for one in table.get("grid", []):
+        one.update({key: values for key, values in grid.items() if key in one})
     return campaign_from_table(table, str(path), rig)
 
 
 def campaign_from_table(table: dict, source: str, rig: str | None = None) -> CampaignFile:
     """A campaign from a parsed TOML table (messages name ``source``)."""
-    unknown = sorted(set(table) - {"name", "rig", "metrics", "base", "grid"})
+    unknown = sorted(set(table) - set(TOP_KEYS))
     if unknown:
-        raise ConfigError(
-            f"{source}: unknown key {unknown[0]!r} (expected name, rig, metrics, base, grid)"
-        )
+        raise ConfigError(f"{source}: unknown key {unknown[0]!r} (expected {', '.join(TOP_KEYS)})")
+    run_files = table.get("run_files", False)
+    if not isinstance(run_files, bool):
+        raise ConfigError(f"{source}: run_files: expected true or false, got {run_files!r}")
     name = table.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
@@ -114,24 +144,42 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
         raise ConfigError(f"{source}: metrics: expected a list of result keys, got {metrics!r}")
     base = table.get("base", {})
     _check_settings(base, f"{source}: base")
-    grids = table.get("grid", [{}])
+    grids = table.get("grid", [] if "draw" in table else [{}])
     if isinstance(grids, dict):
         grids = [grids]
     if not isinstance(grids, list) or not all(isinstance(g, dict) for g in grids):
         raise ConfigError(f"{source}: grid: expected [[grid]] tables, got {grids!r}")
+    draws = table.get("draw", [])
+    if isinstance(draws, dict):
+        draws = [draws]
+    if not isinstance(draws, list) or not all(isinstance(d, dict) for d in draws):
+        raise ConfigError(f"{source}: draw: expected [[draw]] tables, got {draws!r}")
     runs: dict[str, RunConfig] = {}
+
+    def add(where: str, count: int, combinations) -> None:
+        if len(runs) + count > MAX_RUNS:
+            raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
+        for settings in combinations:
+            _check_settings(settings, where, DERIVED_KEYS)
+            run = _run({**base, **settings}, rig, where, Path(source).parent)
+            runs.setdefault(run.run_id(), run)
+
     for number, grid in enumerate(grids, start=1):
         where = f"{source}: grid {number}"
         axes = {key: _axis(value, f"{where}: {key}") for key, value in grid.items()}
-        _check_settings({key: values[0] for key, values in axes.items()}, where, DERIVED_KEYS)
-        count = math.prod(len(values) for values in axes.values())
-        if len(runs) + count > MAX_RUNS:
+        _check_settings(dict.fromkeys(axes), where, DERIVED_KEYS)
+        combinations = (
+            dict(zip(axes, values, strict=True)) for values in itertools.product(*axes.values())
+        )
+        add(where, math.prod(len(values) for values in axes.values()), combinations)
+    for number, draw in enumerate(draws, start=1):
+        where = f"{source}: draw {number}"
+        _check_settings({k: v for k, v in draw.items() if k not in DRAW_KEYS}, where, DERIVED_KEYS)
+        count = draw.get("count")
+        if isinstance(count, int) and count > MAX_RUNS:
             raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
-        for combination in itertools.product(*axes.values()):
-            settings = {**base, **dict(zip(axes, combination, strict=True))}
-            run = _run(settings, rig, where, Path(source).parent)
-            runs.setdefault(run.run_id(), run)
-    campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source)
+        add(where, 0, draw_settings(draw, where))
+    campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source, run_files)
     check_runs(campaign)
     return campaign
 
@@ -226,8 +274,18 @@ def _run(settings: dict, rig: str, where: str, directory: Path) -> RunConfig:
             loss = values.pop("loss_percent")
             faults = (*faults, *frame_loss_faults(float(loss)))
             extra.append(("loss_percent", float(loss)))
+        at_s = values.pop("burst_at_s", None)
+        if "burst_cycles" in values:
+            burst = values.pop("burst_cycles")
+            at_s = DEFAULT_BURST_AT_S if at_s is None else float(at_s)
+            faults = (*faults, *frame_loss_burst_faults(burst, at_s))
+            extra += [("burst_cycles", burst), ("burst_at_s", at_s)]
+        elif at_s is not None:
+            raise ConfigError("burst_at_s: a burst needs burst_cycles")
         if "case" in values and values["case"] is not None:
             values["case"] = str(values["case"])
+        if "model" in values:
+            values["model"] = _model(values["model"], directory)
         if "duration_s" in values and values["duration_s"] is not None:
             values["duration_s"] = float(values["duration_s"])
         if "payload_kg" in values and values["payload_kg"] is not None:
@@ -244,6 +302,22 @@ def _run(settings: dict, rig: str, where: str, directory: Path) -> RunConfig:
         )
     except (ConfigError, TypeError, ValueError) as error:
         raise ConfigError(f"{where}: {error}") from None
+
+
+def _model(choice: object, directory: Path) -> str:
+    """``nominal``, or the model file's absolute path: ``auto`` the working directory's
+    identified model if there is one, ``identified`` it or an error, else a path
+    relative to ``directory``."""
+    from controller.model.model_choice import DEFAULT_MODEL_PATH, MODEL_CHOICES
+
+    if not isinstance(choice, str) or not choice:
+        raise ConfigError(f"model: expected {list(MODEL_CHOICES)} or a file, got {choice!r}")
+    if choice == "nominal" or (choice == "auto" and not DEFAULT_MODEL_PATH.exists()):
+        return "nominal"
+    path = DEFAULT_MODEL_PATH if choice in ("auto", "identified") else directory / choice
+    if not path.exists():
+        raise ConfigError(f"model: no model file {path} (run hil identify, or use nominal)")
+    return str(path.resolve())
 
 
 def _frozen(value):

@@ -13,14 +13,20 @@ from __future__ import annotations
 import contextlib
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 
+import dask
 from distributed import Client, LocalCluster, as_completed
 
+from contract.stop_signal import StopSignal
 from hil.campaigns.campaign_file import CampaignFile
 from hil.campaigns.execute import execute_run
+from hil.campaigns.run_config import RunConfig
 from hil.campaigns.run_store import RunStore
+
+STOP_POLL_S = 0.1
+"""How often the executor looks for finished runs and a stop [s]."""
 
 ALLOWED_WORKER_DEATHS = 3
 """How many workers may die under one run before the run counts as failed."""
@@ -40,6 +46,8 @@ class CampaignProgress:
     """Runs finished without one in this session."""
     elapsed_s: float
     """Since the first run was submitted [s]."""
+    stopped: bool = False
+    """Whether a stop cut the campaign short."""
 
     @property
     def remaining(self) -> int:
@@ -72,6 +80,7 @@ def dask_client(scheduler: str | None, workers: int | None):
         return
     count = workers or os.cpu_count() or 1
     with (
+        dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_WORKER_DEATHS}),
         LocalCluster(
             n_workers=count, threads_per_worker=1, processes=True, dashboard_address=None
         ) as cluster,
@@ -80,39 +89,104 @@ def dask_client(scheduler: str | None, workers: int | None):
         yield client
 
 
+class RunExecutor:
+    """Runs on a Dask client, each submitted once under its identity, each outcome kept in
+    the store as it comes back; polled, so that a stop (Ctrl-C) is seen within
+    :data:`STOP_POLL_S` and cancels what has not finished."""
+
+    def __init__(
+        self,
+        client: Client,
+        store: RunStore,
+        run_files: bool = False,
+        stop: StopSignal | None = None,
+    ) -> None:
+        self.client = client
+        self.store = store
+        self.run_files = run_files
+        """Whether in-process runs keep their trace and figures."""
+        self.stop = stop
+        self.stopped = False
+        """Whether a stop cancelled runs that had not finished."""
+        self._futures: dict = {}
+        self._completed = as_completed()
+
+    @property
+    def in_flight(self) -> int:
+        """Runs submitted and not yet come back."""
+        return len(self._futures)
+
+    def submit(self, runs) -> list[RunConfig]:
+        """Submit each of ``runs`` without a result and not in flight; return those."""
+        flying = {run.run_id() for run in self._futures.values()}
+        submitted = []
+        for run in runs:
+            if self.store.done(run) or run.run_id() in flying:
+                continue
+            future = self.client.submit(
+                execute_run,
+                run.as_json(),
+                str(self.store.directory(run)),
+                self.run_files,
+                key=f"run-{run.run_id()}",
+                pure=False,
+                retries=0,
+            )
+            self._futures[future] = run
+            self._completed.add(future)
+            flying.add(run.run_id())
+            submitted.append(run)
+        return submitted
+
+    def finished(self) -> Iterator[tuple[RunConfig, dict]]:
+        """Each run and its outcome as it finishes, until none is in flight or the stop
+        is set (then the rest are cancelled and :attr:`stopped` set)."""
+        while self._futures:
+            if self.stop is not None and self.stop.is_set():
+                self.client.cancel(list(self._futures))
+                self._futures.clear()
+                self.stopped = True
+                return
+            batch = self._completed.next_batch(block=False)
+            if not batch:
+                time.sleep(STOP_POLL_S)
+                continue
+            for future in batch:
+                run = self._futures.pop(future, None)
+                if run is None:
+                    continue
+                try:
+                    outcome = future.result()
+                except Exception as error:  # e.g. KilledWorker: a finding of the run
+                    outcome = {
+                        "ok": False,
+                        "error": f"{type(error).__name__}: {error}",
+                        "wall_s": None,
+                    }
+                self.store.record(run, outcome)
+                yield run, outcome
+
+
 def run_campaign(
     campaign: CampaignFile,
     store: RunStore,
     client: Client,
     report: Callable[[str], None] = print,
+    stop: StopSignal | None = None,
 ) -> CampaignProgress:
-    """Run every run of ``campaign`` without a result in ``store`` on ``client``."""
-    pending = [run for run in campaign.runs if not store.done(run)]
+    """Run every run of ``campaign`` without a result in ``store`` on ``client`` (with
+    the campaign's ``run_files``, every run's trace and figures); a stop cancels what is
+    left, and the campaign started again runs it."""
+    executor = RunExecutor(client, store, campaign.run_files, stop)
+    pending = executor.submit(campaign.runs)
     cached = len(campaign.runs) - len(pending)
     started = time.monotonic()
-    futures = {
-        client.submit(
-            execute_run,
-            run.as_json(),
-            str(store.directory(run)),
-            key=f"run-{run.run_id()}",
-            pure=False,
-            retries=0,
-        ): run
-        for run in pending
-    }
     done = failed = 0
     report(
         f"campaign {campaign.name}: {len(campaign.runs)} runs, {cached} with a result "
         f"already, {len(pending)} to run"
     )
-    for future in as_completed(futures):
-        run = futures[future]
-        try:
-            outcome = future.result()
-        except Exception as error:  # e.g. KilledWorker: a finding of the run
-            outcome = {"ok": False, "error": f"{type(error).__name__}: {error}", "wall_s": None}
-        store.record(run, outcome)
+    for run, outcome in executor.finished():
         if outcome["ok"]:
             done += 1
         else:
@@ -122,12 +196,20 @@ def run_campaign(
             len(campaign.runs), cached, done, failed, time.monotonic() - started
         )
         report(progress.line(campaign.name))
-    return CampaignProgress(len(campaign.runs), cached, done, failed, time.monotonic() - started)
+    progress = CampaignProgress(
+        len(campaign.runs), cached, done, failed, time.monotonic() - started, executor.stopped
+    )
+    if executor.stopped:
+        report(
+            f"campaign {campaign.name}: stopped with {progress.remaining} runs left "
+            "(the same command runs only those)"
+        )
+    return progress
 
 
 @dataclass(frozen=True)
 class BitCheck:
-    """In-process runs of a campaign run again on the drive-host rig, compared."""
+    """In-process runs of a campaign also run on the drive-host rig, compared."""
 
     checked: tuple[str, ...]
     """The run identities checked (the in-process ones)."""
@@ -141,40 +223,51 @@ class BitCheck:
             return "bit check: no in-process run to check"
         same = len(self.checked) - len(self.differing) - len(self.failed)
         return (
-            f"bit check: {len(self.checked)} in-process run(s) run again on the drive-host "
+            f"bit check: {len(self.checked)} in-process run(s) also run on the drive-host "
             f"rig: {same} identical beyond timing, {len(self.differing)} different"
             + (f" ({', '.join(self.differing)})" if self.differing else "")
             + f", {len(self.failed)} without a result"
         )
 
 
-def check_bits(
+def bit_check_twins(campaign: CampaignFile, sample: int) -> tuple[RunConfig, ...]:
+    """The drive-host twins of the first ``sample`` in-process runs (by identity: a
+    fixed choice, the same when the campaign is started again)."""
+    candidates = sorted(
+        (run for run in campaign.runs if run.rig == "inprocess"), key=lambda run: run.run_id()
+    )[:sample]
+    return tuple(replace(run, rig="drive-host") for run in candidates)
+
+
+def compare_bits(twins: tuple[RunConfig, ...], store: RunStore) -> BitCheck:
+    """Each twin's result against its in-process run's, every key but the timing."""
+    differing, failed = [], []
+    for twin in twins:
+        run = replace(twin, rig="inprocess")
+        first, second = store.outcome(run), store.outcome(twin)
+        if not (first and first.get("ok") and second and second.get("ok")):
+            failed.append(run.run_id())
+        elif _without_timing(first["result"]) != _without_timing(second["result"]):
+            differing.append(run.run_id())
+    checked = tuple(replace(twin, rig="inprocess").run_id() for twin in twins)
+    return BitCheck(checked, tuple(differing), tuple(failed))
+
+
+def run_checked(
     campaign: CampaignFile,
     store: RunStore,
     client: Client,
     sample: int,
     report: Callable[[str], None] = print,
-) -> BitCheck:
-    """Run the first ``sample`` in-process runs (by identity, a fixed choice) on the
-    drive-host rig too and compare every result key but the timing."""
-    candidates = sorted(
-        (run for run in campaign.runs if run.rig == "inprocess" and store.done(run)),
-        key=lambda run: run.run_id(),
-    )[:sample]
-    twins = [replace(run, rig="drive-host") for run in candidates]
-    check = CampaignFile(f"{campaign.name} (bit check)", tuple(twins), campaign.metrics, "")
-    run_campaign(check, store, client, report)
-    differing, failed = [], []
-    for run, twin in zip(candidates, twins, strict=True):
-        outcome = store.outcome(twin)
-        if not (outcome and outcome.get("ok")):
-            failed.append(run.run_id())
-            continue
-        first = store.outcome(run)["result"]
-        second = outcome["result"]
-        if _without_timing(first) != _without_timing(second):
-            differing.append(run.run_id())
-    return BitCheck(tuple(r.run_id() for r in candidates), tuple(differing), tuple(failed))
+    stop: StopSignal | None = None,
+) -> tuple[CampaignProgress, BitCheck]:
+    """The campaign and the drive-host twins of ``sample`` of its in-process runs, in
+    one go (the twins first: the slowest runs start while the workers are free), then
+    the twins compared (:func:`compare_bits`)."""
+    twins = bit_check_twins(campaign, sample)
+    both = replace(campaign, runs=(*twins, *campaign.runs))
+    progress = run_campaign(both, store, client, report, stop)
+    return progress, compare_bits(twins, store)
 
 
 def _without_timing(result: dict) -> dict:

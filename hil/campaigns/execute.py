@@ -37,8 +37,10 @@ PROCESSES_TIMEOUT_S = 3600.0
 """Longest a processes run may take before it is killed and counted as failed [s]."""
 
 
-def execute_run(config_json: dict, directory: str) -> dict:
-    """Run ``config_json`` (:meth:`RunConfig.as_json`); its files go to ``directory``.
+def execute_run(config_json: dict, directory: str, run_files: bool = False) -> dict:
+    """Run ``config_json`` (:meth:`RunConfig.as_json`); its files go to ``directory``
+    (with ``run_files``, an in-process run's trace and figures too, as ``hil run``
+    writes them; a processes run always has them).
 
     Returns ``{"ok": True, "result": …, "wall_s": …}`` or ``{"ok": False, "error": …,
     "wall_s": …}``.
@@ -59,7 +61,7 @@ def execute_run(config_json: dict, directory: str) -> dict:
             log.write(f"started in process {os.getpid()}\n")
         gains = _gains_argument(config, Path(directory))
         if config.rig == "inprocess":
-            result = _inprocess(config, gains)
+            result = _inprocess(config, gains, Path(directory) if run_files else None)
         else:
             result = _processes(config, gains, Path(directory))
         outcome = {"ok": True, "result": result, "wall_s": time.monotonic() - started}
@@ -99,7 +101,7 @@ def _gains_argument(config: RunConfig, directory: Path) -> str:
     return str(path.resolve())
 
 
-def _inprocess(config: RunConfig, gains: str) -> dict:
+def _inprocess(config: RunConfig, gains: str, out: Path | None) -> dict:
     """The run in this process, resolved as ``hil run`` resolves it."""
     from contract.fault_timeline import parse_timed_fault
     from contract.jitter import parse_jitter
@@ -129,6 +131,7 @@ def _inprocess(config: RunConfig, gains: str) -> dict:
         profile=settings.profile,
         layers=settings.layers or None,
         payload_offset_m=settings.payload_offset_m,
+        out=out,
     )
     return json.loads(json.dumps(result, default=float))
 
@@ -161,9 +164,16 @@ def _processes(config: RunConfig, gains: str, directory: Path) -> dict:
         command += ["--fault", fault]
     if config.rig == "drive-host":
         command.append("--drive-host")
+    from hil.launcher import die_with_parent
+
     with (directory / "run.log").open("w") as log:
+        # A worker killed (or a campaign stopped) takes its run's rig down with it.
         completed = subprocess.run(
-            command, stdout=log, stderr=subprocess.STDOUT, timeout=PROCESSES_TIMEOUT_S
+            command,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            timeout=PROCESSES_TIMEOUT_S,
+            preexec_fn=die_with_parent,
         )
     result_path = directory / "result.json"
     if not result_path.exists():

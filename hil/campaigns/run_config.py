@@ -8,9 +8,11 @@ lockstep, so a campaign never runs one twice (:mod:`hil.campaigns.run_store`).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 from contract import __version__
 from contract.arm import JOINT_COUNT
@@ -39,8 +41,9 @@ class RunConfig:
     duration_s: float | None = None
     """Cut the run after this long [s]; None: the reference's end."""
     model: str = "nominal"
-    """The controller's model (nominal by default: a campaign's numbers must not depend
-    on an identified_model.json a worker happens to find)."""
+    """The controller's model: nominal, or a model file's absolute path (resolved when
+    the campaign is read, so that a worker does not depend on what its working directory
+    holds; the file's content is part of the identity)."""
     seed: int | None = None
     """Seed of every draw of the run; None: the case's (0 without a case)."""
     profile: str | None = None
@@ -90,6 +93,8 @@ class RunConfig:
         grid's labels (:attr:`extra`) are not part of it: the jitter sweep's zero and the
         loss sweep's zero are one run."""
         settings = {key: value for key, value in self.as_json().items() if key != "extra"}
+        if self.model != "nominal":
+            settings["model_sha256"] = _file_digest(self.model)
         text = json.dumps({"version": __version__, **settings}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -107,6 +112,15 @@ class RunConfig:
             words.append(f"jitter {self.jitter}")
         words += [f"{key} {value}" for key, value in self.extra]
         return ", ".join(words)
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str) -> str:
+    """SHA-256 of a file's bytes ("missing" for none: the run will say so when it runs)."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return "missing"
 
 
 def gain_pairs(gains: dict) -> tuple[tuple[str, object], ...]:
@@ -128,6 +142,25 @@ def frame_loss_faults(loss_percent: float) -> tuple[str, ...]:
     probability = loss_percent / 100.0
     return tuple(
         f"0 slave {slave} frame_loss probability={probability:g}"
+        for slave in range(1, JOINT_COUNT + 1)
+    )
+
+
+DEFAULT_BURST_AT_S = 1.0
+"""When a campaign's burst of lost frames starts, unless it says [s]."""
+
+
+def frame_loss_burst_faults(burst_cycles: int, at_s: float) -> tuple[str, ...]:
+    """A burst of ``burst_cycles`` lost frames on every slave from ``at_s`` [s] (one
+    Ethernet frame carries every slave's data: a lost frame is lost to all)."""
+    if isinstance(burst_cycles, bool) or not isinstance(burst_cycles, int) or burst_cycles < 0:
+        raise ConfigError(f"burst_cycles: expected a whole number ≥ 0, got {burst_cycles!r}")
+    if not 0.0 <= at_s <= 86400.0:
+        raise ConfigError(f"burst_at_s: expected [0, 86400] s, got {at_s!r}")
+    if burst_cycles == 0:
+        return ()
+    return tuple(
+        f"{at_s:g} slave {slave} frame_loss burst_cycles={burst_cycles}"
         for slave in range(1, JOINT_COUNT + 1)
     )
 

@@ -53,6 +53,17 @@ class RunStore:
         outcome = self.outcome(run)
         return bool(outcome and outcome.get("ok"))
 
+    def link(self, run: RunConfig, name: str) -> Path | None:
+        """``OUT/name``, a link to the run's directory (a command's own name for it);
+        None when a directory of that name is there already (an older command's run,
+        left as it is)."""
+        link = self.root / name
+        if link.exists() and not link.is_symlink():
+            return None
+        link.unlink(missing_ok=True)
+        link.symlink_to(Path("runs") / run.run_id(), target_is_directory=True)
+        return link
+
     def record(self, run: RunConfig, outcome: dict) -> None:
         """Keep ``outcome`` and the run's configuration beside it."""
         directory = self.directory(run)

@@ -64,8 +64,11 @@ class RigRun:
         self.process: subprocess.Popen | None = None
 
     def command(self, verb: str, *arguments: str) -> list[str]:
-        words = [sys.executable, "-m", "hil.cli", verb, "--prefix", self.prefix]
-        words += ["--base-port", str(self.base_port), *arguments]
+        words = [sys.executable, "-m", "hil.cli", verb]
+        if verb not in ("reproduce", "campaign", "tune"):
+            # A campaign's runs each take free ports and a prefix of their own.
+            words += ["--prefix", self.prefix, "--base-port", str(self.base_port)]
+        words += list(arguments)
         if (
             verb in ("run", "up", "reproduce", "repeatability", "soak")
             and "--model" not in arguments

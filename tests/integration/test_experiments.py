@@ -29,6 +29,7 @@ CARTESIAN_BOUND_MM = {"idc": 7.0, "ridc": 0.7, "dstc": 0.45, "nsc": 0.25}
 
 
 def test_reproduce_runs_every_law_on_a_case_and_scores_it_against_the_truth(rig):
+    # The shipped campaign reproduce.toml with this case in place of the four.
     out = rig.out / "reproduce"
     rig.start("reproduce", "--cases", str(FIXTURES / "short_case.toml"), "--out", str(out))
     assert rig.wait() == 0, rig.output()
@@ -58,6 +59,9 @@ def test_reproduce_runs_every_law_on_a_case_and_scores_it_against_the_truth(rig)
     for law in ("IDC", "RIDC", "DSTC", "NSC"):
         assert f"| {law} | {by_law[law.lower()]['mrmse_joint_deg']:.4f} |" in table
     assert (out / "mrmse_joint.png").exists() and (out / "mrmse_cart.png").exists()
+    # The runs were in-process on a Dask LocalCluster; one also ran through the drive
+    # host's processes, and gave the same bits.
+    assert "bit check: 1 in-process run(s) also run on the drive-host rig: 1 identical" in table
     assert_nothing_left(rig)
 
 

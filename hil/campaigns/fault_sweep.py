@@ -1,59 +1,21 @@
 """``hil campaign jitter``: tracking error against the size of a timing fault, per law.
 
-For each law, one run per Sync0 jitter level (Gaussian, standard deviation in µs, on
-every drive, no frame loss) and one per frame-loss level (every slave loses each frame
-with that probability from t = 0, no jitter); the zero of both sweeps is one clean run.
-Each run is a plain ``hil run`` on the same case and seed, so the differences are the
-fault's. A run the master safety-stops (frame loss trips the consecutive-failure limit
-at high rates) is kept in the table with its error and its cycles.
+The sweep is the shipped campaign file ``jitter.toml``: for each law, one run per Sync0
+jitter level (Gaussian, standard deviation in µs, on every drive, no frame loss) and one
+per frame-loss level (every slave loses each frame with that probability from t = 0, no
+jitter); the zero of both sweeps is one clean run (the same identity). Here is what the
+command adds to the campaign's own tables: the levels it is given, and the outputs it
+has always written (``campaign.json``, ``table.md``, ``campaign.png``, a directory per
+run). A run the master safety-stops (frame loss trips the consecutive-failure limit at
+high rates) is kept in the table with its error and its cycles.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
-from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
-
-JITTER_STD_US = (0.0, 50.0, 100.0, 200.0, 500.0)
-"""Sync0 jitter levels swept by default: Gaussian standard deviation [µs]."""
-
-LOSS_PERCENT = (0.0, 1.0, 5.0, 10.0)
-"""Frame-loss levels swept by default: per slave and cycle [%]."""
-
-
-@dataclass(frozen=True)
-class CampaignRun:
-    """One run of the campaign."""
-
-    law: str
-    """Control law."""
-    jitter_std_us: float
-    """Gaussian Sync0 jitter on every drive, standard deviation [µs]; 0: none."""
-    loss_percent: float
-    """Probability that a slave loses a frame, each cycle [%]; 0: none."""
-
-    @property
-    def name(self) -> str:
-        """Directory name of the run."""
-        return f"{self.law}_jitter{self.jitter_std_us:g}us_loss{self.loss_percent:g}pct"
-
-    @property
-    def jitter_model(self) -> str:
-        """The drives' ``--jitter`` option."""
-        return "none" if self.jitter_std_us == 0 else f"gaussian:std={self.jitter_std_us:g}us"
-
-    @property
-    def faults(self) -> list[str]:
-        """The master's ``--fault`` options: frame loss on every slave from t = 0."""
-        if self.loss_percent == 0:
-            return []
-        probability = self.loss_percent / 100.0
-        return [
-            f"0 slave {slave} frame_loss probability={probability:g}"
-            for slave in range(1, JOINT_COUNT + 1)
-        ]
+from hil.campaigns.run_config import RunConfig
 
 
 def parse_levels(text: str, what: str, maximum: float) -> tuple[float, ...]:
@@ -67,19 +29,16 @@ def parse_levels(text: str, what: str, maximum: float) -> tuple[float, ...]:
     return levels
 
 
-def campaign_runs(
-    laws: list[str], jitter_std_us: tuple[float, ...], loss_percent: tuple[float, ...]
-) -> list[CampaignRun]:
-    """Per law: the jitter sweep without loss, then the loss sweep without jitter (the
-    clean run once)."""
-    runs = []
-    for law in laws:
-        sweep = [CampaignRun(law, std, 0.0) for std in jitter_std_us]
-        sweep += [CampaignRun(law, 0.0, loss) for loss in loss_percent if loss > 0]
-        if 0.0 not in jitter_std_us and 0.0 in loss_percent:
-            sweep.insert(0, CampaignRun(law, 0.0, 0.0))
-        runs += sweep
-    return runs
+def run_levels(run: RunConfig) -> tuple[float, float]:
+    """The run's jitter σ [µs] and frame loss [%] (0 for the sweep it is not in)."""
+    labels = dict(run.extra)
+    return float(labels.get("jitter_std_us", 0.0)), float(labels.get("loss_percent", 0.0))
+
+
+def run_name(run: RunConfig) -> str:
+    """The run's directory name in the command's output."""
+    jitter, loss = run_levels(run)
+    return f"{run.law}_jitter{jitter:g}us_loss{loss:g}pct"
 
 
 ROW_KEYS = (
@@ -93,13 +52,10 @@ ROW_KEYS = (
 """What a campaign row takes from its run's result."""
 
 
-def campaign_row(run: CampaignRun, result: dict | None) -> dict:
+def campaign_row(run: RunConfig, result: dict | None) -> dict:
     """The table's row of one run (``result`` None: the run wrote none)."""
-    row: dict = {
-        "law": run.law,
-        "jitter_std_us": run.jitter_std_us,
-        "loss_percent": run.loss_percent,
-    }
+    jitter, loss = run_levels(run)
+    row: dict = {"law": run.law, "jitter_std_us": jitter, "loss_percent": loss}
     if result is None:
         return {**row, **dict.fromkeys(ROW_KEYS), "error": "no result written"}
     return {**row, **{key: result.get(key) for key in ROW_KEYS}}
