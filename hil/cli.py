@@ -155,7 +155,11 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
             f"max consecutive failures must be ≥ 0, got {args.max_consecutive_failures}"
         )
     from contract.scenario import load_case, run_settings
+    from controller.laws.gain_file import is_gain_file
 
+    if getattr(args, "gains", None) and is_gain_file(args.gains):
+        # The master reads it, from wherever it runs; a path from here, then.
+        args.gains = str(Path(args.gains).resolve())
     case = load_case(args.case) if args.case is not None else None
     settings = run_settings(case, args.seed, args.payload_kg, args.profile)
     args.seed, args.payload_kg = settings.seed, settings.payload_kg
@@ -668,6 +672,12 @@ def _campaign_status(progress, check) -> int:
     return 1 if progress.failed or progress.stopped or check.differing else 0
 
 
+def _case_argument(case: str) -> str:
+    """A case as a campaign's runs name it: 1–4 or I–IV as given, a scenario file by its
+    absolute path (the same from every worker on this machine)."""
+    return str(Path(case).resolve()) if Path(case).suffix else case
+
+
 def _shipped_base(args: argparse.Namespace) -> dict:
     """What the shipped campaigns' wrappers put in the file's base (None: the file's)."""
     from controller.laws.gain_file import is_gain_file
@@ -700,8 +710,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     laws = [law.strip() for law in args.laws.split(",") if law.strip()]
     if not given or not laws:
         raise ConfigError(f"need at least one case and one law, got {args.cases!r}, {args.laws!r}")
-    # A case is given as 1–4, I–IV or a file; a file's path is the same from every worker.
-    given = [str(Path(case).resolve()) if Path(case).suffix else case for case in given]
+    given = [_case_argument(case) for case in given]
     names = {case: load_case(case).name for case in given}
     campaign = shipped_campaign(
         "reproduce", _shipped_base(args), {"case": given, "law": laws}, args.rig
@@ -740,9 +749,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         "loss_percent": args.loss_percent
         and list(parse_levels(args.loss_percent, "--loss-percent", 100)),
     }
-    case = args.case
-    if case is not None and Path(case).suffix:
-        case = str(Path(case).resolve())
+    case = None if args.case is None else _case_argument(args.case)
     base = {**_shipped_base(args), "case": case, "duration_s": args.duration}
     campaign = shipped_campaign("jitter", base, {k: v for k, v in grid.items() if v}, args.rig)
     store, progress, check, notes = _execute_campaign(campaign, args.out, args)
@@ -771,6 +778,69 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
     out = args.out or Path(args.file.stem)
     store, progress, check, _ = _execute_campaign(campaign, out, args)
     print((store.root / "summary.md").read_text())
+    return _campaign_status(progress, check)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``hil tune``: the law's gains searched with Optuna on the campaign's Dask executor;
+    the best written as a gain file, then set against the paper's on the cases."""
+    from hil.campaigns.campaign_file import campaign_from_table, read_campaign_table
+    from hil.campaigns.campaign_runner import RunExecutor, dask_client, run_checked
+    from hil.campaigns.gain_search import search_space
+    from hil.campaigns.run_store import RunStore
+    from hil.campaigns.tune_report import report_campaign, report_markdown, write_best_gains
+    from hil.campaigns.tuner import open_study, tune
+
+    search_space(args.law)
+    if args.trials < 1:
+        raise ConfigError(f"--trials must be ≥ 1, got {args.trials}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    cases = [_case_argument(case.strip()) for case in args.report_cases.split(",") if case.strip()]
+    table = read_campaign_table(args.mix) if args.mix else {"name": "the case"}
+    base = table.setdefault("base", {})
+    given = {
+        "case": None if args.case is None else _case_argument(args.case),
+        "duration_s": args.duration,
+        "profile": args.profile,
+        "model": args.model,
+    }
+    base.update({key: value for key, value in given.items() if value is not None})
+    base.setdefault("case", "1")
+    mix = campaign_from_table(table, str(args.mix or "hil tune"), args.rig)
+    out = args.out or Path(f"tune_{args.law}")
+    store = RunStore(out)
+    study_path = args.study or out / "study.journal"
+    study = open_study(study_path, args.law, args.sampler_seed)
+    stop = StopSignal()
+    stop.install()
+    with dask_client(args.scheduler, args.workers) as client:
+        slots = sum(client.nthreads().values())
+        in_flight = max(1, -(-slots // len(mix.runs)))  # enough trials to keep all busy
+        _say(
+            f"hil tune: {args.law.upper()}, {args.trials} trials of {len(mix.runs)} run(s) "
+            f"each, {in_flight} at a time on {slots} worker thread(s); study {study_path}"
+        )
+        executor = RunExecutor(client, store, False, stop)
+        result = tune(study, args.law, mix, args.trials, args.metric, executor, in_flight, _say)
+        study.trials_dataframe().to_csv(out / "trials.csv", index=False)
+        if result.stopped or result.best_gains is None:
+            _say(
+                "hil tune: stopped; the same command goes on from the study"
+                if result.stopped
+                else "hil tune: no trial finished"
+            )
+            return 1
+        gains_path = out / "gains.toml"
+        write_best_gains(gains_path, args.law, result, study_path)
+        _say(f"hil tune: best gains in {gains_path}; now the cases {', '.join(cases) or '—'}")
+        report, runs = report_campaign(mix.runs[0], args.law, result.best_gains, cases)
+        progress, check = run_checked(report, store, client, args.check_sample, _say, stop)
+    notes = [f"{in_flight} trial(s) in flight; sampler seed {args.sampler_seed}."]
+    notes += [check.line()] if args.check_sample and cases else []
+    text = report_markdown(args.law, result, mix, args.metric, runs, cases, store, notes)
+    (out / "report.md").write_text(text)
+    print(text)
     return _campaign_status(progress, check)
 
 
@@ -1243,6 +1313,58 @@ def build_parser() -> argparse.ArgumentParser:
     _add_shipped_options(campaign)
     _add_campaign_options(campaign)
     campaign.set_defaults(handler=cmd_campaign)
+
+    tuning = commands.add_parser(
+        "tune",
+        help="search a law's gains with Optuna, each trial a run or a mix of runs on Dask; "
+        "the best as a gain file (hil run --gains FILE), against the paper's on the cases",
+    )
+    tuning.add_argument("--law", required=True, help="the law whose gains are searched")
+    tuning.add_argument(
+        "--case", default=None, help="tracking case of every trial's runs (default 1)"
+    )
+    tuning.add_argument(
+        "--duration", type=float, default=None, help="cut each trial run after this long [s]"
+    )
+    tuning.add_argument(
+        "--mix",
+        type=Path,
+        default=None,
+        help="a campaign file whose runs make up each trial, e.g. under jitter and frame "
+        "loss (hil/campaigns/files/tune_mix.toml; default: the case alone)",
+    )
+    tuning.add_argument("--trials", type=int, default=40, help="trials in the study (default 40)")
+    tuning.add_argument(
+        "--metric",
+        default="mrmse_joint_deg",
+        help="the result key a trial minimises, averaged over its runs (default mrmse_joint_deg)",
+    )
+    tuning.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="where the runs, the study, gains.toml and report.md go (default tune_LAW)",
+    )
+    tuning.add_argument(
+        "--study",
+        type=Path,
+        default=None,
+        help="the study's journal file, resumed if it exists (default OUT/study.journal)",
+    )
+    tuning.add_argument(
+        "--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default 0)"
+    )
+    tuning.add_argument(
+        "--report-cases",
+        default="1,2,3,4",
+        help="cases the tuned, the paper's and the default gains are run on (default 1,2,3,4)",
+    )
+    tuning.add_argument(
+        "--profile", choices=PROFILE_NAMES, default=None, help="profile of every run"
+    )
+    tuning.add_argument("--model", default=None, help="the controller's model (default nominal)")
+    _add_campaign_options(tuning)
+    tuning.set_defaults(handler=cmd_tune)
 
     repeatability = commands.add_parser(
         "repeatability", help="experiment 2: stop at one target N times, measure the spread"

@@ -52,7 +52,9 @@ class ExperimentSpec:
     def __post_init__(self) -> None:
         if self.profile is not None and self.profile not in PROFILE_NAMES:
             raise ConfigError(f"profile must be one of {list(PROFILE_NAMES)}, got {self.profile!r}")
-        if not isinstance(self.gains, str) or not self.gains:
+        if not isinstance(self.gains, str) or (
+            self.gains not in GAIN_PRESETS and not Path(self.gains).is_file()
+        ):
             raise ConfigError(
                 f"gains must be one of {list(GAIN_PRESETS)} or a gain file, got {self.gains!r}"
             )

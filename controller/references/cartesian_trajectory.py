@@ -20,6 +20,7 @@ at the target; the stop position is read at the end of each dwell.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -193,8 +194,9 @@ class CartesianTrajectory:
         """q̈_r on the grid [rad/s²], shape (N, 6)."""
         self.flange_position_m = flange
         """Desired flange position p_d on the grid [m], shape (N, 3)."""
-        self.start_position_rad = positions[0].copy()
-        """q_r(0) [rad]: where the arm must be, at rest, when the run starts."""
+        self.start_position_rad = positions[0]
+        """q_r(0) [rad]: where the arm must be, at rest, when the run starts (read-only, as
+        the object may be shared: :func:`case_trajectory`)."""
 
     def _interpolate(self, array: np.ndarray, t: float) -> np.ndarray:
         index, fraction = _grid_index(t, self.cycle_s, len(self.times_s) - 1)
@@ -297,19 +299,28 @@ class RepeatabilityTrajectory:
 
 
 def case_trajectory(case: Case, cycle_s: float = 1e-3) -> CartesianTrajectory:
-    """The experiment-1 reference of a scenario case."""
-    try:
-        curve = CURVES[case.curve]
-    except KeyError:
+    """The experiment-1 reference of a scenario case (the same object for the same curve,
+    loops, speed, times and cycle: it is read-only, and its inverse kinematics, a fifth
+    of a 12 s case's run in-process, are then solved once per process)."""
+    if case.curve not in CURVES:
         raise ConfigError(
             f"case {case.name}: curve must be one of {sorted(CURVES)}, got {case.curve!r}"
-        ) from None
+        )
+    return _case_trajectory(
+        case.curve, case.loops, case.speed, case.loop_s, case.ramp_s, cycle_s, case.name
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _case_trajectory(
+    curve: str, loops: int, speed: float, loop_s: float, ramp_s: float, cycle_s: float, name: str
+) -> CartesianTrajectory:
     return CartesianTrajectory(
-        curve,
-        loops=case.loops,
-        speed=case.speed,
-        loop_s=case.loop_s,
-        ramp_s=case.ramp_s,
+        CURVES[curve],
+        loops=loops,
+        speed=speed,
+        loop_s=loop_s,
+        ramp_s=ramp_s,
         cycle_s=cycle_s,
-        name=f"case_{case.name}",
+        name=f"case_{name}",
     )

@@ -8,7 +8,15 @@ from pathlib import Path
 import pytest
 
 from contract.errors import ConfigError
-from contract.scenario import ROMAN_NUMERALS, SCENARIO_DIRECTORY, Case, load_case
+from contract.scenario import (
+    DEFAULT_PAYLOAD_OFFSET_M,
+    ROMAN_NUMERALS,
+    SCENARIO_DIRECTORY,
+    Case,
+    RunSettings,
+    load_case,
+    run_settings,
+)
 
 GOOD = """\
 name = "mine"
@@ -151,3 +159,26 @@ def test_a_case_may_replace_some_of_the_profiles_values(tmp_path: Path) -> None:
     path.write_text(GOOD + 'profile = "realistic"\n[layers]\nbrake_engage_s = 0.02\n')
     assert load_case(path).layers == {"brake_engage_s": 0.02}
     assert "layers: unknown key 'brakes'" in _rejected(tmp_path, GOOD + "[layers]\nbrakes = 1\n")
+
+
+def test_what_a_case_decides_unless_told_otherwise(tmp_path: Path) -> None:
+    case = load_case(1)
+    settings = run_settings(case)
+    assert (settings.seed, settings.payload_kg, settings.profile) == (0, 0.25, "ideal")
+    assert settings.payload_offset_m == case.payload_offset_m and settings.layers == {}
+    # A seed or a payload given replaces the case's (a payload sweep over a case).
+    told = run_settings(case, seed=7, payload_kg=2.5, profile="realistic")
+    assert (told.seed, told.payload_kg, told.profile) == (7, 2.5, "realistic")
+    with pytest.raises(ConfigError, match=r"payload_kg: expected .*10"):
+        run_settings(case, payload_kg=11.0)
+    # A case that names its profile is about that arm: another one contradicts it.
+    path = tmp_path / "mine.toml"
+    path.write_text(GOOD + 'profile = "realistic"\n[layers]\nbrake_engage_s = 0.02\n')
+    own = load_case(path)
+    with pytest.raises(ConfigError, match="--profile ideal contradicts it"):
+        run_settings(own, profile="ideal")
+    layered = run_settings(own, layers={"brake_engage_s": 0.05, "brake_release_s": 0.04})
+    assert layered.profile == "realistic"
+    assert layered.layers == {"brake_engage_s": 0.05, "brake_release_s": 0.04}
+    # Without a case: seed 0, no payload, the default profile.
+    assert run_settings(None) == RunSettings(0, 0.0, DEFAULT_PAYLOAD_OFFSET_M, "ideal", {})

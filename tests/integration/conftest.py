@@ -37,6 +37,23 @@ def rig_processes(prefix: str) -> list[tuple[int, str]]:
     return found
 
 
+def campaign_processes(out: Path) -> list[tuple[int, str]]:
+    """(pid, command line) of every live Dask worker process (a LocalCluster's, spawned
+    by multiprocessing) and of every process whose command line names ``out`` (a
+    campaign run's ``hil run`` and its rig)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            line = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if "multiprocessing.spawn" in line or str(out) in line:
+            found.append((int(entry.name), line))
+    return found
+
+
 def bound_ports(base_port: int, others: tuple[int, ...] = ()) -> list[int]:
     """Ports of the rig's range (and ``others``) that something still listens on."""
     bound = []
@@ -183,6 +200,9 @@ def assert_nothing_left(slot: RigRun) -> None:
         time.sleep(0.2)
     assert rig_processes(slot.prefix) == []
     assert bound_ports(slot.base_port, ports) == []
+    while time.monotonic() < deadline and campaign_processes(slot.out):
+        time.sleep(0.2)
+    assert campaign_processes(slot.out) == []
 
 
 def all_enabled(report: dict) -> dict | None:
