@@ -816,7 +816,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
     stop.install()
     with dask_client(args.scheduler, args.workers) as client:
         slots = sum(client.nthreads().values())
-        in_flight = max(1, -(-slots // len(mix.runs)))  # enough trials to keep all busy
+        # Enough trials that every worker has a run, and one more: a trial's last runs
+        # do not leave workers idle.
+        in_flight = -(-slots // len(mix.runs)) + 1
         _say(
             f"hil tune: {args.law.upper()}, {args.trials} trials of {len(mix.runs)} run(s) "
             f"each, {in_flight} at a time on {slots} worker thread(s); study {study_path}"
