@@ -4,6 +4,9 @@ hil up                      start the whole rig and its web dashboard; Ctrl-C st
 hil dashboard               the web dashboard alone, for a rig already running
 hil run --out DIR           start the rig, run one experiment, write DIR/result.json, stop
 hil reproduce --out DIR     the paper's comparison: 4 laws × 4 cases, a table and figures
+hil campaign run FILE       many runs from a campaign file, on Dask; resumable, cached
+hil campaign jitter         tracking error against Sync0 jitter and frame loss, per law
+hil tune --law L            search a law's gains (Optuna); write the best as a gain file
 hil repeatability --out DIR experiment 2: stops at one target, their spread
 hil soak --out DIR          a long realtime run with jitter and the recorder; checks it
 hil identify [--out FILE]   identify the dynamics through the rig; write the model file

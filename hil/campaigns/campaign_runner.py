@@ -10,7 +10,9 @@ Progress is a line per finished run: done, failed, remaining, the estimated time
 
 from __future__ import annotations
 
+import collections
 import contextlib
+import itertools
 import os
 import time
 from collections.abc import Callable, Iterator
@@ -89,6 +91,10 @@ def dask_client(scheduler: str | None, workers: int | None):
         yield client
 
 
+_submissions = itertools.count()
+"""Numbers the submissions of this process."""
+
+
 class RunExecutor:
     """Runs on a Dask client, each submitted once under its identity, each outcome kept in
     the store as it comes back; polled, so that a stop (Ctrl-C) is seen within
@@ -110,6 +116,7 @@ class RunExecutor:
         """Whether a stop cancelled runs that had not finished."""
         self._futures: dict = {}
         self._completed = as_completed()
+        self._ready: collections.deque = collections.deque()
 
     @property
     def in_flight(self) -> int:
@@ -128,7 +135,9 @@ class RunExecutor:
                 run.as_json(),
                 str(self.store.directory(run)),
                 self.run_files,
-                key=f"run-{run.run_id()}",
+                # The identity, and a submission's own number: a key cancelled by a stop
+                # is not taken again while the scheduler forgets it.
+                key=f"run-{run.run_id()}-{next(_submissions)}",
                 pure=False,
                 retries=0,
             )
@@ -140,31 +149,31 @@ class RunExecutor:
 
     def finished(self) -> Iterator[tuple[RunConfig, dict]]:
         """Each run and its outcome as it finishes, until none is in flight or the stop
-        is set (then the rest are cancelled and :attr:`stopped` set)."""
+        is set (then the rest are cancelled and :attr:`stopped` set). A caller may stop
+        iterating at any point: what came back and was not yet handed out is kept for
+        the next call."""
         while self._futures:
             if self.stop is not None and self.stop.is_set():
                 self.client.cancel(list(self._futures))
                 self._futures.clear()
+                self._ready.clear()
                 self.stopped = True
                 return
-            batch = self._completed.next_batch(block=False)
-            if not batch:
+            if not self._ready:
+                self._ready.extend(self._completed.next_batch(block=False))
+            if not self._ready:
                 time.sleep(STOP_POLL_S)
                 continue
-            for future in batch:
-                run = self._futures.pop(future, None)
-                if run is None:
-                    continue
-                try:
-                    outcome = future.result()
-                except Exception as error:  # e.g. KilledWorker: a finding of the run
-                    outcome = {
-                        "ok": False,
-                        "error": f"{type(error).__name__}: {error}",
-                        "wall_s": None,
-                    }
-                self.store.record(run, outcome)
-                yield run, outcome
+            future = self._ready.popleft()
+            run = self._futures.pop(future, None)
+            if run is None:
+                continue
+            try:
+                outcome = future.result()
+            except Exception as error:  # e.g. KilledWorker: a finding of the run
+                outcome = {"ok": False, "error": f"{type(error).__name__}: {error}", "wall_s": None}
+            self.store.record(run, outcome)
+            yield run, outcome
 
 
 def run_campaign(

@@ -84,7 +84,9 @@ def test_a_runs_identity_is_its_whole_configuration_and_the_version(monkeypatch)
     assert run.run_id() != before
 
 
-@pytest.mark.parametrize(("name", "runs"), [("jitter", 32), ("reproduce", 16), ("seeds", 1200)])
+@pytest.mark.parametrize(
+    ("name", "runs"), [("jitter", 32), ("reproduce", 16), ("seeds", 1200), ("tune_mix", 3)]
+)
 def test_the_shipped_campaign_files_expand_as_they_say(name, runs) -> None:
     from hil.campaigns.campaign_file import SHIPPED_DIRECTORY
 
@@ -101,8 +103,44 @@ def test_the_shipped_campaign_files_expand_as_they_say(name, runs) -> None:
         ({"faults": [["1.0 slave 9 drive_fault"]]}, "slave"),
         ({"trajectory": ["loop"]}, "trajectory must be one of"),
         ({"profile": "realistic", "layers": {"brakes": 1}}, "layers: unknown key 'brakes'"),
+        ({"gains": "missing.toml"}, "no such file"),
+        ({"model": "missing.json"}, "no model file"),
+        ({"case": "1", "payload_kg": 12.0}, r"payload_kg: expected \[0, 10\]"),
+        ({"burst_cycles": [-1]}, "burst_cycles: expected a whole number"),
     ],
 )
 def test_what_a_run_is_built_from_is_checked_when_the_file_is_read(grid, message) -> None:
     with pytest.raises(ConfigError, match=f"bad.toml: .*{message}"):
         campaign_from_table({"grid": [grid]}, "bad.toml")
+
+
+def test_a_gain_file_and_a_model_file_are_their_content_in_the_identity(tmp_path: Path) -> None:
+    from controller.laws.gain_file import write_gain_file
+    from controller.laws.gains import IDC_PAPER
+
+    write_gain_file(tmp_path / "gains.toml", "idc", IDC_PAPER)
+    (tmp_path / "model.json").write_text("{}")
+    table = {"grid": [{"law": "idc", "gains": "gains.toml", "model": "model.json"}]}
+    (run,) = campaign_from_table(table, str(tmp_path / "c.toml")).runs
+    # The gains themselves (relative to the campaign file), the model's absolute path.
+    assert dict(run.gains) == {"kp": IDC_PAPER.kp, "kd": IDC_PAPER.kd}
+    assert run.model == str((tmp_path / "model.json").resolve())
+    assert dict(run.extra) == {"gain_file": "gains.toml"}
+    first = run.run_id()
+    (tmp_path / "model.json").write_text('{"changed": true}')
+    from hil.campaigns.run_config import _file_digest
+
+    _file_digest.cache_clear()
+    assert run.run_id() != first  # another model file's content: another run
+    with pytest.raises(ConfigError, match="holds idc's gains, not nsc's"):
+        campaign_from_table(
+            {"grid": [{"law": "nsc", "gains": "gains.toml"}]}, str(tmp_path / "c.toml")
+        )
+
+
+def test_a_run_left_to_its_case_takes_the_cases_seed_and_profile() -> None:
+    (run,) = campaign_from_table({"base": {"case": "1"}}, "c.toml").runs
+    assert (run.seed, run.profile, run.payload_kg) == (None, None, None)
+    assert "seed" not in run.describe()
+    sweep = campaign_from_table({"base": {"case": "1"}, "grid": {"payload_kg": [0, 3]}}, "c")
+    assert [run.payload_kg for run in sweep.runs] == [0.0, 3.0]

@@ -84,3 +84,68 @@ def test_a_worker_killed_mid_campaign_loses_no_run_and_repeats_none(tmp_path) ->
     assert len(table) == 6 and table["ok"].all()
     assert set(table["law"]) == {"idc", "nsc"} and sorted(set(table["seed"])) == [0, 1, 2]
     assert "| idc |" in paths["summary"].read_text()
+
+
+def test_a_stopped_campaign_keeps_what_finished_and_runs_the_rest_when_started_again(
+    tmp_path,
+) -> None:
+    from contract.stop_signal import StopSignal
+
+    campaign = campaign_from_table(
+        {
+            "name": "stop",
+            "run_files": True,
+            "base": {"duration_s": 0.5},
+            "grid": {"seed": {"first": 0, "count": 4}},
+        },
+        "stop.toml",
+    )
+    store = RunStore(tmp_path / "stop")
+    stop = StopSignal()
+
+    def report(line: str) -> None:
+        if "1/4 done" in line:
+            stop.set("SIGINT")  # as Ctrl-C does
+
+    with dask_client(None, 1) as client:
+        first = run_campaign(campaign, store, client, report, stop)
+        assert first.stopped and first.done >= 1 and first.remaining >= 1, first
+        again = run_campaign(campaign, store, client, lambda line: None)
+    assert not again.stopped and again.cached == first.done
+    assert again.cached + again.done == 4 and again.failed == 0
+    for run in campaign.runs:
+        directory = store.directory(run)
+        attempts = (directory / ATTEMPTS_FILE).read_text().splitlines()
+        assert sum(line.startswith("finished") for line in attempts) == 1, attempts
+        # run_files: an in-process run's own files, as hil run writes them.
+        assert (directory / "tracking.png").stat().st_size > 10_000
+        assert (directory / "trace.npz").exists() and (directory / "result.json").exists()
+
+
+def test_runs_that_come_back_together_are_each_handed_out_once(tmp_path) -> None:
+    import threading
+
+    from distributed import wait
+
+    from contract.stop_signal import StopSignal
+    from hil.campaigns.campaign_runner import RunExecutor
+
+    campaign = campaign_from_table(
+        {"base": {"duration_s": 0.2}, "grid": {"seed": {"first": 0, "count": 4}}}, "x.toml"
+    )
+    stop = StopSignal()
+    guard = threading.Timer(90, stop.set, args=("the test's time limit",))
+    guard.start()  # a run lost between batches would keep finished() waiting for ever
+    with dask_client(None, 2) as client:
+        executor = RunExecutor(client, RunStore(tmp_path / "x"), stop=stop)
+        assert len(executor.submit(campaign.runs)) == 4
+        assert executor.submit(campaign.runs) == []  # in flight: not submitted twice
+        wait(list(executor._futures), timeout=120)  # all back: one batch of four
+        handed = []
+        while executor.in_flight:
+            for run, outcome in executor.finished():
+                handed.append((run.run_id(), outcome["ok"]))
+                break  # as hil tune does, to tell a trial and ask the next
+    guard.cancel()
+    assert not executor.stopped
+    assert sorted(handed) == sorted((run.run_id(), True) for run in campaign.runs)
