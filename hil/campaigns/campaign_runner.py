@@ -59,17 +59,17 @@ class CampaignProgress:
         finished = self.done + self.failed
         eta = ""
         if finished and self.remaining:
-            left_s = self.elapsed_s / finished * self.remaining
-            eta = (
-                f", about {left_s / 60:.1f} min left"
-                if left_s >= 60
-                else f", about {left_s:.0f} s left"
-            )
+            eta = ", " + time_left(self.elapsed_s / finished * self.remaining)
         return (
             f"campaign {campaign}: {self.cached + self.done}/{self.total} done "
             f"({self.cached} from before), {self.failed} failed, {self.remaining} remaining"
             f"{eta}"
         )
+
+
+def time_left(seconds: float) -> str:
+    """``about 3.5 min left`` or ``about 40 s left``."""
+    return f"about {seconds / 60:.1f} min left" if seconds >= 60 else f"about {seconds:.0f} s left"
 
 
 @contextlib.contextmanager

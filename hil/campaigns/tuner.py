@@ -17,6 +17,7 @@ trial is the law's default gains.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -30,7 +31,7 @@ from optuna.trial import TrialState
 from contract.errors import ConfigError
 from controller.laws.gains import Gains
 from hil.campaigns.campaign_file import CampaignFile
-from hil.campaigns.campaign_runner import RunExecutor
+from hil.campaigns.campaign_runner import RunExecutor, time_left
 from hil.campaigns.gain_search import (
     default_parameters,
     refusal,
@@ -127,10 +128,18 @@ def tune(
     finished = _count(study, TrialState.COMPLETE)
     refused = _count(study, TrialState.PRUNED)
 
+    started, first = time.monotonic(), finished
+
     def progress(line: str) -> None:
         best = _best(study)
         best_text = "" if best is None else f"; best {best.value:.4g} (trial {best.number})"
-        report(f"tune {law}: {finished}/{trials} trials, {refused} refused: {line}{best_text}")
+        told = finished - first
+        left = ""
+        if told and finished < trials:
+            left = ", " + time_left((time.monotonic() - started) / told * (trials - finished))
+        report(
+            f"tune {law}: {finished}/{trials} trials, {refused} refused{left}: {line}{best_text}"
+        )
 
     def refill() -> None:
         nonlocal refused
