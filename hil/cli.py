@@ -778,7 +778,7 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
     from hil.campaigns.campaign_file import load_campaign
 
     campaign = load_campaign(args.file, args.rig)
-    out = args.out or Path(args.file.stem)
+    out = args.out or Path(campaign.out or args.file.stem)
     store, progress, check, _ = _execute_campaign(campaign, out, args)
     print((store.root / "summary.md").read_text())
     return _campaign_status(progress, check)
@@ -800,7 +800,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
     cases = [_case_argument(case.strip()) for case in args.report_cases.split(",") if case.strip()]
-    table = read_campaign_table(args.mix) if args.mix else {"name": "the case"}
+    table = read_campaign_table(args.mix) if args.mix else {"name": "the case", "rig": "inprocess"}
     base = table.setdefault("base", {})
     given = {
         "case": None if args.case is None else _case_argument(args.case),

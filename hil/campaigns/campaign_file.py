@@ -3,7 +3,8 @@
 .. code-block:: toml
 
     name = "jitter"                      # in messages and file names
-    rig = "inprocess"                    # inprocess (default), processes or drive-host
+    rig = "inprocess"                    # processes (default), drive-host or inprocess
+    out = "jitter"                       # where the runs and tables go (--out wins)
     metrics = ["mrmse_joint_deg", "mrmse_cart_mm", "wkc_errors", "error"]
 
     [base]                               # what every run shares (RunConfig's keys)
@@ -19,10 +20,15 @@
     law = ["idc", "nsc"]
     loss_percent = [1, 5]                # frame loss on every slave from t = 0 [%]
 
-A grid's keys are :class:`~hil.campaigns.run_config.RunConfig`'s fields, plus
-``jitter_std_us`` and ``loss_percent``, which become its jitter model and fault timeline
-(and stay as columns of the table). Every key and value is checked when the file is read;
-a run that would be the same as another (the same identity) is kept once.
+    [[draw]]                             # random draws (hil/campaigns/random_draws.py)
+    count = 100
+    payload_kg = {uniform = [0.0, 3.0]}
+
+A grid's or a draw's keys are :class:`~hil.campaigns.run_config.RunConfig`'s fields
+(``rig`` too: a run may choose its own), plus :data:`DERIVED_KEYS`, which become its
+jitter model and fault timeline (and stay as columns of the table). Every key and value
+is checked when the file is read; a run that would be the same as another (the same
+identity) is kept once.
 """
 
 from __future__ import annotations
@@ -65,14 +71,18 @@ DERIVED_KEYS = ("jitter_std_us", "loss_percent", "burst_cycles", "burst_at_s")
 a Gaussian Sync0 jitter [µs], frame loss on every slave from t = 0 [%], a burst of
 lost frames on every slave [cycles] at ``burst_at_s`` (default 1 s)."""
 
-SETTING_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("rig", "extra"))
+SETTING_KEYS = tuple(f.name for f in fields(RunConfig) if f.name != "extra")
 """What a base table or a grid may set."""
 
 SHIPPED_DIRECTORY = Path(__file__).with_name("files")
 """The campaign files shipped with the project (``jitter``, ``reproduce``, ``seeds``)."""
 
-TOP_KEYS = ("name", "rig", "metrics", "run_files", "base", "grid", "draw")
+TOP_KEYS = ("name", "rig", "out", "metrics", "run_files", "base", "grid", "draw")
 """What a campaign file holds."""
+
+DEFAULT_RIG = "processes"
+"""The rig of a run whose file and settings name none: the processes, which test
+everything, the transport included; a sweep of the laws chooses ``inprocess``."""
 
 MAX_RUNS = 100_000
 """Most runs one file may expand to: a typo in a grid should not start a week of work."""
@@ -93,10 +103,13 @@ class CampaignFile:
     run_files: bool = False
     """Whether an in-process run keeps its trace and figures (``trace.npz``,
     ``tracking.png``) as ``hil run`` does; a processes run always does."""
+    out: str | None = None
+    """Where its runs and tables go, relative to the working directory (None: the
+    file's name without ``.toml``; ``--out`` wins)."""
 
 
 def load_campaign(path: Path, rig: str | None = None) -> CampaignFile:
-    """Read and expand ``path``; ``rig`` overrides the file's."""
+    """Read and expand ``path``; ``rig`` overrides the file's and every run's."""
     return campaign_from_table(read_campaign_table(path), str(path), rig)
 
 
@@ -136,9 +149,13 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
     name = table.get("name", Path(source).stem)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"{source}: name: expected a non-empty string, got {name!r}")
-    rig = rig or table.get("rig", "inprocess")
-    if rig not in RIGS:
-        raise ConfigError(f"{source}: rig: expected one of {list(RIGS)}, got {rig!r}")
+    default_rig = table.get("rig", DEFAULT_RIG)
+    for value, what in ((rig, "the rig given"), (default_rig, "rig")):
+        if value is not None and value not in RIGS:
+            raise ConfigError(f"{source}: {what}: expected one of {list(RIGS)}, got {value!r}")
+    out = table.get("out")
+    if out is not None and (not isinstance(out, str) or not out):
+        raise ConfigError(f"{source}: out: expected a directory's path, got {out!r}")
     metrics = table.get("metrics", list(DEFAULT_METRICS))
     if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
         raise ConfigError(f"{source}: metrics: expected a list of result keys, got {metrics!r}")
@@ -161,7 +178,10 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
             raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
         for settings in combinations:
             _check_settings(settings, where, DERIVED_KEYS)
-            run = _run({**base, **settings}, rig, where, Path(source).parent)
+            merged = {"rig": default_rig, **base, **settings}
+            if rig is not None:
+                merged["rig"] = rig  # the command line's, for every run
+            run = _run(merged, where, Path(source).parent)
             runs.setdefault(run.run_id(), run)
 
     for number, grid in enumerate(grids, start=1):
@@ -179,7 +199,7 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
         if isinstance(count, int) and count > MAX_RUNS:
             raise ConfigError(f"{where}: more than {MAX_RUNS} runs in the campaign")
         add(where, 0, draw_settings(draw, where))
-    campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source, run_files)
+    campaign = CampaignFile(name, tuple(runs.values()), tuple(metrics), source, run_files, out)
     check_runs(campaign)
     return campaign
 
@@ -247,7 +267,7 @@ def _check_settings(settings, where: str, also: tuple[str, ...] = ()) -> None:
             raise ConfigError(f"{where}: unknown key {key!r} (expected one of {sorted(allowed)})")
 
 
-def _run(settings: dict, rig: str, where: str, directory: Path) -> RunConfig:
+def _run(settings: dict, where: str, directory: Path) -> RunConfig:
     """One run's configuration from merged settings (ConfigError naming ``where``); a
     gain file is read (relative to ``directory``, the campaign file's), so that the run's
     identity is its gains, not a path."""
@@ -297,7 +317,6 @@ def _run(settings: dict, rig: str, where: str, directory: Path) -> RunConfig:
             **values,
             faults=faults,
             layers=tuple(sorted((k, _frozen(v)) for k, v in layers.items())),
-            rig=rig,
             extra=tuple(extra),
         )
     except (ConfigError, TypeError, ValueError) as error:

@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from hil.campaigns.campaign_figures import campaign_figures
-from hil.campaigns.campaign_file import CampaignFile
+from hil.campaigns.campaign_file import DERIVED_KEYS, CampaignFile
 from hil.campaigns.run_store import RunStore
 
 CONFIG_COLUMNS = (
@@ -67,7 +67,7 @@ def group_keys(frame: pd.DataFrame) -> list[str]:
     return [
         column
         for column in candidates
-        if column in CONFIG_COLUMNS or column in ("jitter_std_us", "loss_percent", "layers")
+        if column in CONFIG_COLUMNS or column in (*DERIVED_KEYS, "layers")
         if frame[column].astype(str).nunique(dropna=False) > 1
     ]
 

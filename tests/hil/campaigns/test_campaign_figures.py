@@ -39,3 +39,20 @@ def test_a_figure_per_metric_against_each_sweep_and_none_without_a_sweep(tmp_pat
     assert paths[0].stat().st_size > 10_000
     flat = frame.drop(columns=["jitter_std_us", "loss_percent"])
     assert campaign_figures(flat, ["mrmse_joint_deg"], tmp_path, "test") == []
+
+
+def test_drawn_values_are_plotted_run_by_run(tmp_path) -> None:
+    import numpy as np
+
+    generator = np.random.default_rng(0)
+    frame = pd.DataFrame(
+        {
+            "law": ["idc", "nsc"] * 20,
+            "payload_kg": generator.uniform(0, 3, 40),
+            "burst_cycles": generator.integers(1, 50, 40),
+            "ok": True,
+            "mrmse_joint_deg": generator.uniform(0.01, 0.1, 40),
+        }
+    )
+    (path,) = campaign_figures(frame, ["mrmse_joint_deg"], tmp_path, "drawn")
+    assert path.stat().st_size > 10_000

@@ -144,3 +144,20 @@ def test_a_run_left_to_its_case_takes_the_cases_seed_and_profile() -> None:
     assert "seed" not in run.describe()
     sweep = campaign_from_table({"base": {"case": "1"}, "grid": {"payload_kg": [0, 3]}}, "c")
     assert [run.payload_kg for run in sweep.runs] == [0.0, 3.0]
+
+
+def test_a_run_may_choose_its_rig_and_the_command_line_chooses_for_all() -> None:
+    table = {
+        "out": "results/loss",
+        "grid": [{"law": "idc"}, {"law": "nsc", "rig": "inprocess"}],
+    }
+    campaign = campaign_from_table(table, "c.toml")
+    # The processes by default (they test the transport too); a run's own choice.
+    assert [run.rig for run in campaign.runs] == ["processes", "inprocess"]
+    assert campaign.out == "results/loss"
+    forced = campaign_from_table(table, "c.toml", "drive-host")
+    assert {run.rig for run in forced.runs} == {"drive-host"}
+    with pytest.raises(ConfigError, match="rig: expected one of"):
+        campaign_from_table({"grid": [{"rig": "cloud"}]}, "c.toml")
+    with pytest.raises(ConfigError, match="out: expected a directory"):
+        campaign_from_table({"out": 3}, "c.toml")

@@ -22,6 +22,7 @@ pytestmark = pytest.mark.integration
 
 CAMPAIGN = {
     "name": "kill",
+    "rig": "inprocess",
     "metrics": ["mrmse_joint_deg", "cycles", "error"],
     "base": {"duration_s": 1.5},
     "grid": {"law": ["idc", "nsc"], "seed": {"first": 0, "count": 3}},
@@ -94,6 +95,7 @@ def test_a_stopped_campaign_keeps_what_finished_and_runs_the_rest_when_started_a
     campaign = campaign_from_table(
         {
             "name": "stop",
+            "rig": "inprocess",
             "run_files": True,
             "base": {"duration_s": 0.5},
             "grid": {"seed": {"first": 0, "count": 4}},
@@ -131,7 +133,12 @@ def test_runs_that_come_back_together_are_each_handed_out_once(tmp_path) -> None
     from hil.campaigns.campaign_runner import RunExecutor
 
     campaign = campaign_from_table(
-        {"base": {"duration_s": 0.2}, "grid": {"seed": {"first": 0, "count": 4}}}, "x.toml"
+        {
+            "rig": "inprocess",
+            "base": {"duration_s": 0.2},
+            "grid": {"seed": {"first": 0, "count": 4}},
+        },
+        "x.toml",
     )
     stop = StopSignal()
     guard = threading.Timer(90, stop.set, args=("the test's time limit",))

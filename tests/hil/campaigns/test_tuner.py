@@ -18,7 +18,8 @@ from hil.campaigns.tuner import open_study, tune
 pytestmark = pytest.mark.integration
 
 MIX = campaign_from_table(
-    {"name": "mix", "base": {"trajectory": "joint_test", "duration_s": 0.3}}, "mix.toml"
+    {"name": "mix", "rig": "inprocess", "base": {"trajectory": "joint_test", "duration_s": 0.3}},
+    "mix.toml",
 )
 
 
