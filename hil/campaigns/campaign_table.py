@@ -4,6 +4,7 @@ spread over seeds (Markdown), and the figures (:mod:`hil.campaigns.campaign_figu
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -37,6 +38,12 @@ def campaign_frame(campaign: CampaignFile, store: RunStore) -> pd.DataFrame:
         row = {"run_id": run.run_id(), **{key: values[key] for key in CONFIG_COLUMNS}}
         row.update(values["extra"])
         row["layers"] = json.dumps(values["layers"], sort_keys=True) if values["layers"] else ""
+        if isinstance(values["gains"], dict):
+            # A run's own gains: named by their file (or a digest), whole in their own cell.
+            whole = json.dumps(values["gains"], sort_keys=True)
+            digest = hashlib.sha256(whole.encode()).hexdigest()[:8]
+            row["gains"] = values["extra"].get("gain_file") or f"own {digest}"
+            row["gain_values"] = whole
         row["faults"] = "; ".join(values["faults"])
         outcome = store.outcome(run)
         result = (outcome or {}).get("result") or {}

@@ -132,6 +132,14 @@ def test_a_gain_file_and_a_model_file_are_their_content_in_the_identity(tmp_path
 
     _file_digest.cache_clear()
     assert run.run_id() != first  # another model file's content: another run
+    # The table holds the gains themselves, and writes as Parquet.
+    from hil.campaigns.campaign_table import campaign_frame
+    from hil.campaigns.run_store import RunStore
+
+    campaign = campaign_from_table(table, str(tmp_path / "c.toml"))
+    frame = campaign_frame(campaign, RunStore(tmp_path / "out"))
+    assert frame["gains"][0] == "gains.toml" and '"kp": [1000.0' in frame["gain_values"][0]
+    frame.to_parquet(tmp_path / "runs.parquet")
     with pytest.raises(ConfigError, match="holds idc's gains, not nsc's"):
         campaign_from_table(
             {"grid": [{"law": "nsc", "gains": "gains.toml"}]}, str(tmp_path / "c.toml")
