@@ -19,13 +19,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the same parser as a package
-    import tomli as tomllib
-
 from contract.errors import ConfigError
 from contract.profile import IDEAL, PROFILE_NAMES, with_overrides
+from contract.toml_file import read_toml
 
 SCENARIO_DIRECTORY = Path(str(resources.files("contract") / "scenarios"))
 """Where the shipped case files live."""
@@ -251,15 +247,9 @@ def load_case(spec: str | int | Path) -> Case:
     is missing, is not TOML, has an unknown or missing key or a bad value.
     """
     path = case_path(spec)
-    try:
-        with path.open("rb") as stream:
-            table = tomllib.load(stream)
-    except FileNotFoundError:
-        raise ConfigError(
-            f"{path}: no such scenario file (expected 1–4, 'I'–'IV' or an existing TOML file)"
-        ) from None
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    table = read_toml(
+        path, "no such scenario file (expected 1–4, 'I'–'IV' or an existing TOML file)"
+    )
     return case_from_table(table, source=str(path), default_name=path.stem)
 
 

@@ -33,11 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: the same parser as a package
-    import tomli as tomllib
-
 from contract.access_control import OPERATOR_IDENTITY, AccessControl
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
@@ -52,6 +47,7 @@ from contract.rig_layout import (
     check_address,
 )
 from contract.session import SessionConfig, TlsIdentity
+from contract.toml_file import read_toml
 
 DRIVES = "drives"
 """The key that places all six drives (or the drive host) at once."""
@@ -135,12 +131,7 @@ class Deployment:
 def load_deployment(path: Path | str) -> Deployment:
     """Read and check a deployment file; raise ConfigError naming what is wrong."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as error:
-        raise ConfigError(f"deployment {path}: cannot read it ({error.strerror})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"deployment {path}: not valid TOML ({error})") from None
+    data = read_toml(path, "no such deployment file")
     return parse_deployment(data, str(path))
 
 

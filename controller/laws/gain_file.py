@@ -24,12 +24,8 @@ from __future__ import annotations
 from dataclasses import fields
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from contract.errors import ConfigError
+from contract.toml_file import read_toml
 from controller.laws.gains import PRESETS, DstcGains, Gains, IdcGains, NscGains, RidcGains
 
 GAINS_TYPES: dict[str, type] = {
@@ -70,17 +66,9 @@ def gains_from_table(law: str, table: object, source: str) -> Gains:
 
 def read_gain_file(path: str | Path) -> tuple[str, Gains]:
     """The law a gain file is for and its gains (ConfigError saying what is wrong)."""
-    path = Path(path)
-    try:
-        with path.open("rb") as stream:
-            table = tomllib.load(stream)
-    except FileNotFoundError:
-        raise ConfigError(
-            f"gains: expected a preset among {list(PRESETS)} or a gain file, "
-            f"got {str(path)!r} (no such file)"
-        ) from None
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    table = read_toml(
+        path, f"no such file (gains: expected a preset among {list(PRESETS)} or a gain file)"
+    )
     unknown = sorted(set(table) - {"law", "gains"})
     if unknown:
         raise ConfigError(f"{path}: unknown key {unknown[0]!r} (expected law and [gains])")

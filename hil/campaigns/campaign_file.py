@@ -38,12 +38,8 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    import tomli as tomllib
-
 from contract.errors import ConfigError
+from contract.toml_file import read_toml
 from hil.campaigns.random_draws import DRAW_KEYS, draw_settings
 from hil.campaigns.run_config import (
     DEFAULT_BURST_AT_S,
@@ -115,13 +111,7 @@ def load_campaign(path: Path, rig: str | None = None) -> CampaignFile:
 
 def read_campaign_table(path: Path) -> dict:
     """A campaign file's TOML, not yet expanded (ConfigError when it cannot be read)."""
-    try:
-        with Path(path).open("rb") as stream:
-            return tomllib.load(stream)
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such campaign file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+    return read_toml(path, "no such campaign file")
 
 
 def shipped_campaign(name: str, base: dict, grid: dict, rig: str | None = None) -> CampaignFile:

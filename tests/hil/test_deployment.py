@@ -82,11 +82,13 @@ def test_a_bad_deployment_is_refused_with_what_is_wrong(tmp_path, text, why):
 
 
 def test_a_missing_or_broken_file_is_named(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read it"):
+    with pytest.raises(ConfigError, match="none.toml: no such deployment file"):
         load_deployment(tmp_path / "none.toml")
     (tmp_path / "bad.toml").write_text("[hosts\n")
-    with pytest.raises(ConfigError, match="not valid TOML"):
+    with pytest.raises(ConfigError, match="bad.toml: not valid TOML"):
         load_deployment(tmp_path / "bad.toml")
+    with pytest.raises(ConfigError, match="cannot read it"):
+        load_deployment(tmp_path)  # a directory
 
 
 def test_a_client_dials_the_deployment_and_refuses_a_contradicting_base_port(tmp_path):
