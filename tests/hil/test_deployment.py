@@ -82,10 +82,10 @@ def test_a_bad_deployment_is_refused_with_what_is_wrong(tmp_path, text, why):
 
 
 def test_a_missing_or_broken_file_is_named(tmp_path):
-    with pytest.raises(ConfigError, match="none.toml: no such deployment file"):
+    with pytest.raises(ConfigError, match=r"none\.toml: no such deployment file"):
         load_deployment(tmp_path / "none.toml")
     (tmp_path / "bad.toml").write_text("[hosts\n")
-    with pytest.raises(ConfigError, match="bad.toml: not valid TOML"):
+    with pytest.raises(ConfigError, match=r"bad\.toml: not valid TOML"):
         load_deployment(tmp_path / "bad.toml")
     with pytest.raises(ConfigError, match="cannot read it"):
         load_deployment(tmp_path)  # a directory

@@ -37,20 +37,26 @@ def rig_processes(prefix: str) -> list[tuple[int, str]]:
     return found
 
 
-def campaign_processes(out: Path) -> list[tuple[int, str]]:
-    """(pid, command line) of every live Dask worker process (a LocalCluster's, spawned
-    by multiprocessing) and of every process whose command line names ``out`` (a
-    campaign run's ``hil run`` and its rig)."""
+SLOT_VARIABLE = "HIL_TEST_SLOT"
+"""Set in the environment of every command a test starts, and so of everything those
+start (a campaign's Dask workers, a campaign run's rig)."""
+
+
+def slot_processes(prefix: str) -> list[tuple[int, str]]:
+    """(pid, command line) of every live process whose environment carries the slot's
+    marker: whatever a test's command started, whatever its prefix."""
+    marker = f"{SLOT_VARIABLE}={prefix}".encode()
     found = []
     for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
             continue
         try:
+            if marker not in (entry / "environ").read_bytes().split(b"\0"):
+                continue
             line = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
         except OSError:
             continue
-        if "multiprocessing.spawn" in line or str(out) in line:
-            found.append((int(entry.name), line))
+        found.append((int(entry.name), line))
     return found
 
 
@@ -110,7 +116,7 @@ class RigRun:
             [*launch, *self.command(verb, *arguments)],
             stdout=self.log,
             stderr=subprocess.STDOUT,
-            env={**os.environ, **(env or {})},
+            env={**os.environ, SLOT_VARIABLE: self.prefix, **(env or {})},
         )
         return self.process
 
@@ -200,9 +206,9 @@ def assert_nothing_left(slot: RigRun) -> None:
         time.sleep(0.2)
     assert rig_processes(slot.prefix) == []
     assert bound_ports(slot.base_port, ports) == []
-    while time.monotonic() < deadline and campaign_processes(slot.out):
+    while time.monotonic() < deadline and slot_processes(slot.prefix):
         time.sleep(0.2)
-    assert campaign_processes(slot.out) == []
+    assert slot_processes(slot.prefix) == []
 
 
 def all_enabled(report: dict) -> dict | None:
