@@ -809,7 +809,9 @@ def cmd_tune(args: argparse.Namespace) -> int:
         "model": args.model,
     }
     base.update({key: value for key, value in given.items() if value is not None})
-    base.setdefault("case", "1")
+    tables = [base, *table.get("grid", []), *table.get("draw", [])]
+    if not any("case" in one or "trajectory" in one for one in tables if isinstance(one, dict)):
+        base["case"] = "1"  # a mix that names no reference: the default case
     mix = campaign_from_table(table, str(args.mix or "hil tune"), args.rig)
     out = args.out or Path(f"tune_{args.law}")
     store = RunStore(out)
