@@ -65,7 +65,8 @@ DEFAULT_METRICS = (
 DERIVED_KEYS = ("jitter_std_us", "loss_percent", "burst_cycles", "burst_at_s")
 """Grid and draw keys that are not RunConfig fields but set some (and label the run):
 a Gaussian Sync0 jitter [µs], frame loss on every slave from t = 0 [%], a burst of
-lost frames on every slave [cycles] at ``burst_at_s`` (default 1 s)."""
+lost frames on every slave [cycles] at ``burst_at_s`` (default 1 s; without a burst it
+does nothing). A base may set them too."""
 
 SETTING_KEYS = tuple(f.name for f in fields(RunConfig) if f.name != "extra")
 """What a base table or a grid may set."""
@@ -150,7 +151,7 @@ def campaign_from_table(table: dict, source: str, rig: str | None = None) -> Cam
     if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
         raise ConfigError(f"{source}: metrics: expected a list of result keys, got {metrics!r}")
     base = table.get("base", {})
-    _check_settings(base, f"{source}: base")
+    _check_settings(base, f"{source}: base", DERIVED_KEYS)
     grids = table.get("grid", [] if "draw" in table else [{}])
     if isinstance(grids, dict):
         grids = [grids]
@@ -290,8 +291,7 @@ def _run(settings: dict, where: str, directory: Path) -> RunConfig:
             at_s = DEFAULT_BURST_AT_S if at_s is None else float(at_s)
             faults = (*faults, *frame_loss_burst_faults(burst, at_s))
             extra += [("burst_cycles", burst), ("burst_at_s", at_s)]
-        elif at_s is not None:
-            raise ConfigError("burst_at_s: a burst needs burst_cycles")
+
         if "case" in values and values["case"] is not None:
             values["case"] = str(values["case"])
         if "model" in values:

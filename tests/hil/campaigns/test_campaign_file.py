@@ -85,7 +85,8 @@ def test_a_runs_identity_is_its_whole_configuration_and_the_version(monkeypatch)
 
 
 @pytest.mark.parametrize(
-    ("name", "runs"), [("jitter", 32), ("reproduce", 16), ("seeds", 1200), ("tune_mix", 3)]
+    ("name", "runs"),
+    [("jitter", 32), ("reproduce", 16), ("seeds", 1200), ("tune_mix", 3), ("payload_bursts", 200)],
 )
 def test_the_shipped_campaign_files_expand_as_they_say(name, runs) -> None:
     from hil.campaigns.campaign_file import SHIPPED_DIRECTORY

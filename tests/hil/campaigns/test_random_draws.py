@@ -81,7 +81,7 @@ def test_a_fault_timeline_may_be_drawn() -> None:
         ({"count": 2, "payload_kg": {"uniform": [0, 1], "choice": [1]}}, "one distribution"),
         ({"count": 2, "payload_kg": {"uniform": [0, 30]}}, "payload_kg: expected"),
         ({"count": 2, "colour": ["red"]}, "unknown key 'colour'"),
-        ({"count": 2, "burst_at_s": 2.0}, "a burst needs burst_cycles"),
+        ({"count": 2, "burst_cycles": 3, "burst_at_s": -2.0}, "burst_at_s: expected"),
         ({"count": 2, "law": ["idc", "pid"]}, "law must be one of"),
     ],
 )
