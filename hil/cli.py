@@ -1154,8 +1154,9 @@ def _add_campaign_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_shipped_options(parser: argparse.ArgumentParser) -> None:
-    """What the shipped campaigns' wrappers let a user change in the file's base."""
+def _add_shipped_options(parser: argparse.ArgumentParser, model: str | None = None) -> None:
+    """What the shipped campaigns' wrappers let a user change in the file's base
+    (``model``: the command's default model; None: the file's)."""
     parser.add_argument(
         "--seed", type=int, default=None, help="seed of every run (default: the case's)"
     )
@@ -1173,9 +1174,10 @@ def _add_shipped_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--model",
-        default=None,
+        default=model,
         help="the controller's model: auto, nominal, identified or a model file (default: "
-        "the file's)",
+        + (model or "the file's, nominal")
+        + ")",
     )
     parser.add_argument(
         "--gains",
@@ -1278,9 +1280,10 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument(
         "--laws", default="idc,ridc,dstc,nsc", help="laws to run (default idc,ridc,dstc,nsc)"
     )
-    _add_shipped_options(reproduce)
+    # auto, as before: hil identify, then hil reproduce, runs on the identified model.
+    _add_shipped_options(reproduce, model="auto")
     _add_campaign_options(reproduce)
-    reproduce.set_defaults(handler=cmd_reproduce, model="auto")
+    reproduce.set_defaults(handler=cmd_reproduce)
     campaigns = commands.add_parser(
         "campaign", help="many runs: a campaign file on Dask (run), or the jitter sweep (jitter)"
     ).add_subparsers(dest="kind", required=True)
