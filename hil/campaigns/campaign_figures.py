@@ -56,9 +56,15 @@ def campaign_figures(frame: pd.DataFrame, metrics, directory: Path, name: str) -
                 )
             axis.set_xlabel(SWEEPS[sweep])
             axis.set_ylabel(metric)
+            values = rows[metric].dropna()
+            if len(values) and values.min() > 0 and values.max() > 20 * values.min():
+                axis.set_yscale("log")  # laws an order of magnitude apart all stay visible
             axis.grid(True, alpha=0.3)
             axis.legend()
-        figure.suptitle(f"{name}: {metric} (mean ± std over seeds; drawn values: each run)")
+        figure.suptitle(
+            f"{name}: {metric} (mean ± std over seeds and whatever else varies; "
+            "drawn values: each run)"
+        )
         figure.tight_layout()
         path = Path(directory) / f"figure_{metric}.png"
         figure.savefig(path, dpi=110)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from hil.campaigns.campaign_figures import campaign_figures
+from hil.campaigns.campaign_figures import MOST_LEVELS, campaign_figures
 from hil.campaigns.campaign_file import DERIVED_KEYS, CampaignFile
 from hil.campaigns.run_store import RunStore
 
@@ -67,7 +67,9 @@ def campaign_frame(campaign: CampaignFile, store: RunStore) -> pd.DataFrame:
 
 
 def group_keys(frame: pd.DataFrame) -> list[str]:
-    """What a summary groups by: the columns that vary across the campaign, but the seed."""
+    """What a summary groups by: the columns that vary across the campaign, but the seed
+    and values drawn at random (more than MOST_LEVELS of them: a group per run would
+    summarise nothing; the figures show them run by run)."""
     candidates = [
         c for c in frame.columns if c not in ("run_id", "seed", "ok", "failure", "wall_s")
     ]
@@ -75,7 +77,7 @@ def group_keys(frame: pd.DataFrame) -> list[str]:
         column
         for column in candidates
         if column in CONFIG_COLUMNS or column in (*DERIVED_KEYS, "layers")
-        if frame[column].astype(str).nunique(dropna=False) > 1
+        if 1 < frame[column].astype(str).nunique(dropna=False) <= MOST_LEVELS
     ]
 
 
@@ -83,13 +85,22 @@ def summary_markdown(campaign: CampaignFile, frame: pd.DataFrame, notes=()) -> s
     """Mean ± standard deviation over seeds of each numeric metric, per group; ``notes``
     (e.g. the bit check's line) under the table."""
     keys = group_keys(frame) or ["law"]
+    drawn = [
+        column
+        for column in frame.columns
+        if column in (*CONFIG_COLUMNS, *DERIVED_KEYS)
+        and column != "seed"
+        and frame[column].astype(str).nunique(dropna=False) > MOST_LEVELS
+    ]
     numeric = [
         m for m in campaign.metrics if m in frame and pd.api.types.is_numeric_dtype(frame[m])
     ]
     lines = [f"# Campaign {campaign.name}: summary", ""]
     lines.append(
         f"{len(frame)} runs, {int(frame['ok'].sum())} with a result; grouped by "
-        f"{', '.join(keys)}; mean ± standard deviation over the seeds (n runs)."
+        f"{', '.join(keys)}; mean ± standard deviation over the seeds (n runs)"
+        + (f" and the values drawn ({', '.join(drawn)})" if drawn else "")
+        + "."
     )
     lines += ["", "| " + " | ".join([*keys, *numeric, "n"]) + " |"]
     lines.append("|" + "---|" * (len(keys) + len(numeric) + 1))
