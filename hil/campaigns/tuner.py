@@ -128,12 +128,12 @@ def tune(
     finished = _count(study, TrialState.COMPLETE)
     refused = _count(study, TrialState.PRUNED)
 
-    started, first = time.monotonic(), finished
+    started, finished_before = time.monotonic(), finished
 
     def progress(line: str) -> None:
         best = _best(study)
         best_text = "" if best is None else f"; best {best.value:.4g} (trial {best.number})"
-        told = finished - first
+        told = finished - finished_before
         left = ""
         if told and finished < trials:
             left = ", " + time_left((time.monotonic() - started) / told * (trials - finished))
