@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from contract.errors import ConfigError
-from contract.profile import IDEAL, PROFILE_NAMES, with_overrides
+from contract.profile import DEFAULT_PROFILE, IDEAL, PROFILE_NAMES, with_overrides
 from contract.toml_file import read_toml
 
 SCENARIO_DIRECTORY = Path(str(resources.files("contract") / "scenarios"))
@@ -169,8 +169,6 @@ def run_settings(
     (a payload sweep over a case is a question campaigns ask); a given profile must agree
     with a case that names one (the case is about that arm); given layers go on top of
     the case's. Without a case: seed 0, no payload, the default profile."""
-    from contract.profile import DEFAULT_PROFILE
-
     offset = DEFAULT_PAYLOAD_OFFSET_M
     case_layers: dict = {}
     if case is not None:

@@ -721,9 +721,9 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     store, progress, check, notes = _execute_campaign(campaign, args.out, args)
     results = []
     for run in campaign.runs:
-        outcome = store.outcome(run)
-        if outcome and outcome.get("ok"):
-            results.append(outcome["result"])
+        result = store.result(run)
+        if result is not None:
+            results.append(result)
             store.link(run, run_name(run, names))
     cases = list(dict.fromkeys(names.values()))
     table = write_comparison(args.out, results, cases, laws, notes)
@@ -758,8 +758,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     store, progress, check, notes = _execute_campaign(campaign, args.out, args)
     rows = []
     for run in campaign.runs:
-        outcome = store.outcome(run)
-        result = outcome.get("result") if outcome and outcome.get("ok") else None
+        result = store.result(run)
         rows.append(campaign_row(run, result))
         if result is not None:
             store.link(run, run_name(run))

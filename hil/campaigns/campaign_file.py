@@ -47,7 +47,7 @@ from hil.campaigns.run_config import (
     RunConfig,
     frame_loss_burst_faults,
     frame_loss_faults,
-    gain_pairs,
+    frozen_pairs,
     gaussian_jitter,
 )
 
@@ -275,7 +275,7 @@ def _run(settings: dict, where: str, directory: Path) -> RunConfig:
                 raise ConfigError(
                     f"gain file {gains} holds {law}'s gains, not {values.get('law', 'idc')}'s"
                 )
-            values["gains"] = gain_pairs(read.as_dict())
+            values["gains"] = frozen_pairs(read.as_dict())
             extra.append(("gain_file", gains))
         if "jitter_std_us" in values:
             std = values.pop("jitter_std_us")
@@ -306,7 +306,7 @@ def _run(settings: dict, where: str, directory: Path) -> RunConfig:
         return RunConfig(
             **values,
             faults=faults,
-            layers=tuple(sorted((k, _frozen(v)) for k, v in layers.items())),
+            layers=frozen_pairs(layers),
             extra=tuple(extra),
         )
     except (ConfigError, TypeError, ValueError) as error:
@@ -327,8 +327,3 @@ def _model(choice: object, directory: Path) -> str:
     if not path.exists():
         raise ConfigError(f"model: no model file {path} (run hil identify, or use nominal)")
     return str(path.resolve())
-
-
-def _frozen(value):
-    """Lists as tuples, so that a configuration can be hashed."""
-    return tuple(value) if isinstance(value, list) else value

@@ -253,10 +253,10 @@ def compare_bits(twins: tuple[RunConfig, ...], store: RunStore) -> BitCheck:
     differing, failed = [], []
     for twin in twins:
         run = replace(twin, rig="inprocess")
-        first, second = store.outcome(run), store.outcome(twin)
-        if not (first and first.get("ok") and second and second.get("ok")):
+        first, second = store.result(run), store.result(twin)
+        if first is None or second is None:
             failed.append(run.run_id())
-        elif _without_timing(first["result"]) != _without_timing(second["result"]):
+        elif _without_timing(first) != _without_timing(second):
             differing.append(run.run_id())
     checked = tuple(replace(twin, rig="inprocess").run_id() for twin in twins)
     return BitCheck(checked, tuple(differing), tuple(failed))

@@ -23,7 +23,7 @@ import traceback
 import uuid
 from pathlib import Path
 
-from hil.campaigns.run_config import RunConfig, gain_pairs
+from hil.campaigns.run_config import RunConfig, frozen_pairs, plain_table
 from hil.campaigns.run_store import read_outcome, write_outcome
 
 ATTEMPTS_FILE = "attempts.log"
@@ -78,12 +78,10 @@ def execute_run(config_json: dict, directory: str, run_files: bool = False) -> d
 def config_from_json(values: dict) -> RunConfig:
     """The inverse of :meth:`RunConfig.as_json`."""
     values = dict(values)
-    values["layers"] = tuple(
-        sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in values["layers"].items())
-    )
+    values["layers"] = frozen_pairs(values["layers"])
     values["extra"] = tuple(values["extra"].items())
     if isinstance(values["gains"], dict):
-        values["gains"] = gain_pairs(values["gains"])
+        values["gains"] = frozen_pairs(values["gains"])
     values["faults"] = tuple(values["faults"])
     return RunConfig(**values)
 
@@ -112,7 +110,7 @@ def _inprocess(config: RunConfig, gains: str, out: Path | None) -> dict:
 
     case = load_case(config.case) if config.case is not None else None
     settings = run_settings(
-        case, config.seed, config.payload_kg, config.profile, _plain(dict(config.layers))
+        case, config.seed, config.payload_kg, config.profile, plain_table(config.layers)
     )
     spec = ExperimentSpec(
         law=config.law,
@@ -134,11 +132,6 @@ def _inprocess(config: RunConfig, gains: str, out: Path | None) -> dict:
         out=out,
     )
     return json.loads(json.dumps(result, default=float))
-
-
-def _plain(values: dict) -> dict:
-    """Tuples (hashable in a configuration) as the lists a profile takes."""
-    return {key: list(v) if isinstance(v, tuple) else v for key, v in values.items()}
 
 
 def _processes(config: RunConfig, gains: str, directory: Path) -> dict:

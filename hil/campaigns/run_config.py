@@ -81,9 +81,9 @@ class RunConfig:
     def as_json(self) -> dict:
         """Plain JSON: what is hashed, stored beside the result and tabulated."""
         values = asdict(self)
-        values["layers"] = dict(self.layers)
+        values["layers"] = plain_table(self.layers)
         if not isinstance(self.gains, str):
-            values["gains"] = {key: _plain(value) for key, value in self.gains}
+            values["gains"] = plain_table(self.gains)
         values["extra"] = dict(self.extra)
         values["faults"] = list(self.faults)
         return values
@@ -123,14 +123,15 @@ def _file_digest(path: str) -> str:
         return "missing"
 
 
-def gain_pairs(gains: dict) -> tuple[tuple[str, object], ...]:
-    """A law's gains (field → value or per-joint list) as :attr:`RunConfig.gains` holds
-    them: sorted pairs, lists as tuples."""
-    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in gains.items()))
+def frozen_pairs(table: dict) -> tuple[tuple[str, object], ...]:
+    """A table (a law's gains, profile values) as a configuration holds it, hashable:
+    sorted (key, value) pairs, lists as tuples."""
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in table.items()))
 
 
-def _plain(value):
-    return list(value) if isinstance(value, tuple) else value
+def plain_table(pairs: tuple[tuple[str, object], ...]) -> dict:
+    """The inverse of :func:`frozen_pairs`: a table, tuples as lists."""
+    return {key: list(v) if isinstance(v, tuple) else v for key, v in pairs}
 
 
 def frame_loss_faults(loss_percent: float) -> tuple[str, ...]:

@@ -48,10 +48,14 @@ class RunStore:
         """The run's outcome, if it has ended."""
         return read_outcome(self.directory(run))
 
+    def result(self, run: RunConfig) -> dict | None:
+        """The run's result (None: not run yet, or it failed)."""
+        outcome = self.outcome(run)
+        return outcome["result"] if outcome and outcome.get("ok") else None
+
     def done(self, run: RunConfig) -> bool:
         """Whether the run has a successful outcome."""
-        outcome = self.outcome(run)
-        return bool(outcome and outcome.get("ok"))
+        return self.result(run) is not None
 
     def link(self, run: RunConfig, name: str) -> Path | None:
         """``OUT/name``, a link to the run's directory (a command's own name for it);

@@ -12,7 +12,7 @@ from controller.laws.gain_file import write_gain_file
 from controller.laws.gains import Gains, resolve_preset
 from hil.campaigns.campaign_file import CampaignFile
 from hil.campaigns.gain_search import search_space
-from hil.campaigns.run_config import RunConfig, gain_pairs
+from hil.campaigns.run_config import RunConfig, frozen_pairs
 from hil.campaigns.run_store import RunStore
 from hil.campaigns.tuner import TuneResult
 
@@ -38,7 +38,7 @@ def report_campaign(
         extra=(),
     )
     runs = {
-        (case, name): replace(clean, case=case, gains=gain_pairs(gains[name].as_dict()))
+        (case, name): replace(clean, case=case, gains=frozen_pairs(gains[name].as_dict()))
         for case in cases
         for name in GAIN_SETS
     }
@@ -83,8 +83,7 @@ def report_markdown(
         for case in cases:
             cells = []
             for name in GAIN_SETS:
-                outcome = store.outcome(runs[(case, name)])
-                result_ = (outcome or {}).get("result") or {}
+                result_ = store.result(runs[(case, name)]) or {}
                 joint, cart = result_.get("mrmse_joint_deg"), result_.get("mrmse_cart_mm")
                 text = "—" if joint is None else f"{joint:.4f}"
                 text += " | " + ("—" if cart is None else f"{cart:.3f}")

@@ -39,7 +39,7 @@ from hil.campaigns.gain_search import (
     trial_gains,
     trial_score,
 )
-from hil.campaigns.run_config import RunConfig, gain_pairs
+from hil.campaigns.run_config import RunConfig, frozen_pairs
 from hil.campaigns.run_store import RunStore
 
 SAMPLER_SEED = "sampler_seed"
@@ -99,7 +99,7 @@ def open_study(path: Path, law: str, sampler_seed: int) -> optuna.Study:
 
 def trial_runs(mix: CampaignFile, law: str, gains: Gains) -> tuple[RunConfig, ...]:
     """The mix's runs with ``law`` and ``gains``."""
-    pairs = gain_pairs(gains.as_dict())
+    pairs = frozen_pairs(gains.as_dict())
     return tuple(replace(run, law=law, gains=pairs) for run in mix.runs)
 
 
@@ -170,9 +170,7 @@ def tune(
         nonlocal finished
         while open_trials and not any(run.run_id() in waiting for run in open_trials[0][1]):
             trial, runs = open_trials.pop(0)
-            outcomes = [store.outcome(run) for run in runs]
-            results = [o["result"] if o and o.get("ok") else None for o in outcomes]
-            score = trial_score(results, metric)
+            score = trial_score([store.result(run) for run in runs], metric)
             trial.set_user_attr("runs", [run.run_id() for run in runs])
             study.tell(trial, score)
             finished += 1
