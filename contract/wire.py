@@ -89,6 +89,16 @@ def _decoded(cls, values):
     return message
 
 
+def trusted(cls, *values):
+    """A message of class ``cls`` from the values of its fields, in order, that its
+    producer guarantees valid: in range by construction (a drive's own, clamped where
+    it computes them), so ``__post_init__``'s checks are not repeated on the cycle path.
+    Each value is checked once, where it enters: what comes off the wire by ``decode``,
+    what a user gives by the constructor. The encoder's ``struct`` refuses an integer
+    outside its field all the same."""
+    return _decoded(cls, values)
+
+
 def _check_finite(name: str, values: tuple[float, ...], length: int) -> None:
     if len(values) != length:
         raise FieldOutOfRangeError(f"{name} must have {length} values, got {len(values)}")

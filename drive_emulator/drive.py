@@ -44,6 +44,7 @@ from contract.wire import (
     MailboxService,
     PlantCommand,
     RxPdo,
+    trusted,
 )
 from drive_emulator.application_layer import ApplicationLayer
 from drive_emulator.current_loop import CurrentLoop, CurrentLoopConfig
@@ -52,7 +53,6 @@ from drive_emulator.encoder import (
     INT32_MIN,
     EncoderConfig,
     latch_position,
-    position_counts,
     velocity_counts_per_s,
 )
 from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
@@ -182,6 +182,11 @@ class Drive:
         self._missed_sync_events = 0
         self._cycles = 0
         self._max_torque = self.joint.max_torque_per_mille
+        self._counts_per_rad = self.joint.counts_per_rad
+        self._standstill_counts = config.standstill_rad_s * self.joint.counts_per_rad
+        """Speed under which a quick stop counts as completed [counts/s]."""
+        self._rated_torque_nm = self.joint.rated_torque_nm
+        self._gear_ratio = self.joint.gear_ratio
         self.injected = InjectedFaults(config.slave, config.cycle_s, config.seed)
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.cycle_faults = NO_FAULTS
@@ -213,6 +218,22 @@ class Drive:
         self, cycle: int, output: RxPdo | None, sync: SyncInput
     ) -> tuple[InputFrame, PlantCommand]:
         """Run Sync0 of cycle ``cycle``; ``output`` is None when the frame never came."""
+        return self.cycle_at(cycle, output, sync.position_rad, sync.velocity_rad_s, sync.age_s)
+
+    def cycle_at(
+        self,
+        cycle: int,
+        output: RxPdo | None,
+        position_rad: float,
+        velocity_rad_s: float,
+        age_s: float,
+    ) -> tuple[InputFrame, PlantCommand]:
+        """:meth:`cycle` with the plant's state as numbers: the joint's position [rad] and
+        velocity [rad/s] at the state's instant, ``age_s`` before this cycle's k·T [s].
+
+        The cycle path of every drive host: the messages it returns are built from the
+        drive's own values, in range by construction (clamped where they are computed),
+        so their checks are not run again (:func:`contract.wire.trusted`)."""
         config = self.config
         self._cycles += 1
         offset_s = config.jitter.draw(self._rng, cycle)
@@ -222,24 +243,24 @@ class Drive:
         self.cycle_faults = faults
         if faults.frame_lost and not config.faults_on_the_wire:
             output = None
-        received = output is not None
         al = self.application_layer
-        if received:
+        al_state = al.state
+        if output is not None:
             self._cycles_without_frame = 0
             # Only a frame the sync managers exchange (SAFE-OP, OP) validates the outputs.
-            if al.sends_inputs:
+            if al_state is AlState.OP or al_state is AlState.SAFE_OP:
                 al.outputs_valid = True
         else:
             self._cycles_without_frame += 1
             if self._cycles_without_frame >= self._watchdog_cycles:
                 self.communication_lost()
+                al_state = al.state
 
-        if al.processes_outputs:
+        if al_state is AlState.OP:
             latency_s = config.bus_latency_s
             if not config.faults_on_the_wire:
                 latency_s += faults.added_latency_s
-            in_time = -config.output_lead_s + latency_s <= offset_s
-            if received and in_time:
+            if output is not None and -config.output_lead_s + latency_s <= offset_s:
                 self._controlword = output.controlword
                 self._target_torque = output.target_torque_per_mille
                 self._requested_mode = output.mode_of_operation
@@ -250,32 +271,34 @@ class Drive:
             # Outside OP the outputs are ignored: the drive sees no enabling command.
             controlword = 0
 
-        sampled_s = sync.age_s + offset_s - config.encoder.latency_s
-        counts = position_counts(
-            latch_position(sync.position_rad, sync.velocity_rad_s, sampled_s),
-            self.joint.counts_per_rad,
-        )
+        counts_per_rad = self._counts_per_rad
+        sampled_s = age_s + offset_s - config.encoder.latency_s
+        counts = round(latch_position(position_rad, velocity_rad_s, sampled_s) * counts_per_rad)
+        if not INT32_MIN <= counts <= INT32_MAX:
+            counts = max(INT32_MIN, min(INT32_MAX, counts))
         if self._encoder_rng is not None:
             noise = round(float(self._encoder_rng.normal(0.0, config.encoder.noise_counts)))
             counts = max(INT32_MIN, min(INT32_MAX, counts + noise))
-        if faults.encoder_step_counts > 1:
-            counts = (counts // faults.encoder_step_counts) * faults.encoder_step_counts
-        if faults.encoder_noise_counts:
-            counts = max(INT32_MIN, min(INT32_MAX, counts + faults.encoder_noise_counts))
+        if faults is not NO_FAULTS:
+            if faults.encoder_step_counts > 1:
+                counts = (counts // faults.encoder_step_counts) * faults.encoder_step_counts
+            if faults.encoder_noise_counts:
+                counts = max(INT32_MIN, min(INT32_MAX, counts + faults.encoder_noise_counts))
+            if faults.fault_code is not None:
+                self.power.raise_fault(faults.fault_code)
         if self._counts is not None:
             self._velocity_counts_s = velocity_counts_per_s(self._counts, counts, config.cycle_s)
         self._counts = counts
-        standstill = (
-            abs(self._velocity_counts_s) < config.standstill_rad_s * self.joint.counts_per_rad
-        )
-        if faults.fault_code is not None:
-            self.power.raise_fault(faults.fault_code)
-        self.power.step(controlword, standstill=standstill)
+        power = self.power
+        power.step(controlword, standstill=abs(self._velocity_counts_s) < self._standstill_counts)
 
         if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
             self._mode_display = self._requested_mode
         limited = False
-        driving = self.power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
+        driving = (
+            power.state is PowerState.OPERATION_ENABLED
+            and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
+        )
         if driving:
             torque = self._target_torque
             maximum = self._max_torque
@@ -285,33 +308,35 @@ class Drive:
             self._torque_actual = max(-maximum, min(maximum, torque))
         else:
             self._torque_actual = 0
-        statusword = self.power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)
+        statusword = power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)
 
-        working_counter = al.working_counter_increment if received else 0
-        inputs = InputFrame(
-            cycle=cycle,
-            slave=config.slave,
-            al_state=al.al_status_register,
-            al_status_code=al.status_code,
-            statusword=statusword,
-            mode_display=self._mode_display,
-            position_counts=counts,
-            velocity_counts_s=self._velocity_counts_s,
-            torque_per_mille=self._torque_actual,
-            error_code=self.power.error_code,
-            working_counter=working_counter,
-            missed_sync_events=self._missed_sync_events,
-            sync0_offset_ns=_ns(offset_s),
+        offset_ns = _ns(offset_s)
+        inputs = trusted(
+            InputFrame,
+            cycle,
+            config.slave,
+            al.al_status_register,
+            al.status_code,
+            statusword,
+            self._mode_display,
+            counts,
+            self._velocity_counts_s,
+            self._torque_actual,
+            power.error_code,
+            al.working_counter_increment if output is not None else 0,
+            self._missed_sync_events,
+            offset_ns,
         )
-        command = PlantCommand(
-            cycle=cycle,
-            joint=config.slave,
+        command = trusted(
+            PlantCommand,
+            cycle,
+            config.slave,
             # No torque without CST: the brake holds the joint then, too.
-            brake_engaged=self.power.brake_engaged or not driving,
-            offset_ns=_ns(offset_s),
-            torque_nm=self.current_loop.torque(
-                self._torque_actual * self.joint.rated_torque_nm / 1000.0,
-                self.joint.gear_ratio * sync.position_rad,  # the motor's true angle
+            not driving,
+            offset_ns,
+            self.current_loop.torque(
+                self._torque_actual * self._rated_torque_nm / 1000.0,
+                self._gear_ratio * position_rad,  # the motor's true angle
                 driving,
             ),
         )

@@ -127,6 +127,28 @@ SUPPORTED_QUICK_STOP_OPTIONS: Final = frozenset(
 no current or voltage limit stop to offer, and code 0 would let the arm coast)."""
 
 
+_STATUSWORDS: Final[dict[PowerState, int]] = {
+    state: statusword_for(state, follows_command=state is PowerState.OPERATION_ENABLED)
+    for state in PowerState
+}
+"""Statusword of each state (bit 12 set while torque is followed): a function of the state
+alone, so computed once."""
+
+_TIMED_STATES: Final = frozenset(
+    {
+        PowerState.NOT_READY_TO_SWITCH_ON,
+        PowerState.FAULT_REACTION_ACTIVE,
+        PowerState.QUICK_STOP_ACTIVE,
+    }
+)
+"""States whose step depends on more than the controlword and the previous one (time,
+standstill): never taken from the memo of :meth:`PowerStateMachine.step`."""
+
+
+MEMO_SIZE: Final = 256
+"""Most steps a machine remembers (far more than the words of an enabling sequence)."""
+
+
 class UnsupportedQuickStopOptionError(ValueError):
     """A quick stop option code (0x605A) this drive does not implement."""
 
@@ -168,6 +190,11 @@ class PowerStateMachine:
         start = self._transitions[(None, Event.POWER_ON)]
         self._state = start.target
         self._last_transition: int | None = start.number
+        self._steps: dict[tuple[PowerState, int, int], tuple[PowerState, int | None, bool]] = {}
+        """What a step from a state with a controlword and the previous one does (the new
+        state, the transition taken, whether the error was reset): in every state but
+        :data:`_TIMED_STATES` a pure function of the three, looked up instead of decoded
+        again each cycle (a drive sends the same word for thousands of cycles)."""
 
     @property
     def state(self) -> PowerState:
@@ -192,7 +219,7 @@ class PowerStateMachine:
     @property
     def statusword(self) -> int:
         """Statusword (0x6041) of the current state; bit 12 set while torque is followed."""
-        return statusword_for(self._state, follows_command=self.torque_enabled)
+        return _STATUSWORDS[self._state]
 
     @property
     def torque_enabled(self) -> bool:
@@ -213,6 +240,19 @@ class PowerStateMachine:
         if not 0 <= controlword <= 0xFFFF:
             raise ValueError(f"controlword must be a 16-bit unsigned value, got {controlword}")
         source = self._state
+        previous = self._previous_controlword
+        self._previous_controlword = controlword
+        if source not in _TIMED_STATES:
+            key = (source, controlword, previous)
+            known = self._steps.get(key)
+            if known is None:
+                known = self._step_on_command(source, controlword, previous)
+                if len(self._steps) < MEMO_SIZE:  # a master sending every word fills no memory
+                    self._steps[key] = known
+            self._state, self._last_transition, reset = known
+            if reset:
+                self._error_code = 0
+            return self._state
         self._last_transition = None
         if source is PowerState.NOT_READY_TO_SWITCH_ON:
             self._take(Event.INITIALISED)
@@ -223,20 +263,32 @@ class PowerStateMachine:
             else:
                 self._take(Event.FAULT_REACTION_COMPLETED)
         else:
-            command = decode_controlword(controlword, self._previous_controlword, source)
-            taken = False
-            for part in COMPOUND_COMMANDS.get(command, (command,)):
-                taken = self._take(part)
-                if not taken:
-                    break
-            if taken and command is Command.FAULT_RESET:
+            self._state, self._last_transition, reset = self._step_on_command(
+                source, controlword, previous
+            )
+            if reset:
                 self._error_code = 0
             # Tested only on the state the step began in, so Quick stop active is reported
             # for at least one cycle even when the quick stop starts at standstill.
-            if not taken and standstill:
+            if self._last_transition is None and standstill:
                 self._take(Event.QUICK_STOP_COMPLETED)
-        self._previous_controlword = controlword
         return self._state
+
+    def _step_on_command(
+        self, source: PowerState, controlword: int, previous: int
+    ) -> tuple[PowerState, int | None, bool]:
+        """The controlword's command from ``source``: (new state, last transition taken or
+        None, whether a fault reset was taken), changing nothing."""
+        command = decode_controlword(controlword, previous, source)
+        state, number = source, None
+        taken = False
+        for part in COMPOUND_COMMANDS.get(command, (command,)):
+            row = self._transitions.get((state, part))
+            taken = row is not None
+            if not taken:
+                break
+            state, number = row.target, row.number
+        return state, number, taken and command is Command.FAULT_RESET
 
     def raise_fault(self, error_code: int) -> PowerState:
         """Signal a fault with ``error_code`` (0x603F, nonzero): transition 13.
