@@ -208,6 +208,16 @@ def statusword_for(
     return value
 
 
+_ENABLED_MASK, _ENABLED_VALUE = _STATE_CODING[PowerState.OPERATION_ENABLED]
+
+
+def reports_operation_enabled(statusword: int) -> bool:
+    """Whether ``statusword`` reports Operation enabled: the test of
+    :func:`power_state_from_statusword` for that one state (the patterns are disjoint),
+    which a master makes for every slave every cycle."""
+    return statusword & _ENABLED_MASK == _ENABLED_VALUE
+
+
 def power_state_from_statusword(statusword: int) -> PowerState:
     """The state a statusword reports, by the standard's masks 0x4F and 0x6F.
 

@@ -24,7 +24,9 @@ cycle path that halves the cost of decoding (docs/benchmark.md).
 
 from __future__ import annotations
 
+import functools
 import math
+import operator
 import struct
 from dataclasses import dataclass
 from enum import IntEnum
@@ -133,6 +135,14 @@ def _header(message_type: MessageType, cycle: int) -> bytes:
     return HEADER.pack(MAGIC, WIRE_VERSION, message_type, cycle)
 
 
+@functools.lru_cache(maxsize=64)
+def _repeated(head: str, entry: str, count: int) -> struct.Struct:
+    """The whole message as one struct: the header, the body's ``head`` and ``count``
+    entries of layout ``entry`` (formats without their ``<``), made once per count and
+    packed or unpacked in one call instead of one per entry."""
+    return struct.Struct("<" + HEADER.format[1:] + head + entry * count)
+
+
 # --------------------------------------------------------------------------- PDOs
 
 
@@ -153,6 +163,9 @@ class RxPdo:
         _check_int("controlword", self.controlword, 0, 0xFFFF)
         _check_int("mode_of_operation", self.mode_of_operation, -128, 127)
         _check_int("target_torque_per_mille", self.target_torque_per_mille, -32768, 32767)
+
+
+_RXPDO_FIELDS = operator.attrgetter("controlword", "mode_of_operation", "target_torque_per_mille")
 
 
 @dataclass(frozen=True)
@@ -183,28 +196,32 @@ class OutputFrame:
         return HEADER.size + cls.BODY.size + RxPdo.LAYOUT.size * slave_count
 
     def encode(self) -> bytes:
-        parts = [
-            _header(MessageType.OUTPUT_FRAME, self.cycle),
-            self.BODY.pack(self.dc_time_ns, len(self.outputs)),
-        ]
-        pack = RxPdo.LAYOUT.pack
-        parts.extend(
-            pack(o.controlword, o.mode_of_operation, o.target_torque_per_mille)
-            for o in self.outputs
+        count = len(self.outputs)
+        fields = _RXPDO_FIELDS
+        values = [value for output in self.outputs for value in fields(output)]
+        return _repeated("QB3x", "Hbxh", count).pack(
+            MAGIC,
+            WIRE_VERSION,
+            MessageType.OUTPUT_FRAME,
+            self.cycle,
+            self.dc_time_ns,
+            count,
+            *values,
         )
-        return b"".join(parts)
 
     @classmethod
     def decode(cls, payload: bytes) -> OutputFrame:
         count = payload[HEADER.size + 8] if len(payload) >= HEADER.size + cls.BODY.size else 0
         cycle = _check_header(payload, MessageType.OUTPUT_FRAME, cls.size_for(max(count, 1)))
-        dc_time_ns, _ = cls.BODY.unpack_from(payload, HEADER.size)
-        offset = HEADER.size + cls.BODY.size
-        step = RxPdo.LAYOUT.size
         _check_int("slave count", count, 1, 255)
-        unpack = RxPdo.LAYOUT.unpack_from
-        outputs = tuple(_decoded(RxPdo, unpack(payload, offset + i * step)) for i in range(count))
-        return _decoded(cls, (cycle, dc_time_ns, outputs))
+        values = _repeated("QB3x", "Hbxh", count).unpack(payload)
+        new, fields = object.__new__, RxPdo.__dataclass_fields__
+        outputs = []
+        for start in range(6, 6 + 3 * count, 3):
+            output = new(RxPdo)
+            output.__dict__.update(zip(fields, values[start : start + 3], strict=True))
+            outputs.append(output)
+        return _decoded(cls, (cycle, values[4], tuple(outputs)))
 
 
 @dataclass(frozen=True)
@@ -262,20 +279,11 @@ class InputFrame:
         _check_int("sync0_offset_ns", self.sync0_offset_ns, -(1 << 31), (1 << 31) - 1)
 
     def encode(self) -> bytes:
-        return _header(MessageType.INPUT_FRAME, self.cycle) + self.LAYOUT.pack(
-            self.slave,
-            self.al_state,
-            self.al_status_code,
-            self.statusword,
-            self.mode_display,
-            self.position_counts,
-            self.velocity_counts_s,
-            self.torque_per_mille,
-            self.error_code,
-            self.working_counter,
-            self.missed_sync_events,
-            self.sync0_offset_ns,
-        )
+        return _header(MessageType.INPUT_FRAME, self.cycle) + self.LAYOUT.pack(*_body(self))
+
+    def body(self) -> tuple:
+        """The values of the body, in LAYOUT's order."""
+        return _body(self)
 
     @classmethod
     def decode(cls, payload: bytes) -> InputFrame:
@@ -288,6 +296,8 @@ class InputFrame:
         _check_int("slave", fields[0], 1, 255)
         return _decoded(cls, (cycle, *fields))
 
+
+_body = operator.attrgetter(*list(InputFrame.__dataclass_fields__)[1:])
 
 # ------------------------------------------------------------------------ the plant
 
@@ -323,7 +333,7 @@ class PlantCommand:
 
     def encode(self) -> bytes:
         return _header(MessageType.PLANT_COMMAND, self.cycle) + self.LAYOUT.pack(
-            self.joint, self.brake_engaged, self.offset_ns, self.torque_nm
+            *_COMMAND_BODY(self)
         )
 
     @classmethod
@@ -341,6 +351,9 @@ class PlantCommand:
         if not math.isfinite(torque):
             raise FieldOutOfRangeError(f"torque_nm must be finite, got {torque!r}")
         return _decoded(cls, (cycle, joint, brake == 1, offset_ns, torque))
+
+
+_COMMAND_BODY = operator.attrgetter("joint", "brake_engaged", "offset_ns", "torque_nm")
 
 
 @dataclass(frozen=True)
@@ -434,6 +447,14 @@ def _batch_bodies(payload: bytes, kind: MessageType, body_size: int) -> tuple[in
     ]
 
 
+def _batch_count(payload: bytes, kind: MessageType, body_size: int, entries: str) -> int:
+    """The count of ``entries`` of a batch whose header and size are checked (≥ 1)."""
+    count = payload[HEADER.size] if len(payload) > HEADER.size else 0
+    _check_header(payload, kind, HEADER.size + 4 + body_size * max(count, 1))
+    _check_int(f"{entries} count", count, 1, 255)
+    return count
+
+
 @dataclass(frozen=True)
 class InputBatch:
     """A drive host's TxPDOs for one cycle, on ``{prefix}/ecat/inputs/{first slave}``.
@@ -454,16 +475,24 @@ class InputBatch:
             raise FieldOutOfRangeError(f"every frame of a batch must be for cycle {self.cycle}")
 
     def encode(self) -> bytes:
-        return _encode_batch(
-            MessageType.INPUT_BATCH, self.cycle, [f.encode()[HEADER.size :] for f in self.frames]
+        count = len(self.frames)
+        values = [value for frame in self.frames for value in _body(frame)]
+        return _repeated("B3x", "BBHHbxiihHBxHi", count).pack(
+            MAGIC, WIRE_VERSION, MessageType.INPUT_BATCH, self.cycle, count, *values
         )
 
     @classmethod
     def decode(cls, payload: bytes) -> InputBatch:
-        cycle, bodies = _batch_bodies(payload, MessageType.INPUT_BATCH, InputFrame.LAYOUT.size)
-        _check_int("frame count", len(bodies), 1, 255)
-        unpack = InputFrame.LAYOUT.unpack
-        return _decoded(cls, (cycle, tuple(InputFrame.from_body(cycle, unpack(b)) for b in bodies)))
+        count = _batch_count(payload, MessageType.INPUT_BATCH, InputFrame.LAYOUT.size, "frame")
+        values = _repeated("B3x", "BBHHbxiihHBxHi", count).unpack(payload)
+        cycle, size = values[3], 12
+        frames = []
+        for start in range(5, 5 + size * count, size):
+            slave = values[start]
+            if slave < 1:
+                _check_int("slave", slave, 1, 255)
+            frames.append(_decoded(InputFrame, (cycle, *values[start : start + size])))
+        return _decoded(cls, (cycle, tuple(frames)))
 
 
 @dataclass(frozen=True)
@@ -484,22 +513,24 @@ class PlantCommandBatch:
             raise FieldOutOfRangeError(f"every command of a batch must be for cycle {self.cycle}")
 
     def encode(self) -> bytes:
-        return _encode_batch(
-            MessageType.PLANT_COMMAND_BATCH,
-            self.cycle,
-            [c.encode()[HEADER.size :] for c in self.commands],
+        count = len(self.commands)
+        values = [value for command in self.commands for value in _COMMAND_BODY(command)]
+        return _repeated("B3x", "BBxxid", count).pack(
+            MAGIC, WIRE_VERSION, MessageType.PLANT_COMMAND_BATCH, self.cycle, count, *values
         )
 
     @classmethod
     def decode(cls, payload: bytes) -> PlantCommandBatch:
-        cycle, bodies = _batch_bodies(
-            payload, MessageType.PLANT_COMMAND_BATCH, PlantCommand.LAYOUT.size
+        count = _batch_count(
+            payload, MessageType.PLANT_COMMAND_BATCH, PlantCommand.LAYOUT.size, "command"
         )
-        _check_int("command count", len(bodies), 1, 255)
-        unpack = PlantCommand.LAYOUT.unpack
-        return _decoded(
-            cls, (cycle, tuple(PlantCommand.from_body(cycle, unpack(b)) for b in bodies))
+        values = _repeated("B3x", "BBxxid", count).unpack(payload)
+        cycle = values[3]
+        from_body = PlantCommand.from_body
+        commands = tuple(
+            from_body(cycle, values[start : start + 4]) for start in range(5, 5 + 4 * count, 4)
         )
+        return _decoded(cls, (cycle, commands))
 
 
 # ------------------------------------------------------------------------- mailbox

@@ -50,14 +50,13 @@ from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import (
     READ_SERVICES,
-    InputBatch,
     MailboxRequest,
     MailboxService,
     OutputFrame,
-    PlantCommandBatch,
     PlantState,
 )
-from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.drive import Drive, DriveConfig
+from drive_emulator.drive_bank import DriveBank
 from drive_emulator.layers import current_loop_for, encoder_for
 
 WATCH_S = 0.01
@@ -100,6 +99,7 @@ class DriveNode:
         batch: bool = False,
     ) -> None:
         self.drives = drives
+        self.bank = DriveBank(drives)
         self.keys = keys
         self.pacing = pacing
         self.stop = stop
@@ -277,19 +277,14 @@ class DriveNode:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
         if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
-        answers = []
-        for drive in self.drives:
-            index = drive.config.slave - 1
-            sync = SyncInput(state.positions_rad[index], state.velocities_rad_s[index], age_s)
-            answers.append(drive.cycle(cycle, outputs[index] if outputs else None, sync))
+        inputs, commands = self.bank.cycle(
+            cycle, outputs or None, state.positions_rad, state.velocities_rad_s, age_s
+        )
         if self.batch:
-            payloads = [
-                InputBatch(cycle, tuple(a[0] for a in answers)).encode(),
-                PlantCommandBatch(cycle, tuple(a[1] for a in answers)).encode(),
-            ]
+            payloads = [inputs.encode(), commands.encode()]
             publishers = [self._input_publishers[0], self._plant_publishers[0]]
         else:
-            payloads = [a[0].encode() for a in answers] + [a[1].encode() for a in answers]
+            payloads = [f.encode() for f in inputs.frames] + [c.encode() for c in commands.commands]
             publishers = self._input_publishers + self._plant_publishers
         replies = list(zip(publishers, payloads, strict=True))
         self._replies[cycle] = replies

@@ -31,7 +31,14 @@ from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
 from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named, with_overrides
 from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
-from contract.wire import InputFrame, MailboxRequest, MailboxResponse, OutputFrame, PlantCommand
+from contract.wire import (
+    InputBatch,
+    InputFrame,
+    MailboxRequest,
+    MailboxResponse,
+    OutputFrame,
+    PlantCommandBatch,
+)
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
 from controller.laws.computed_torque import ComputedTorque
@@ -39,7 +46,8 @@ from controller.laws.law import ControlLaw
 from controller.master.bus_cycle import Master, MasterConfig
 from controller.model.dynamics_model import DynamicsModel
 from controller.references.trajectory import Trajectory
-from drive_emulator.drive import Drive, DriveConfig, SyncInput
+from drive_emulator.drive import Drive, DriveConfig
+from drive_emulator.drive_bank import DriveBank
 from drive_emulator.layers import current_loop_for, encoder_for
 from hil.referee.referee import referee, write_refereed
 from plant.arm import ArmPlant, JointCommand
@@ -54,11 +62,12 @@ class LocalBus:
 
     def __init__(self, drives: list[Drive], arm: ArmPlant, profile: str = DEFAULT_PROFILE) -> None:
         self.drives = drives
+        self.bank = DriveBank(drives)
         self.arm = arm
         self.profile = profile
         """The profile whose layers the arm has."""
         self.slave_count = len(drives)
-        self._positions, self._velocities = arm.encoder_state()
+        self._positions, self._velocities = (v.tolist() for v in arm.encoder_state())
         truth_positions, truth_velocities = arm.joint_state()
         self._replies: dict[int, dict[int, InputFrame]] = {}
         self.history = StateHistory(len(drives))
@@ -72,27 +81,28 @@ class LocalBus:
 
     def send(self, frame: OutputFrame) -> None:
         frame = OutputFrame.decode(frame.encode())
-        replies = {}
-        commands = []
-        for index, drive in enumerate(self.drives):
-            sync = SyncInput(float(self._positions[index]), float(self._velocities[index]), 0.0)
-            inputs, command = drive.cycle(frame.cycle, frame.outputs[index], sync)
-            inputs = InputFrame.decode(inputs.encode())
-            command = PlantCommand.decode(command.encode())
-            replies[inputs.slave] = inputs
-            commands.append(
-                JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
-            )
-        result = step_with_faults(self.arm, self.plant_faults, commands)
-        self._positions = result.motor_positions_rad
-        self._velocities = result.motor_velocities_rad_s
+        inputs, commands = self.bank.cycle(
+            frame.cycle, frame.outputs, self._positions, self._velocities, 0.0
+        )
+        inputs = InputBatch.decode(inputs.encode())
+        commands = PlantCommandBatch.decode(commands.encode())
+        result = step_with_faults(
+            self.arm,
+            self.plant_faults,
+            [
+                JointCommand(c.torque_nm, c.offset_ns * 1e-9, c.brake_engaged)
+                for c in commands.commands
+            ],
+        )
+        self._positions = result.motor_positions_rad.tolist()
+        self._velocities = result.motor_velocities_rad_s.tolist()
         self.history.record(
             frame.cycle + 1,
             result.positions_rad,
             result.velocities_rad_s,
             result.applied_torques_nm,
         )
-        self._replies = {frame.cycle: replies}
+        self._replies = {frame.cycle: {reply.slave: reply for reply in inputs.frames}}
 
     def receive(self, cycle: int, deadline: float | None) -> dict[int, InputFrame]:
         return self._replies.pop(cycle, {})
@@ -114,7 +124,7 @@ class LocalBus:
         if profile is not None and profile != self.profile:
             switch_profile(self.arm, profile_named(profile))
             self.profile = profile
-            self._positions, self._velocities = self.arm.encoder_state()
+            self._positions, self._velocities = (v.tolist() for v in self.arm.encoder_state())
 
     def publish_telemetry(self, payload: bytes) -> None:
         """Nobody listens in-process."""

@@ -122,6 +122,13 @@ class ArmPlant:
         self._load_body(robot.urdf)
         self._torques = np.zeros(JOINT_COUNT)
         self._brakes = np.ones(JOINT_COUNT, dtype=bool)
+        self._brakes_commanded = True
+        """Whether a brake was commanded closed in the last cycle (``_brakes.any()``)."""
+        self._no_brakes = np.zeros((substeps, JOINT_COUNT), dtype=bool)
+        """No brake in any sub-step (read only)."""
+        self._no_joint_brakes = np.zeros(JOINT_COUNT, dtype=bool)
+        """No brake commanded (read only)."""
+        self._no_substep_braked = [False] * substeps
         self._brakes_closed = np.zeros(JOINT_COUNT, dtype=bool)
         self._any_closed = False
         self._hold = np.zeros(JOINT_COUNT)
@@ -256,7 +263,8 @@ class ArmPlant:
             pybullet.resetJointState(self._body, joint, q, v, physicsClientId=self._client)
         self._state = None
         self._torques[:] = 0.0
-        self._brakes[:] = True
+        self._brakes = np.ones(JOINT_COUNT, dtype=bool)
+        self._brakes_commanded = True
         self.spring_brakes.reset()
         self._brakes_closed[:] = False  # close them all afresh at the new pose
         self._any_closed = False
@@ -307,24 +315,36 @@ class ArmPlant:
             if not external.any():
                 external = None
         new_torques = np.array([c.torque_nm for c in commands])
-        new_brakes = np.array([c.brake_engaged for c in commands])
-        offsets = np.clip([c.offset_s for c in commands], 0.0, self.cycle_s)
+        braking = [c.brake_engaged for c in commands]
+        cycle_s = self.cycle_s
+        offsets = np.array([min(max(c.offset_s, 0.0), cycle_s) for c in commands])
         client = self._client
         # Per sub-step (rows) and joint (columns): the share of the sub-step after the
-        # joint's switch instant, the mean torque and the brake state it gets.
-        share = np.clip((self._substep_ends - offsets) / self.substep_s, 0.0, 1.0)
-        motor_brakes = np.where(share >= 0.5, new_brakes, self._brakes)
-        torques = np.where(motor_brakes, 0.0, self._torques + share * (new_torques - self._torques))
-        brakes = self._link_brakes(motor_brakes)
-        # Which sub-steps have a brake closed, all brakes closed: once, not per sub-step
-        # (a numpy reduction of six values costs more than the arithmetic around it).
-        some_braked = brakes.any(axis=1).tolist()
-        all_braked = brakes.all(axis=1).tolist()
+        # joint's switch instant, the mean torque and the brake state it gets (min and
+        # max: np.clip's values, without its dispatch).
+        share = np.minimum(np.maximum((self._substep_ends - offsets) / self.substep_s, 0.0), 1.0)
+        ramped = self._torques + share * (new_torques - self._torques)
+        if self._brakes_commanded or any(braking):
+            new_brakes = np.array(braking)
+            motor_brakes = np.where(share >= 0.5, new_brakes, self._brakes)
+            torques = np.where(motor_brakes, 0.0, ramped)
+            brakes = self._link_brakes(motor_brakes)
+            # Which sub-steps have a brake closed, all brakes closed: once, not per
+            # sub-step (a numpy reduction of six values costs more than the arithmetic).
+            some_braked = brakes.any(axis=1).tolist()
+            all_braked = brakes.all(axis=1).tolist()
+        else:  # no brake before or now, the common case of a running arm
+            new_brakes, motor_brakes = self._no_joint_brakes, self._no_brakes
+            brakes = motor_brakes
+            torques = ramped
+            some_braked = all_braked = self._no_substep_braked
         joints = self._joints
+        body = self._body
         for row in range(self.substeps):
             motor_torque, brake = torques[row], brakes[row]
             positions, velocities = self._joint_state_now()
-            self._set_brakes(brake, positions, velocities, some_braked[row])
+            if some_braked[row] or self._any_closed:
+                self._set_brakes(brake, positions, velocities, some_braked[row])
             if self._layered:
                 net = self._layered_torques(
                     positions, velocities, motor_torque, external, motor_brakes[row]
@@ -347,17 +367,16 @@ class ArmPlant:
                 )
                 net = net - self._armature * accelerations
             pybullet.setJointMotorControlArray(
-                self._body,
-                joints,
-                pybullet.TORQUE_CONTROL,
-                forces=net.tolist(),
-                physicsClientId=client,
+                body, joints, pybullet.TORQUE_CONTROL, forces=net.tolist(), physicsClientId=client
             )
             pybullet.stepSimulation(physicsClientId=client)
             self._state = None
-        applied = torques.mean(axis=0)
+        # torques.mean(axis=0)'s own arithmetic (the rows' sum over their count), without
+        # its dispatch.
+        applied = np.add.reduce(torques, axis=0) / self.substeps
         self._torques = new_torques
         self._brakes = new_brakes
+        self._brakes_commanded = any(braking)
         positions, velocities = self._joint_state_now()
         if self.friction_layers.thermal:
             loss_w = self._friction_loss_j / self.cycle_s

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class JointCommand:
-    """What a drive asks of one joint for one cycle."""
+class JointCommand(NamedTuple):
+    """What a drive asks of one joint for one cycle (a named tuple: six are made every
+    cycle, and a tuple is made for a fraction of a frozen dataclass's cost)."""
 
     torque_nm: float
     """Motor torque from the switch instant on [N·m]."""

@@ -13,7 +13,7 @@ identity. The holding torque is the plant's (:attr:`plant.arm.ArmPlant.brake_tor
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from contract.errors import ConfigError
 from plant.command import JointCommand
@@ -85,5 +85,5 @@ class SpringBrakes:
                 else:
                     self._left[joint] -= 1
             actual = self._actual[joint]
-            out.append(command if actual == wanted else replace(command, brake_engaged=actual))
+            out.append(command if actual == wanted else command._replace(brake_engaged=actual))
         return out

@@ -29,6 +29,7 @@ from contract.cia402 import (
     PowerState,
     next_enabling_controlword,
     power_state_from_statusword,
+    reports_operation_enabled,
 )
 from contract.errors import ConfigError, HilError
 from contract.ethercat import (
@@ -49,6 +50,7 @@ from contract.wire import (
     SlaveStatus,
     SlaveTelemetry,
     Telemetry,
+    trusted,
 )
 from controller.laws.law import ControlInput, ControlLaw, Reference
 from controller.master.bringup import (
@@ -233,6 +235,7 @@ class Master:
         n = config.slave_count
         self._controlwords = [0] * n
         self._torques_nm = np.zeros(n)
+        self._per_mille = [0] * n
         self._first_cycle = first_cycle
         self._cycle = first_cycle
         self._phase_cycle = first_cycle
@@ -274,19 +277,24 @@ class Master:
         return SLAVE_WORKING_COUNTER * self.config.slave_count
 
     def _measured(self) -> np.ndarray:
-        counts = np.array(
-            [self.inputs[s].position_counts if s in self.inputs else 0 for s in self._slaves()],
-            dtype=float,
-        )
-        return positions_rad(counts, self._bus_scaling)
+        """The encoders' positions of the latest replies [rad] (0 where none came yet);
+        their torque actual values are read in the same pass (:meth:`_torque_actual`)."""
+        inputs = self.inputs
+        if len(inputs) == self.config.slave_count:
+            replies = [inputs[slave] for slave in self._slaves()]
+            counts = [reply.position_counts for reply in replies]
+            self._per_mille = [reply.torque_per_mille for reply in replies]
+        else:
+            counts = [inputs[s].position_counts if s in inputs else 0 for s in self._slaves()]
+            self._per_mille = [
+                inputs[s].torque_per_mille if s in inputs else 0 for s in self._slaves()
+            ]
+        return positions_rad(np.array(counts, dtype=float), self._bus_scaling)
 
     def _torque_actual(self) -> np.ndarray:
-        """The drives' torque actual values of the latest replies [N·m]."""
-        per_mille = np.array(
-            [self.inputs[s].torque_per_mille if s in self.inputs else 0 for s in self._slaves()],
-            dtype=float,
-        )
-        return torques_nm(per_mille, self._bus_scaling)
+        """The drives' torque actual values of the latest replies [N·m] (those
+        :meth:`_measured` read)."""
+        return torques_nm(np.array(self._per_mille, dtype=float), self._bus_scaling)
 
     def _slaves(self) -> range:
         return range(1, self.config.slave_count + 1)
@@ -438,7 +446,7 @@ class Master:
             self.law.reset(self.model, self.config.cycle_s, measured)
             # What telemetry shows as the reference while the drives are enabled.
             self._last_reference = self._hold_reference.position_rad
-        self._torques_nm = self.law.compute(ControlInput(0.0, self._hold_reference, measured))
+        self._torques_nm = self._law_torques(ControlInput(0.0, self._hold_reference, measured))
 
     def _start_run(self, measured: np.ndarray) -> None:
         self.bring_up_cycles = self._cycle - self._first_cycle
@@ -463,7 +471,7 @@ class Master:
             self._step_stop(measured)
             return
         reference = self.reference_at(t)
-        self._torques_nm = self.law.compute(ControlInput(t, reference, measured))
+        self._torques_nm = self._law_torques(ControlInput(t, reference, measured))
         approach = self._approach.duration_s if self._approach else 0.0
         if t >= approach:
             for fault in self._timeline.due(t - approach):
@@ -482,6 +490,11 @@ class Master:
                 self._torque_actual(),
             )
         self._last_reference = reference.position_rad
+        inputs = self.inputs
+        if len(inputs) == self.config.slave_count and all(
+            reports_operation_enabled(reply.statusword) for reply in inputs.values()
+        ):
+            return
         left = [
             f"slave {slave} {state.name if state else 'in an unknown state'}"
             + (
@@ -494,6 +507,23 @@ class Master:
         ]
         if left:
             self._fail(f"a drive left Operation enabled: {', '.join(left)}")
+
+    def _law_torques(self, control_input: ControlInput) -> np.ndarray:
+        """The law's torques for this cycle [N·m], checked where the master takes them (the
+        frame is built from them unchecked): one finite value per slave, else zero
+        torque and a safety stop naming what came."""
+        torques = np.asarray(self.law.compute(control_input), dtype=float)
+        n = self.config.slave_count
+        # One sum instead of a test per value; a sum that overflows is looked at closely.
+        if torques.shape == (n,) and (
+            math.isfinite(sum(torques.tolist())) or np.isfinite(torques).all()
+        ):
+            return torques
+        self._fail(
+            f"the control law {self.law.name!r} gave torques {torques.tolist()!r}: "
+            f"expected {n} finite values [N·m]"
+        )
+        return np.zeros(n)
 
     def _inject(self, fault: TimedFault) -> None:
         """Send a timed fault to its target now, before this cycle's frame (so it acts
@@ -603,11 +633,15 @@ class Master:
 
     def _frame(self) -> OutputFrame:
         torques = torques_per_mille(self._torques_nm, self._bus_scaling)
+        # The master's own words and the law's torques, checked when taken, in range
+        # after torques_per_mille's clamp.
         outputs = tuple(
-            RxPdo(word, MODE_CST, torque)
+            trusted(RxPdo, word, MODE_CST, torque)
             for word, torque in zip(self._controlwords, torques, strict=True)
         )
-        return OutputFrame(self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs)
+        return trusted(
+            OutputFrame, self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs
+        )
 
     def _publish_telemetry(self, lateness_ns: int, execution_ns: int) -> None:
         n = self.config.slave_count

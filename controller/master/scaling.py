@@ -13,6 +13,9 @@ import numpy as np
 
 from contract.errors import BringUpError
 
+INT16_MAX = 32767
+"""Largest target torque value (0x6071, int16) [per mille]."""
+
 
 @dataclass(frozen=True)
 class SlaveScaling:
@@ -50,6 +53,12 @@ class SlaveScaling:
         for name, value in values.items():
             if value <= 0:
                 raise BringUpError(f"slave {slave}: object {name} must be > 0, got {value}")
+        if max_torque_per_mille > INT16_MAX:
+            # The target torque (0x6071) is an int16: a larger peak could not be commanded.
+            raise BringUpError(
+                f"slave {slave}: object 0x6072 max torque must be at most {INT16_MAX} per "
+                f"mille (0x6071 is an int16), got {max_torque_per_mille}"
+            )
         gear = gear_motor_revolutions / gear_shaft_revolutions
         return cls(
             slave=slave,

@@ -69,3 +69,42 @@ def test_a_lockstep_run_reports_no_reply_figures_and_no_hint():
         bus.arm.close()
     assert result["error"] is None
     assert "late_replies" not in result["timing"]
+
+
+class _Diverging:
+    """A law whose torques turn NaN after a few cycles (a user's law gone wrong)."""
+
+    name = "diverging"
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def reset(self, model, cycle_s, position_rad) -> None:
+        self.model = model
+
+    def compute(self, control_input) -> np.ndarray:
+        self.calls += 1
+        q = control_input.measured_position_rad
+        torques = self.model.gravity(q)
+        return torques * math.nan if self.calls > 30 else torques
+
+
+def test_a_law_that_gives_non_finite_torques_stops_the_run_saying_so():
+    master, bus = local_master(MasterConfig(duration_s=1.0), law=_Diverging())
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    assert result["error"].startswith("the control law 'diverging' gave torques [nan")
+    assert "expected 6 finite values [N·m]" in result["error"]
+    assert master.phase.name == "STOPPED"
+
+
+def test_a_peak_torque_beyond_the_target_torque_range_is_refused_at_bring_up():
+    import pytest
+
+    from contract.errors import BringUpError
+    from controller.master.scaling import SlaveScaling
+
+    with pytest.raises(BringUpError, match="0x6072 max torque must be at most 32767"):
+        SlaveScaling.from_objects(1, 1000, 40000, 131072, 1, 50, 1)
