@@ -122,7 +122,7 @@ def master_panel_html(
         Field("law", "law", str(status.get("law") or "—")),
         Field("case", "case", str(status.get("case") or "—")),
         Field("model", "model", str(status.get("model") or "—")),
-        Field("mode", "mode", str(status.get("mode") or "—")),
+        Field("mode", "mode", _mode(status)),
         Field("cycle time", "cycle-time-ms", number(cycle_s * 1e3 if cycle_s else None, 3, "ms")),
         Field("trajectory", "trajectory", str(status.get("trajectory") or "—")),
         Field(
@@ -140,3 +140,9 @@ def master_panel_html(
             f'error: <span data-field="error">{html.escape(str(status["error"]))}</span></div>'
         )
     return panel
+
+
+def _mode(status: dict) -> str:
+    """The pacing as a user reads it: lockstep paced to the clock is not lockstep flat out."""
+    mode = str(status.get("mode") or "—")
+    return f"{mode}, paced to the clock" if status.get("paced") else mode

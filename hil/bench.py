@@ -10,6 +10,10 @@ Figures (JSON keys):
   batching drive host, 3 processes), and ``ratio``, the first over the in-process rate;
   ``lockstep_tls_cycles_per_s``: the 8 processes as a secure rig (``--tls``, certificates
   of a throw-away CA), the price of TLS with mutual authentication;
+* ``floors``: per profile, the in-process cycle [µs] beside its *work floor*, its C calls
+  in a bare loop (:mod:`hil.cycle_floor`), and ``times_the_floor``; with the messaging
+  benchmark, ``messaging_us``: the *messaging floor* of a lockstep cycle per layout (its
+  message ends times a quarter of the rig's round trip's CPU);
 * ``messages``: the messaging micro-benchmark (:mod:`hil.message_bench`);
 * ``realtime``: per layout (``drive_host``, ``processes``) and cycle time [ms], a realtime
   run that never safety-stops on short working counters, so that every cycle is measured:
@@ -53,6 +57,7 @@ from contract.process import REALTIME_PRIORITIES
 from contract.rig_layout import DASHBOARD_ROLE, ROLES, RigLayout
 from controller.experiments.run_record import MASTER_RESULT_FILE
 from controller.master.bus_cycle import MasterConfig
+from hil.cycle_floor import messaging_floor_us, work_floor_us
 from hil.launcher import Launcher, free_base_port
 from hil.local_rig import local_master
 from hil.machine_limit import (
@@ -398,6 +403,8 @@ def run_bench(
         finally:
             bus.arm.close()
         figures["inprocess_cycles_per_s"] = round(inprocess["timing"]["cycles_per_s"], 1)
+        print("bench: the floors of a cycle (its C calls in a bare loop)…", file=sys.stderr)
+        figures["floors"] = _floors(lockstep_s)
         print(f"bench: lockstep, 8 processes, {lockstep_s} s of trajectory…", file=sys.stderr)
         lockstep = _rig_run(Pacing.LOCKSTEP, lockstep_s, root / "lockstep")
         print(f"bench: lockstep, one batching drive host, {lockstep_s} s…", file=sys.stderr)
@@ -420,6 +427,10 @@ def run_bench(
         if messaging_s > 0:
             print("bench: messaging micro-benchmark…", file=sys.stderr)
             figures["messages"] = run_message_bench(messaging_s, repeats=3)
+            rig_way = figures["messages"]["messages"]["channel/tcp"]
+            figures["floors"]["messaging_us"] = messaging_floor_us(
+                rig_way["sender_cpu_us_per_round_trip"] + rig_way["echo_cpu_us_per_round_trip"]
+            )
         if realtime_s > 0 and realtime_cycles_ms:
             figures["realtime"] = _realtime(list(realtime_cycles_ms), realtime_s, root)
             figures["realtime_tracking"] = _realtime_tracking(root)
@@ -436,6 +447,22 @@ def run_bench(
             figures["ethercat"] = ethercat_figures(ethercat_cycle_ms, ethercat_s, root)
         figures["inprocess_cycles_per_s_after"] = round(_inprocess_rate(lockstep_s), 1)
     return figures
+
+
+def _floors(duration_s: float) -> dict:
+    """Per profile, the in-process cycle [µs] beside its work floor
+    (:func:`hil.cycle_floor.work_floor_us`), measured one after the other, and how many
+    times the floor the cycle costs."""
+    floors: dict = {}
+    for profile in ("ideal", "realistic"):
+        cycle_us = 1e6 / _inprocess_rate(duration_s, profile)
+        floor = work_floor_us(profile)
+        floors[profile] = {
+            "inprocess_cycle_us": round(cycle_us, 1),
+            "work_floor_us": floor,
+            "times_the_floor": round(cycle_us / floor["total_us"], 2),
+        }
+    return floors
 
 
 def _inprocess_rate(duration_s: float, profile: str = "ideal") -> float:

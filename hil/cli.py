@@ -336,6 +336,8 @@ def _launch(
         master_args += ["--out", str(args.out)]
     if serve:
         master_args.append("--serve")
+    if getattr(args, "paced", False) and args.mode == Pacing.LOCKSTEP.value:
+        master_args.append("--paced")
     master = launcher.start("master", "controller", master_args)
     return launcher, master
 
@@ -522,6 +524,9 @@ def cmd_up(args: argparse.Namespace) -> int:
         roles = sorted(deployment.roles_on(args.host))
         where = f"host {args.host!r} of {deployment.source} ({', '.join(roles)})"
     router = f", router for clients at {layout.router_endpoint}" if layout.router else ""
+    if not args.ethercat:
+        paced = args.paced and args.mode == Pacing.LOCKSTEP.value
+        where += f", {args.mode}{' paced to the clock' if paced else ''}"
     if args.ethercat:
         where += (
             f", six EtherCAT drives on {args.ethercat} for your master (realtime, "
@@ -1222,6 +1227,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="INTERFACE",
         help="no master of ours: the six drives answer real EtherCAT frames on this Ethernet "
         "interface (your master's port, or a veth), in realtime; needs root",
+    )
+    up.add_argument(
+        "--unpaced",
+        dest="paced",
+        action="store_false",
+        help="lockstep as fast as the machine goes (default: paced to the wall clock, so "
+        "that the arm moves at its true speed when the rig keeps up; the same bits)",
     )
     up.add_argument("--log-dir", default=None, help="where the processes' logs go")
     _add_record_option(up)

@@ -5,13 +5,18 @@ from __future__ import annotations
 
 import math
 import threading
+import time
+from collections import deque
 
 import zenoh
 
 from contract.errors import WireError
 from contract.keys import Keys
 from contract.telemetry_window import TelemetryWindow
-from contract.wire import PlantState, Telemetry
+from contract.wire import MasterPhase, PlantState, Telemetry
+
+CLOCK_WINDOW_S = 3.0
+"""How far back the status line's bus-to-wall-clock ratio looks [s]."""
 
 
 class TelemetryMonitor:
@@ -22,6 +27,9 @@ class TelemetryMonitor:
         self.dropped = 0
         self.window = TelemetryWindow(cycle_s)
         """The last second, for realtime runs."""
+        self.cycle_s = cycle_s
+        self._clock: deque[tuple[float, int]] = deque()
+        """(wall time [s], cycle) of the telemetry of the last few seconds."""
         self._lock = threading.Lock()
         self._subscriber = session.declare_subscriber(keys.telemetry, self._on_sample)
 
@@ -31,9 +39,24 @@ class TelemetryMonitor:
         except (WireError, ValueError):
             self.dropped += 1
             return
+        now = time.monotonic()
         with self._lock:
             self.latest = message
             self.window.add(message)
+            self._clock.append((now, message.cycle))
+            while now - self._clock[0][0] > CLOCK_WINDOW_S:
+                self._clock.popleft()
+
+    def clock_ratio(self) -> float | None:
+        """Bus time over wall time in the last seconds (1: the arm moves at its true
+        speed); None until there is a second of telemetry."""
+        with self._lock:
+            if len(self._clock) < 2:
+                return None
+            (first_s, first_cycle), (last_s, last_cycle) = self._clock[0], self._clock[-1]
+        if last_s - first_s < 1.0 or last_cycle < first_cycle:
+            return None
+        return (last_cycle - first_cycle) * self.cycle_s / (last_s - first_s)
 
     def line(self) -> str:
         """``cycle … | t … s | PHASE | wkc errors … | missed … | max |e| …°``, and in
@@ -56,6 +79,9 @@ class TelemetryMonitor:
         if late_us:  # realtime: a lockstep master is never late
             recent = "—" if share is None else f"{100 * share:.1f} %"
             line += f" | last s: short wkc {recent}, late ≤ {late_us:.0f} µs"
+        ratio = self.clock_ratio()
+        if ratio is not None and message.phase is not MasterPhase.IDLE:
+            line += f" | {ratio:.2f}× the clock"
         return line
 
     def close(self) -> None:

@@ -126,6 +126,10 @@ class MasterConfig:
     """Cycles in a row with a short working counter before a safety stop."""
     mailbox_timeout_s: float = 2.0
     """Timeout of one mailbox exchange [s]."""
+    paced: bool = False
+    """Lockstep only: never run ahead of the wall clock (cycle k no earlier than k·T
+    after the first), so that bus time advances at the clock's speed when the rig keeps
+    up; the bits are those of an unpaced run (:class:`LockstepPacer`)."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.slave_count <= 255:
@@ -134,6 +138,8 @@ class MasterConfig:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+        if self.paced and self.pacing is not Pacing.LOCKSTEP:
+            raise ConfigError("pacing to the wall clock is for lockstep; realtime keeps it anyway")
         for name in (
             "safe_op_cycles",
             "enable_timeout_cycles",
@@ -228,7 +234,7 @@ class Master:
         self.error_cycle: int | None = None
         self.bring_up_cycles = 0
         self.pacer = (
-            LockstepPacer()
+            LockstepPacer(config.cycle_s if config.paced else None)
             if config.pacing is Pacing.LOCKSTEP
             else RealtimePacer(config.cycle_s, scheduling=scheduling)
         )
@@ -767,6 +773,7 @@ class Master:
             "trajectory": self.config.trajectory,
             "model": self.model.name,
             "mode": self.config.pacing.value,
+            "paced": self.config.paced,
             "seed": self.config.seed,
             "cycle_s": self.config.cycle_s,
             "cycles": self._run_cycles,

@@ -17,15 +17,38 @@ SPIN_S = 50e-6
 
 
 class LockstepPacer:
-    """Virtual time: never waits, never late."""
+    """Virtual time: never late. As fast as the rig goes, or, with ``cycle_s``, paced to
+    the wall clock: cycle k starts no earlier than k·T after the first, so that bus time
+    advances at the clock's speed when the rig keeps up (what a user watching the arm
+    expects), at its own speed when it cannot. Either way the run's bits are the same:
+    lockstep waits for every reply whenever the cycle starts."""
 
     deadline_s: float | None = None
 
+    def __init__(self, cycle_s: float | None = None) -> None:
+        self.cycle_s = cycle_s
+        """Bus cycle the pacing follows [s]; None: no pacing."""
+        self._t0: float | None = None
+        self._first = 0
+
     def start(self) -> None:
-        """Begin cycle 0 now."""
+        """Begin the first cycle now."""
+        self._t0 = None
 
     def wait(self, cycle: int) -> int:
-        """Wait for cycle ``cycle``'s start; return how late it was [ns]."""
+        """Wait for cycle ``cycle``'s start; return how late it was [ns] (0 in lockstep)."""
+        if self.cycle_s is None:
+            return 0
+        now = time.perf_counter()
+        if self._t0 is None:
+            self._t0, self._first = now, cycle
+            return 0
+        deadline = self._t0 + (cycle - self._first) * self.cycle_s
+        if now - deadline > self.cycle_s:
+            # Slower than the clock: go on from here rather than rush to catch up.
+            self._t0 += now - deadline
+        elif deadline > now:
+            time.sleep(deadline - now)
         return 0
 
     def reply_deadline(self) -> float | None:

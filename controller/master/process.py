@@ -75,6 +75,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--telemetry-every", type=int, default=10, help="publish telemetry every N cycles"
     )
     parser.add_argument(
+        "--paced",
+        action="store_true",
+        help="lockstep: never run ahead of the wall clock (bus time at the clock's speed "
+        "when the rig keeps up); the same bits as unpaced",
+    )
+    parser.add_argument(
         "--max-consecutive-failures",
         type=int,
         default=10,
@@ -199,6 +205,7 @@ def _master_config(args: argparse.Namespace, prepared, duration_s: float | None)
         duration_s=duration_s,
         telemetry_every=args.telemetry_every,
         max_consecutive_failures=args.max_consecutive_failures or 2**31,
+        paced=args.paced,
     )
 
 
@@ -236,6 +243,7 @@ def main(args: argparse.Namespace) -> int:
         process_stop=stop,
         mode=args.mode,
         cycle_s=cycle_s,
+        paced=args.paced,
     )
     queryable = session.declare_queryable(keys.master_command, _command_handler(control, keys))
     status_publisher = StatusPublisher(

@@ -88,8 +88,11 @@ class RunControl:
         process_stop: StopSignal,
         mode: str,
         cycle_s: float,
+        paced: bool = False,
     ) -> None:
         self.serving = serving
+        self.paced = paced
+        """Lockstep paced to the wall clock (:attr:`MasterConfig.paced`)."""
         self.defaults = defaults
         self._prepare = prepare
         self.process_stop = process_stop
@@ -167,6 +170,7 @@ class RunControl:
                 "ok": True,
                 "serving": self.serving,
                 "mode": self.mode,
+                "paced": self.paced,
                 "cycle_s": self.cycle_s,
                 "runs": self._runs,
                 "results": list(self._results),

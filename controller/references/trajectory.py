@@ -87,6 +87,13 @@ class JointTestTrajectory:
                 <= spec.position_max_rad
             ):
                 raise ConfigError(f"{spec.name}: home ± amplitude leaves the joint limits")
+        # The constant arrays of sample(), made once (not fields: equality and replace()
+        # stay those of the numbers above).
+        omega = 2 * np.pi * np.asarray(self.frequency_hz)
+        object.__setattr__(self, "_omega", omega)
+        object.__setattr__(self, "_omega_squared", omega**2)
+        object.__setattr__(self, "_amplitude", np.asarray(self.amplitude_rad))
+        object.__setattr__(self, "_home", np.asarray(self.home_rad))
 
     def sample(self, t: float) -> Reference:
         rise = smoothstep(t, self.ramp_s)
@@ -97,12 +104,13 @@ class JointTestTrajectory:
             w = rise[0] * fall[0]
             dw = rise[1] * fall[0] - rise[0] * fall[1]
             ddw = rise[2] * fall[0] - 2 * rise[1] * fall[1] + rise[0] * fall[2]
-        omega = 2 * np.pi * np.asarray(self.frequency_hz)
-        amplitude = np.asarray(self.amplitude_rad)
+        omega, amplitude = self._omega, self._amplitude
         sine, cosine = np.sin(omega * t), np.cos(omega * t)
-        position = np.asarray(self.home_rad) + amplitude * w * sine
+        position = self._home + amplitude * w * sine
         velocity = amplitude * (dw * sine + w * omega * cosine)
-        acceleration = amplitude * (ddw * sine + 2 * dw * omega * cosine - w * omega**2 * sine)
+        acceleration = amplitude * (
+            ddw * sine + 2 * dw * omega * cosine - w * self._omega_squared * sine
+        )
         return Reference(position, velocity, acceleration)
 
 

@@ -108,3 +108,40 @@ def test_a_peak_torque_beyond_the_target_torque_range_is_refused_at_bring_up():
 
     with pytest.raises(BringUpError, match="0x6072 max torque must be at most 32767"):
         SlaveScaling.from_objects(1, 1000, 40000, 131072, 1, 50, 1)
+
+
+def test_a_lockstep_run_paced_to_the_clock_never_runs_ahead_of_it_and_gives_the_same_bits():
+    import dataclasses
+    import time
+
+    def run(paced: bool) -> tuple[dict, float]:
+        config = MasterConfig(duration_s=0.2, cycle_s=2e-3, paced=paced)
+        master, bus = local_master(config)
+        try:
+            start = time.perf_counter()
+            result = master.run()
+            elapsed = time.perf_counter() - start
+            return (
+                {k: v for k, v in result.items() if k not in ("timing", "paced")},
+                elapsed,
+                (dataclasses.astuple(master.trace.arrays())),
+            )
+        finally:
+            bus.arm.close()
+
+    paced, paced_s, paced_trace = run(True)
+    flat_out, _, trace = run(False)
+    # A sleep ends late, never early: the paced run takes at least its bus time.
+    assert paced_s >= (paced["bus_cycles"] - 1) * 2e-3
+    assert paced == flat_out
+    for a, b in zip(paced_trace, trace, strict=True):
+        assert (a is None and b is None) or np.array_equal(a, b, equal_nan=True)
+
+
+def test_pacing_to_the_clock_is_refused_in_realtime():
+    import pytest
+
+    from contract.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="for lockstep"):
+        MasterConfig(pacing=Pacing.REALTIME, paced=True)
