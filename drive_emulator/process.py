@@ -19,10 +19,12 @@ changes nothing.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import zenoh
 
@@ -58,6 +60,7 @@ from contract.wire import (
 from drive_emulator.drive import Drive, DriveConfig
 from drive_emulator.drive_bank import DriveBank
 from drive_emulator.layers import current_loop_for, encoder_for
+from drive_emulator.state_age import StateAges
 
 WATCH_S = 0.01
 """The longest the main loop waits for a message before it looks at the watchdog and
@@ -118,6 +121,8 @@ class DriveNode:
         self._last_frame_wall = time.monotonic()
         self._plant_lost = False
         self._said_stale: set[int] = set()
+        self.state_ages = StateAges()
+        """The plant state's age at each cycle's Sync0 (:mod:`drive_emulator.state_age`)."""
         if batch:
             self._input_publishers = [
                 session.declare_publisher(keys.input_batch(self.slaves[0]), express=True)
@@ -274,6 +279,7 @@ class DriveNode:
             self._injections.announce(self._next_cycle)
 
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
+        self.state_ages.record(cycle - state.cycle)
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
         if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
@@ -527,6 +533,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="answer with one batched message per cycle for all hosted slaves",
     )
+    parser.add_argument(
+        "--statistics-dir",
+        type=Path,
+        default=None,
+        help="at exit, write what the drives measured (the plant state's age at Sync0) to "
+        "drives-FIRST-LAST.json here",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -566,4 +579,19 @@ def main(args: argparse.Namespace) -> int:
     finally:
         node.close()
         close_session(session, "drive")
+        name = f"drives {node.slaves}" if len(node.slaves) > 1 else f"drive {node.slaves[0]}"
+        if node.pacing is Pacing.REALTIME:
+            print(f"{name}: {node.state_ages.describe()}", file=sys.stderr)
+        if args.statistics_dir is not None:
+            write_statistics(args.statistics_dir, node)
     return 0
+
+
+def write_statistics(directory: Path, node: DriveNode) -> Path:
+    """``drives-FIRST-LAST.json`` in ``directory``: the slaves and the plant state's age
+    at their Sync0s (:meth:`StateAges.summary`)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / f"drives-{min(node.slaves)}-{max(node.slaves)}.json"
+    figures = {"slaves": node.slaves, "plant_state_age": node.state_ages.summary()}
+    path.write_text(json.dumps(figures, indent=2) + "\n")
+    return path

@@ -20,6 +20,7 @@ hil record --out FILE       record a running rig to an MCAP file
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import shlex
 import sys
@@ -300,7 +301,7 @@ def _launch(
         args.seed,
         args.cycle_ms,
         plant_args=_plant_args(args),
-        drive_args=["--jitter", args.jitter, *_profile_args(args)],
+        drive_args=["--jitter", args.jitter, *_profile_args(args), *_statistics_args(args)],
         drive_host=args.drive_host,
     )
     if getattr(args, "record", None) is not None and launcher.starts(RECORDER_ROLE):
@@ -340,6 +341,12 @@ def _launch(
         master_args.append("--paced")
     master = launcher.start("master", "controller", master_args)
     return launcher, master
+
+
+def _statistics_args(args: argparse.Namespace) -> list[str]:
+    """Where the drives write what they measured at exit, if asked (``hil soak``)."""
+    directory = getattr(args, "statistics_dir", None)
+    return [] if directory is None else ["--statistics-dir", str(directory)]
 
 
 def _profile_args(args: argparse.Namespace) -> list[str]:
@@ -856,7 +863,16 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 
 def cmd_soak(args: argparse.Namespace) -> int:
-    from hil.soak import MemorySampler, recording_checks, trace_fill_s, verdict
+    from contract.process import REALTIME_PRIORITIES
+    from hil.machine_limit import cyclictest_available, read_cyclictest, start_cyclictest
+    from hil.soak import (
+        ProcessSampler,
+        realtime_targets,
+        recording_checks,
+        state_ages,
+        trace_fill_s,
+        verdict,
+    )
 
     stop = StopSignal()
     stop.install()
@@ -874,7 +890,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
         args.out,
         duration=args.duration,
         mode=Pacing.REALTIME.value,
-        drive_host=True,
+        drive_host=args.drive_host,
         record=args.out / "soak.mcap",
         faults=[
             f"{start_s:g} slave {slave} jitter model={args.injected_jitter} "
@@ -882,28 +898,75 @@ def cmd_soak(args: argparse.Namespace) -> int:
             for slave in slaves
         ],
     )
+    run_args.statistics_dir = args.out / "statistics"
     _resolve(run_args)
+    layout = "drive host" if args.drive_host else "one process per drive"
     print(
-        f"hil soak: {args.duration:g} s realtime at {args.cycle_ms:g} ms, drive host, "
+        f"hil soak: {args.duration:g} s realtime at {args.cycle_ms:g} ms, {layout}, "
         f"{args.law}; jitter {args.injected_jitter} on slaves {slaves} from "
         f"{start_s:g} s for {args.jitter_for_s:g} s; recording to {run_args.record}",
         file=sys.stderr,
     )
-    memory = MemorySampler()
-    status, result = _run_once(run_args, stop, observe=memory.observe)
+    interval_us = round(args.cycle_ms * 1e3)
+    tester, histogram = None, args.out / "cyclictest.json"
+    if cyclictest_available():
+        # From before the rig starts to after it stops: the whole run under the same load.
+        tester = start_cyclictest(
+            interval_us, args.duration + 90, REALTIME_PRIORITIES["master"] + 1, histogram
+        )
+    else:
+        print(
+            "hil soak: cyclictest not found (Debian's rt-tests): the machine's own limit is "
+            "not measured beside the run",
+            file=sys.stderr,
+        )
+    processes = ProcessSampler()
+    try:
+        status, result = _run_once(run_args, stop, observe=processes.observe)
+    finally:
+        machine = None
+        if tester is not None:
+            tester.terminate()
+            tester.wait(timeout=30)
+            with contextlib.suppress(OSError, ValueError, KeyError):
+                machine = read_cyclictest(histogram, interval_us).to_dict()
     if result is None:
         return status or 1
     checks = recording_checks(run_args.record, result["bus_cycles"])
+    short = result["wkc_errors"] / max(1, result["bus_cycles"])
+    ages = state_ages(run_args.statistics_dir)
+    targets, missed = realtime_targets(short, machine["late_fraction"] if machine else None, ages)
     report = {
+        "layout": "drive_host" if args.drive_host else "processes",
+        "cycle_ms": args.cycle_ms,
         "result": {k: result[k] for k in ("cycles", "bus_cycles", "wkc_errors", "error")},
-        "short_wkc_fraction": result["wkc_errors"] / max(1, result["bus_cycles"]),
+        "short_wkc_fraction": short,
         "mrmse_joint_deg": result["mrmse_joint_deg"],
-        "memory": memory.report({"master": trace_fill_s(args.cycle_ms * 1e-3)}),
+        "cpu_shares": processes.cpu_shares(),
+        "cyclictest": machine,
+        "plant_state_age": ages,
+        "targets": targets,
+        "memory": processes.report({"master": trace_fill_s(args.cycle_ms * 1e-3)}),
         "recording": checks,
     }
-    report["problems"] = verdict(result, report["memory"], checks)
+    report["problems"] = verdict(result, report["memory"], checks) + missed
     (args.out / "soak.json").write_text(json.dumps(report, indent=2) + "\n")
     print(f"hil soak: {_summary(result)}", file=sys.stderr)
+    shares = ", ".join(f"{role} {share:.2f}" for role, share in report["cpu_shares"].items())
+    print(f"hil soak:   CPU (share of one CPU): {shares}", file=sys.stderr)
+    if machine is not None:
+        print(
+            f"hil soak:   cyclictest beside it: {100 * machine['late_fraction']:.3f} % of "
+            f"wake-ups later than half a cycle, max {machine['max_us']:.0f} µs",
+            file=sys.stderr,
+        )
+    if ages["within_one_cycle_share"] is not None:
+        print(
+            f"hil soak:   plant state at Sync0: {100 * ages['fresh_share']:.2f} % of this "
+            f"cycle, {100 * ages['within_one_cycle_share']:.2f} % at most one cycle old, "
+            f"oldest {ages['oldest_cycles']} cycles",
+            file=sys.stderr,
+        )
     for role, figures in report["memory"].items():
         first, last, largest = (figures[k] / 1024 for k in ("first_kb", "last_kb", "max_kb"))
         print(
@@ -1419,6 +1482,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=60.0,
         help="how long the jitter lasts, in the middle of the run [s] (default 60)",
     )
+    _add_drive_processes_option(soak)
     soak.set_defaults(handler=cmd_soak, law="nsc")
 
     identify = commands.add_parser(

@@ -1,9 +1,11 @@
 """``hil soak``: a long realtime run as a user would leave one going, and what it left.
 
-A drive-host rig in realtime (by default 10 minutes at 1 kHz, NSC on the joint test
-trajectory, the default safety stop), with Sync0 jitter injected on two drives for a
-minute in the middle and the recorder on. Meanwhile the resident memory of every process
-is sampled. Afterwards:
+A rig in realtime (by default the drive host, 10 minutes at 1 kHz, NSC on the joint
+test trajectory, the default safety stop; ``--one-process-per-drive`` for the eight
+processes), with Sync0 jitter injected on two drives for a minute in the middle and the
+recorder on. Meanwhile the resident memory and CPU time of every process are sampled,
+cyclictest (rt-tests, where installed) measures the machine's own wake-up lateness beside
+it, and the drives count the plant state's age at each Sync0. Afterwards:
 
 * the recording (:mod:`hil.log`) must hold every cycle: every master frame and plant
   state; a reply that came late to the master is still in it (the drive sent it); only
@@ -13,7 +15,10 @@ is sampled. Afterwards:
   master's run trace fills its preallocated rows for its first 250 s
   (:data:`controller.master.run_trace.DEFAULT_CAPACITY_CYCLES`), so the master is judged
   over what follows, and not at all in a shorter run (the report says so);
-* the run must end as it was asked to (no safety stop, no watchdog fault).
+* the run must end as it was asked to (no safety stop, no watchdog fault);
+* the realtime targets (:func:`realtime_targets`): short working counters within twice
+  the machine's late wake-ups (at least 0.1 %), the plant's state at most one cycle old
+  at 99 % of the Sync0s.
 
 ``DIR/soak.json`` holds the figures and the verdict; the exit status is 0 when every
 check passed.
@@ -21,6 +26,8 @@ check passed.
 
 from __future__ import annotations
 
+import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +43,12 @@ SAMPLE_PERIOD_S = 5.0
 INPUT_TOPICS = ("ecat/in/", "ecat/inputs/")
 """The slaves' inputs, the only channels in which a soak may show gaps."""
 
+SHORT_WKC_FLOOR = 1e-3
+"""Short working counters a soak may have whatever the machine (0.1 %)."""
+
+FRESH_STATE_SHARE = 0.99
+"""Share of Sync0s at which the plant's state must be at most one cycle old."""
+
 
 def resident_kb(pid: int) -> int | None:
     """A process's resident memory [kB] (None once it is gone)."""
@@ -49,13 +62,29 @@ def resident_kb(pid: int) -> int | None:
     return None
 
 
+_CLOCK_TICKS_PER_S = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_s(pid: int) -> float | None:
+    """A process's CPU time so far, user and system, every thread [s] (None once gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            # The command name (field 2) may hold spaces: count from its closing bracket.
+            fields = stat.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS_PER_S
+
+
 @dataclass
-class MemorySampler:
-    """Resident memory of each launched process over time."""
+class ProcessSampler:
+    """Resident memory and CPU time of each launched process over time."""
 
     period_s: float = SAMPLE_PERIOD_S
     samples: dict[str, list[tuple[float, int]]] = field(default_factory=dict)
     """Per role: (seconds since the first sample, kB)."""
+    cpu: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
+    """Per role: (seconds since the first sample, CPU time so far [s])."""
     _start: float | None = None
     _last: float = 0.0
 
@@ -71,6 +100,19 @@ class MemorySampler:
             kb = resident_kb(child.process.pid)
             if kb is not None:
                 self.samples.setdefault(child.role, []).append((now - self._start, kb))
+            used = cpu_s(child.process.pid)
+            if used is not None:
+                self.cpu.setdefault(child.role, []).append((now - self._start, used))
+
+    def cpu_shares(self) -> dict[str, float]:
+        """Per role, its CPU time over the wall time between its first and last samples,
+        as a share of one CPU (every thread of the process)."""
+        shares = {}
+        for role, samples in self.cpu.items():
+            (first_s, first_cpu), (last_s, last_cpu) = samples[0], samples[-1]
+            if last_s > first_s:
+                shares[role] = round((last_cpu - first_cpu) / (last_s - first_s), 3)
+        return shares
 
     def report(self, settled_after_s: dict[str, float] | None = None) -> dict:
         """Per role: first, last and largest [kB], and the growth over the second half
@@ -94,6 +136,55 @@ class MemorySampler:
                 "growth_kb_per_min": growth,
             }
         return report
+
+
+def state_ages(directory: Path) -> dict:
+    """The plant state's age at Sync0 over every drive process's statistics file in
+    ``directory`` (:mod:`drive_emulator.state_age`): the worst share and the oldest."""
+    files = sorted(directory.glob("drives-*.json")) if directory.is_dir() else []
+    summaries = [json.loads(path.read_text())["plant_state_age"] for path in files]
+    summaries = [s for s in summaries if s["sync0s"]]
+    if not summaries:
+        return {"processes": len(files), "within_one_cycle_share": None, "oldest_cycles": None}
+    return {
+        "processes": len(files),
+        "sync0s": max(s["sync0s"] for s in summaries),
+        "fresh_share": min(s["fresh_share"] for s in summaries),
+        "within_one_cycle_share": min(s["within_one_cycle_share"] for s in summaries),
+        "oldest_cycles": max(s["oldest_cycles"] for s in summaries),
+    }
+
+
+def realtime_targets(
+    short_wkc_fraction: float, late_fraction: float | None, ages: dict
+) -> tuple[dict, list[str]]:
+    """What a realtime soak must hold beside the machine's own limit: short working
+    counters at most max(2 × cyclictest's share of wake-ups later than half a cycle,
+    :data:`SHORT_WKC_FLOOR`), the plant's state at most one cycle old at
+    :data:`FRESH_STATE_SHARE` of the Sync0s. The figures, and what fell short."""
+    allowed = max(2 * late_fraction, SHORT_WKC_FLOOR) if late_fraction is not None else None
+    fresh = ages.get("within_one_cycle_share")
+    figures = {
+        "short_wkc_fraction": short_wkc_fraction,
+        "cyclictest_late_fraction": late_fraction,
+        "short_wkc_allowed": allowed,
+        "state_within_one_cycle_share": fresh,
+        "state_within_one_cycle_required": FRESH_STATE_SHARE,
+    }
+    problems = []
+    if allowed is not None and short_wkc_fraction > allowed:
+        problems.append(
+            f"{100 * short_wkc_fraction:.3f} % of the cycles had a short working counter, "
+            f"more than the {100 * allowed:.3f} % the machine allows (twice cyclictest's "
+            f"{100 * late_fraction:.3f} % late wake-ups, at least {100 * SHORT_WKC_FLOOR:g} %)"
+        )
+    if fresh is not None and fresh < FRESH_STATE_SHARE:
+        problems.append(
+            f"the plant's state was at most one cycle old at {100 * fresh:.2f} % of the "
+            f"Sync0s (oldest {ages['oldest_cycles']} cycles), less than "
+            f"{100 * FRESH_STATE_SHARE:g} %"
+        )
+    return figures, problems
 
 
 def trace_fill_s(cycle_s: float) -> float:

@@ -23,7 +23,7 @@ import json
 import sys
 import threading
 import time
-from collections import Counter, deque
+from collections import deque
 
 import zenoh
 
@@ -58,6 +58,7 @@ from drive_emulator.process import (
     mailbox_handler,
     report_safe,
 )
+from drive_emulator.state_age import StateAges
 
 WATCH_S = 0.005
 """The longest the loop waits for a frame before it looks at the plant, the watchdogs and
@@ -120,8 +121,8 @@ class SegmentNode:
         """Replies an injected latency holds back: (when to send [ns], frame)."""
         self.processing_ns: list[int] = []
         """Time the segment took for each frame, from receipt to reply [ns] (bounded)."""
-        self.state_ages: Counter[int] = Counter()
-        """How many cycles old the plant's latest state was at each SYNC0 (0: fresh)."""
+        self.state_ages = StateAges()
+        """How many cycles old the plant's latest state was at each SYNC0."""
 
     def announce(self, timeout_s: float) -> bool:
         """Take the plant's current cycle and state, then declare the slaves' tokens
@@ -197,7 +198,7 @@ class SegmentNode:
             return
         cycle = self._cycle
         cycle_s = self.drives[0].config.cycle_s
-        self.state_ages[max(0, cycle - state.cycle)] += 1
+        self.state_ages.record(cycle - state.cycle)
         age_s = max(0, cycle - state.cycle) * cycle_s
         if age_s > STALE_STATE_S and not self._plant_lost:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
@@ -224,16 +225,17 @@ class SegmentNode:
         """Frames answered and dropped, SYNC0s run and skipped, processing time from
         receipt to reply [µs], and the plant state's age at SYNC0 [cycles]."""
         times = sorted(self.processing_ns)
-        ticks = sum(self.state_ages.values())
+        ages = self.state_ages.summary()
         summary: dict = {
             "interface": self.link.interface,
             "frames": self.segment.frames,
             "frames_lost": self.segment.frames_lost,
             "dropped": dict(self.segment.dropped) | dict(self.dropped),
-            "sync0s": ticks,
+            "sync0s": ages["sync0s"],
             "late_sync0s": self.segment.late_ticks,
-            "fresh_state_share": round(self.state_ages[0] / ticks, 4) if ticks else None,
-            "oldest_state_cycles": max(self.state_ages, default=None),
+            "fresh_state_share": ages["fresh_share"],
+            "state_within_one_cycle_share": ages["within_one_cycle_share"],
+            "oldest_state_cycles": ages["oldest_cycles"],
         }
         if times:
             summary["processing_us"] = {
