@@ -8,6 +8,7 @@ cleanly on SIGINT or SIGTERM, and watches its peers' tokens to react when one di
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import json
 import os
@@ -111,32 +112,56 @@ def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-REALTIME_PRIORITIES = {"master": 50, "drive": 45, "plant": 0}
+REALTIME_PRIORITIES = {"master": 50, "drive": 45, "plant": 40}
 """SCHED_FIFO priority of each role in realtime: the master first (it keeps the bus's
 time), then the drives (they answer within the cycle), then the plant (its state is
-latched at the next Sync0). Observers (dashboard, recorder) stay below every one."""
+latched at the next Sync0). Observers (dashboard, recorder) stay below every one. The
+plant was once left at the normal priority: it then needed 0.8 of a CPU at 1 kHz and
+at SCHED_FIFO tripped the kernel's real-time throttling; it needs 0.2–0.3 now, and at
+normal priority its state was at most a cycle old at only 97 % of the Sync0s of a
+1 kHz soak (99.9 % at SCHED_FIFO 40, docs/benchmark.md)."""
+
+BUS_CPU_ROLES = frozenset({"master", "drive host"})
+"""Realtime roles that share the first CPU, the plant taking the others."""
 
 
 def request_realtime_priority(role: str) -> str:
-    """Realtime: SCHED_FIFO at the role's priority for this thread and those it starts.
+    """Realtime: SCHED_FIFO at the role's priority for this thread and those it starts,
+    and the CPUs it runs on.
 
-    Call it before opening the zenoh session: threads inherit the policy of the thread
-    that creates them, and zenoh's threads hold the GIL when they deliver a message;
-    left at normal priority they made a SCHED_FIFO master wait behind busy processes
-    (priority inversion: 42 ms p99 lateness measured at 1 kHz). No process is pinned to
-    a CPU: pinning the master alone to one of two CPUs left that CPU idle most of each
-    cycle while the drives and the plant queued on the other (bring-up at 1 kHz never
-    reached OP, drive host, this machine). Returns what was set.
+    Call it before opening the zenoh session: threads inherit the policy and the CPUs
+    of the thread that creates them, and zenoh's threads hold the GIL when they deliver
+    a message; left at normal priority they made a SCHED_FIFO master wait behind busy
+    processes (priority inversion: 42 ms p99 lateness measured at 1 kHz).
+
+    ``role`` is a key of :data:`REALTIME_PRIORITIES`, or ``"drive host"`` (a drive
+    process hosting several slaves, at the drives' priority). On a machine of two CPUs
+    or more the bus (:data:`BUS_CPU_ROLES`: the master and a drive host) shares the
+    first CPU and the plant takes the others: a pause of that CPU (a virtual machine's
+    vCPU descheduled for milliseconds; cyclictest sees 8–50 ms here) then stops the
+    master and its drives together, and the master re-phases with no reply lost, where
+    before it went on alone on the other CPU and counted every frame of the pause short
+    (ten in a row stopped 1 kHz soaks after 18 to 105 s). One process per drive is not
+    pinned: six of them need more than one CPU at 1 kHz. Pinning the master alone, the
+    others kept off its CPU, had left that CPU idle most of each cycle while the drives
+    and the plant queued on the other. Returns what was set.
     """
-    priority = REALTIME_PRIORITIES[role]
+    priority = REALTIME_PRIORITIES["drive" if role == "drive host" else role]
     if priority == 0:
         return "default"
+    cpus = sorted(os.sched_getaffinity(0))
+    pinned = ""
+    if len(cpus) > 1 and (role in BUS_CPU_ROLES or role == "plant"):
+        chosen = cpus[:1] if role in BUS_CPU_ROLES else cpus[1:]
+        with contextlib.suppress(OSError):
+            os.sched_setaffinity(0, chosen)
+            pinned = f", CPU {','.join(str(cpu) for cpu in chosen)}"
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except (PermissionError, AttributeError, OSError) as error:
         print(f"{role}: SCHED_FIFO not available ({error}); default scheduler", file=sys.stderr)
-        return "default"
-    return f"SCHED_FIFO {priority}"
+        return "default" + pinned
+    return f"SCHED_FIFO {priority}{pinned}"
 
 
 def freeze_garbage_collector() -> None:

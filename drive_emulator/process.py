@@ -563,7 +563,7 @@ def main(args: argparse.Namespace) -> int:
         if len(set(args.slave)) != len(args.slave):
             raise ConfigError(f"each slave once, got {args.slave}")
         if Pacing(args.mode) is Pacing.REALTIME:
-            request_realtime_priority("drive")
+            request_realtime_priority("drive host" if len(args.slave) > 1 else "drive")
         session, keys = open_rig_session(args, f"drive{min(args.slave)}")
     except HilError as error:
         print(f"drive: {error}", file=sys.stderr)

@@ -1,0 +1,48 @@
+"""What a realtime soak must hold beside the machine's own limit."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from hil.soak import cpu_s, realtime_targets, state_ages
+
+
+def test_short_working_counters_are_judged_against_twice_the_machines_late_wake_ups() -> None:
+    ages = {"within_one_cycle_share": 0.999, "oldest_cycles": 2}
+    figures, problems = realtime_targets(0.002, 0.0015, ages)
+    assert figures["short_wkc_allowed"] == 0.003 and problems == []
+    _, problems = realtime_targets(0.004, 0.0015, ages)
+    assert len(problems) == 1 and "more than the 0.300 %" in problems[0]
+    # A quiet machine still allows 0.1 %.
+    figures, problems = realtime_targets(0.0009, 0.0, ages)
+    assert figures["short_wkc_allowed"] == 0.001 and problems == []
+
+
+def test_a_stale_plant_state_fails_the_soak_and_no_cyclictest_judges_no_counter() -> None:
+    figures, problems = realtime_targets(
+        0.5, None, {"within_one_cycle_share": 0.9, "oldest_cycles": 30}
+    )
+    assert figures["short_wkc_allowed"] is None
+    assert len(problems) == 1 and "at most one cycle old at 90.00 %" in problems[0]
+
+
+def test_the_worst_drive_process_speaks_for_the_rig(tmp_path) -> None:
+    for first, within, oldest in ((1, 0.995, 3), (2, 0.999, 7)):
+        summary = {
+            "sync0s": 100,
+            "fresh_share": 0.5,
+            "within_one_cycle_share": within,
+            "oldest_cycles": oldest,
+        }
+        path = tmp_path / f"drives-{first}-{first}.json"
+        path.write_text(json.dumps({"slaves": [first], "plant_state_age": summary}))
+    ages = state_ages(tmp_path)
+    assert ages["processes"] == 2
+    assert ages["within_one_cycle_share"] == 0.995 and ages["oldest_cycles"] == 7
+    assert state_ages(tmp_path / "none")["within_one_cycle_share"] is None
+
+
+def test_a_process_cpu_time_is_read_and_a_gone_one_is_none() -> None:
+    assert cpu_s(os.getpid()) >= 0.0
+    assert cpu_s(2**22 + 12345) is None
