@@ -544,3 +544,25 @@ def test_random_sequences_keep_the_invariants(
         else:
             edge = (number, before, after)
             assert edge in STANDARD_EDGES or edge == (4, RTSO, OE), edge
+
+
+def test_a_step_from_memory_is_the_step_decoded_afresh() -> None:
+    """The memo of steps changes nothing: two machines fed the same words, one of which
+    forgets what it learnt before every step, agree on state, transition and error code
+    (a fault, its reset and a full enabling sequence included)."""
+    words = [0x00, 0x06, 0x07, 0x0F, 0x0F, 0x0F, 0x02, 0x00, 0x80, 0x80, 0x06, 0x0F, 0x0F]
+    words += [0x06, 0x07, 0x0F] * 3 + [0x0B, 0x0F, 0x00, 0x06]
+    remembering, forgetting = PowerStateMachine(), PowerStateMachine()
+    for index, word in enumerate(words):
+        if index == 5:
+            remembering.raise_fault(0x2310)
+            forgetting.raise_fault(0x2310)
+        forgetting._steps.clear()
+        for machine in (remembering, forgetting):
+            machine.step(word, standstill=index % 3 == 0)
+        assert (remembering.state, remembering.last_transition, remembering.error_code) == (
+            forgetting.state,
+            forgetting.last_transition,
+            forgetting.error_code,
+        ), f"after word {index} (0x{word:02X})"
+        assert remembering.statusword == forgetting.statusword
