@@ -18,12 +18,15 @@ Figures (JSON keys):
 * ``realtime``: per layout (``drive_host``, ``processes``) and cycle time [ms], a realtime
   run that never safety-stops on short working counters, so that every cycle is measured:
   ``short_wkc_fraction`` (cycles whose working counter was short), the master's wake-up
-  ``lateness_us`` (p50, p99, p99.9, max), its ``cpu_share`` (all its threads, as a share
-  of one CPU), ``error`` (a drive fault ends the run all the same), and from the same
-  run, the machine's own limit (:mod:`hil.machine_limit`): ``cyclictest`` (wake-up
-  lateness and ``late_fraction``, the share of wake-ups later than half a cycle) and
-  ``steal_share``; ``shortest_holding_cycle_ms`` per layout is the shortest cycle whose
-  run had at most :data:`HOLDING_SHORT_WKC` short working counters;
+  ``lateness_us`` (p50, p99, p99.9, max), its ``cpu_share`` (all its threads over its
+  loop, as a share of one CPU), ``cpu_shares`` (the plant's and each drive process's,
+  from the master's start to its end), ``plant_state_age`` (the plant state's age at the
+  drives' Sync0s, the worst drive process's: :func:`hil.soak.state_ages`), ``error`` (a
+  drive fault ends the run all the same), and from the same run, the machine's own limit
+  (:mod:`hil.machine_limit`): ``cyclictest`` (wake-up lateness and ``late_fraction``, the
+  share of wake-ups later than half a cycle) and ``steal_share``;
+  ``shortest_holding_cycle_ms`` per layout is the shortest cycle whose run had at most
+  :data:`HOLDING_SHORT_WKC` short working counters;
 * ``realtime_tracking``: NSC on case I, drive host, realtime at 1 ms against the same run
   in lockstep (``mrmse_joint_deg`` of each and their ratio);
 * ``realtime_dashboard``: short working counters of a realtime drive-host run without and
@@ -68,6 +71,7 @@ from hil.machine_limit import (
     steal_share,
 )
 from hil.message_bench import run_message_bench
+from hil.soak import ProcessSampler, state_ages
 
 
 class PageReader:
@@ -173,13 +177,14 @@ def _rig_run(
     )
     reader = None
     failures = "10" if mode is Pacing.LOCKSTEP or safety_stop else "0"
+    statistics = directory / "statistics"
     with Launcher(layout, directory / "logs", tls=tls) as launcher:
         launcher.start_peers(
             mode.value,
             0,
             cycle_ms,
             plant_args=["--profile", profile],
-            drive_args=["--profile", profile],
+            drive_args=["--profile", profile, "--statistics-dir", str(statistics)],
             drive_host=drive_host,
         )
         if dashboard:
@@ -191,7 +196,10 @@ def _rig_run(
         if "--case" not in experiment:
             arguments += ["--duration", repr(duration_s)]
         master = launcher.start("master", "controller", arguments)
+        processes = ProcessSampler(period_s=0.0)
+        processes.observe(launcher)
         master.process.wait(timeout=duration_s * 20 + 120)
+        processes.observe(launcher)
         if reader is not None:
             reader.close()
         launcher.stop("master")
@@ -199,6 +207,10 @@ def _rig_run(
     result = json.loads((directory / MASTER_RESULT_FILE).read_text())
     if reader is not None:
         result["page_bytes"] = reader.received_bytes
+    # From the master's start to its end, every thread of each process (the master's
+    # own figure in its result covers its loop alone).
+    result["cpu_shares"] = processes.cpu_shares()
+    result["plant_state_age"] = state_ages(statistics)
     if result["error"] and mode is Pacing.LOCKSTEP:
         raise RuntimeError(f"{mode.value} benchmark run failed: {result['error']}")
     return result
@@ -233,6 +245,8 @@ def _realtime_point(drive_host: bool, cycle_ms: float, duration_s: float, root: 
         "short_wkc_fraction": round(result["wkc_errors"] / max(1, result["bus_cycles"]), 6),
         "lateness_us": {k: round(v, 1) for k, v in timing["lateness_us"].items()},
         "cpu_share": round(timing["cpu_share"], 3),
+        "cpu_shares": result["cpu_shares"],
+        "plant_state_age": result["plant_state_age"],
         "error": result["error"],
         "steal_share": round(steal, 4),
         **machine,
