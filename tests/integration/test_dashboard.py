@@ -134,7 +134,8 @@ def test_the_dashboard_shows_the_rig_moving_and_stops_with_it(rig):
 
     # The master panel: telemetry and the status query.
     assert second["link"] == "live"
-    assert second["mode"] == "lockstep" and second["model"] == "nominal"
+    # hil up paces lockstep to the wall clock, and the panel says so.
+    assert second["mode"] == "lockstep, paced to the clock" and second["model"] == "nominal"
     assert second["cycle-time-ms"] == "1.000 ms"
     assert second["trajectory"] == "joint_test"
     assert second["working-counter"] == "18/18"
