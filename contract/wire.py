@@ -215,13 +215,10 @@ class OutputFrame:
         cycle = _check_header(payload, MessageType.OUTPUT_FRAME, cls.size_for(max(count, 1)))
         _check_int("slave count", count, 1, 255)
         values = _repeated("QB3x", "Hbxh", count).unpack(payload)
-        new, fields = object.__new__, RxPdo.__dataclass_fields__
-        outputs = []
-        for start in range(6, 6 + 3 * count, 3):
-            output = new(RxPdo)
-            output.__dict__.update(zip(fields, values[start : start + 3], strict=True))
-            outputs.append(output)
-        return _decoded(cls, (cycle, values[4], tuple(outputs)))
+        outputs = tuple(
+            _decoded(RxPdo, values[start : start + 3]) for start in range(6, 6 + 3 * count, 3)
+        )
+        return _decoded(cls, (cycle, values[4], outputs))
 
 
 @dataclass(frozen=True)
@@ -279,11 +276,7 @@ class InputFrame:
         _check_int("sync0_offset_ns", self.sync0_offset_ns, -(1 << 31), (1 << 31) - 1)
 
     def encode(self) -> bytes:
-        return _header(MessageType.INPUT_FRAME, self.cycle) + self.LAYOUT.pack(*_body(self))
-
-    def body(self) -> tuple:
-        """The values of the body, in LAYOUT's order."""
-        return _body(self)
+        return _header(MessageType.INPUT_FRAME, self.cycle) + self.LAYOUT.pack(*_INPUT_BODY(self))
 
     @classmethod
     def decode(cls, payload: bytes) -> InputFrame:
@@ -297,7 +290,8 @@ class InputFrame:
         return _decoded(cls, (cycle, *fields))
 
 
-_body = operator.attrgetter(*list(InputFrame.__dataclass_fields__)[1:])
+_INPUT_BODY = operator.attrgetter(*list(InputFrame.__dataclass_fields__)[1:])
+"""The values of an input frame's body, in LAYOUT's order (every field but the cycle)."""
 
 # ------------------------------------------------------------------------ the plant
 
@@ -476,7 +470,7 @@ class InputBatch:
 
     def encode(self) -> bytes:
         count = len(self.frames)
-        values = [value for frame in self.frames for value in _body(frame)]
+        values = [value for frame in self.frames for value in _INPUT_BODY(frame)]
         return _repeated("B3x", "BBHHbxiihHBxHi", count).pack(
             MAGIC, WIRE_VERSION, MessageType.INPUT_BATCH, self.cycle, count, *values
         )
