@@ -946,7 +946,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
         "cyclictest": machine,
         "plant_state_age": ages,
         "targets": targets,
-        "memory": processes.report({"master": trace_fill_s(args.cycle_ms * 1e-3)}),
+        "memory": processes.report({"master": trace_fill_s(args.cycle_ms * 1e-3, result)}),
         "recording": checks,
     }
     report["problems"] = verdict(result, report["memory"], checks) + missed

@@ -187,12 +187,16 @@ def realtime_targets(
     return figures, problems
 
 
-def trace_fill_s(cycle_s: float) -> float:
-    """How long the master's run trace takes to fill its preallocated rows [s] (plus a
-    margin for the approach and the samples' period)."""
+def trace_fill_s(cycle_s: float, result: dict | None = None) -> float:
+    """When the master's run trace has filled its preallocated rows [s after the first
+    sample]: its rows fill from the start of tracking, after the run's bring-up and
+    approach (from ``result``, the master's), plus the samples' period twice."""
     from controller.master.run_trace import DEFAULT_CAPACITY_CYCLES
 
-    return DEFAULT_CAPACITY_CYCLES * cycle_s + 2 * SAMPLE_PERIOD_S
+    before_s = 0.0
+    if result is not None:
+        before_s = result.get("bring_up_cycles", 0) * cycle_s + (result.get("approach_s") or 0.0)
+    return before_s + DEFAULT_CAPACITY_CYCLES * cycle_s + 2 * SAMPLE_PERIOD_S
 
 
 def recording_checks(path: Path, bus_cycles: int) -> dict:

@@ -46,3 +46,12 @@ def test_the_worst_drive_process_speaks_for_the_rig(tmp_path) -> None:
 def test_a_process_cpu_time_is_read_and_a_gone_one_is_none() -> None:
     assert cpu_s(os.getpid()) >= 0.0
     assert cpu_s(2**22 + 12345) is None
+
+
+def test_the_master_is_judged_once_its_trace_has_filled_after_bring_up_and_approach() -> None:
+    from controller.master.run_trace import DEFAULT_CAPACITY_CYCLES
+    from hil.soak import SAMPLE_PERIOD_S, trace_fill_s
+
+    fill = DEFAULT_CAPACITY_CYCLES * 2e-3 + 2 * SAMPLE_PERIOD_S
+    assert trace_fill_s(2e-3) == fill
+    assert trace_fill_s(2e-3, {"bring_up_cycles": 500, "approach_s": 4.5}) == 5.5 + fill
