@@ -53,6 +53,7 @@ from drive_emulator.encoder import (
     INT32_MIN,
     EncoderConfig,
     latch_position,
+    position_counts,
     velocity_counts_per_s,
 )
 from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
@@ -271,11 +272,10 @@ class Drive:
             # Outside OP the outputs are ignored: the drive sees no enabling command.
             controlword = 0
 
-        counts_per_rad = self._counts_per_rad
         sampled_s = age_s + offset_s - config.encoder.latency_s
-        counts = round(latch_position(position_rad, velocity_rad_s, sampled_s) * counts_per_rad)
-        if not INT32_MIN <= counts <= INT32_MAX:
-            counts = max(INT32_MIN, min(INT32_MAX, counts))
+        counts = position_counts(
+            latch_position(position_rad, velocity_rad_s, sampled_s), self._counts_per_rad
+        )
         if self._encoder_rng is not None:
             noise = round(float(self._encoder_rng.normal(0.0, config.encoder.noise_counts)))
             counts = max(INT32_MIN, min(INT32_MAX, counts + noise))
@@ -295,10 +295,7 @@ class Drive:
         if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
             self._mode_display = self._requested_mode
         limited = False
-        driving = (
-            power.state is PowerState.OPERATION_ENABLED
-            and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
-        )
+        driving = power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
         if driving:
             torque = self._target_torque
             maximum = self._max_torque

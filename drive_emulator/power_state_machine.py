@@ -134,17 +134,6 @@ _STATUSWORDS: Final[dict[PowerState, int]] = {
 """Statusword of each state (bit 12 set while torque is followed): a function of the state
 alone, so computed once."""
 
-_TIMED_STATES: Final = frozenset(
-    {
-        PowerState.NOT_READY_TO_SWITCH_ON,
-        PowerState.FAULT_REACTION_ACTIVE,
-        PowerState.QUICK_STOP_ACTIVE,
-    }
-)
-"""States whose step depends on more than the controlword and the previous one (time,
-standstill): never taken from the memo of :meth:`PowerStateMachine.step`."""
-
-
 MEMO_SIZE: Final = 256
 """Most steps a machine remembers (far more than the words of an enabling sequence)."""
 
@@ -191,10 +180,11 @@ class PowerStateMachine:
         self._state = start.target
         self._last_transition: int | None = start.number
         self._steps: dict[tuple[PowerState, int, int], tuple[PowerState, int | None, bool]] = {}
-        """What a step from a state with a controlword and the previous one does (the new
-        state, the transition taken, whether the error was reset): in every state but
-        :data:`_TIMED_STATES` a pure function of the three, looked up instead of decoded
-        again each cycle (a drive sends the same word for thousands of cycles)."""
+        """What a controlword and the previous one do from a state (the new state, the
+        transition taken, whether the error was reset): a pure function of the three,
+        looked up instead of decoded again each cycle (a drive sends the same word for
+        thousands of cycles). Not ready to switch on and Fault reaction active, which end
+        by themselves, and a quick stop's end at standstill are taken apart from it."""
 
     @property
     def state(self) -> PowerState:
@@ -242,7 +232,17 @@ class PowerStateMachine:
         source = self._state
         previous = self._previous_controlword
         self._previous_controlword = controlword
-        if source not in _TIMED_STATES:
+        if source is PowerState.NOT_READY_TO_SWITCH_ON:
+            self._last_transition = None
+            self._take(Event.INITIALISED)
+        elif source is PowerState.FAULT_REACTION_ACTIVE:
+            # The fault reaction ignores the controlword; only its duration ends it.
+            self._last_transition = None
+            if self._fault_reaction_steps_left > 0:
+                self._fault_reaction_steps_left -= 1
+            else:
+                self._take(Event.FAULT_REACTION_COMPLETED)
+        else:
             key = (source, controlword, previous)
             known = self._steps.get(key)
             if known is None:
@@ -250,22 +250,6 @@ class PowerStateMachine:
                 if len(self._steps) < MEMO_SIZE:  # a master sending every word fills no memory
                     self._steps[key] = known
             self._state, self._last_transition, reset = known
-            if reset:
-                self._error_code = 0
-            return self._state
-        self._last_transition = None
-        if source is PowerState.NOT_READY_TO_SWITCH_ON:
-            self._take(Event.INITIALISED)
-        elif source is PowerState.FAULT_REACTION_ACTIVE:
-            # The fault reaction ignores the controlword; only its duration ends it.
-            if self._fault_reaction_steps_left > 0:
-                self._fault_reaction_steps_left -= 1
-            else:
-                self._take(Event.FAULT_REACTION_COMPLETED)
-        else:
-            self._state, self._last_transition, reset = self._step_on_command(
-                source, controlword, previous
-            )
             if reset:
                 self._error_code = 0
             # Tested only on the state the step began in, so Quick stop active is reported

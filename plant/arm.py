@@ -343,8 +343,7 @@ class ArmPlant:
         for row in range(self.substeps):
             motor_torque, brake = torques[row], brakes[row]
             positions, velocities = self._joint_state_now()
-            if some_braked[row] or self._any_closed:
-                self._set_brakes(brake, positions, velocities, some_braked[row])
+            self._set_brakes(brake, positions, velocities, some_braked[row])
             if self._layered:
                 net = self._layered_torques(
                     positions, velocities, motor_torque, external, motor_brakes[row]

@@ -285,16 +285,9 @@ class Master:
     def _measured(self) -> np.ndarray:
         """The encoders' positions of the latest replies [rad] (0 where none came yet);
         their torque actual values are read in the same pass (:meth:`_torque_actual`)."""
-        inputs = self.inputs
-        if len(inputs) == self.config.slave_count:
-            replies = [inputs[slave] for slave in self._slaves()]
-            counts = [reply.position_counts for reply in replies]
-            self._per_mille = [reply.torque_per_mille for reply in replies]
-        else:
-            counts = [inputs[s].position_counts if s in inputs else 0 for s in self._slaves()]
-            self._per_mille = [
-                inputs[s].torque_per_mille if s in inputs else 0 for s in self._slaves()
-            ]
+        replies = [self.inputs.get(slave) for slave in self._slaves()]
+        counts = [0 if reply is None else reply.position_counts for reply in replies]
+        self._per_mille = [0 if reply is None else reply.torque_per_mille for reply in replies]
         return positions_rad(np.array(counts, dtype=float), self._bus_scaling)
 
     def _torque_actual(self) -> np.ndarray:
