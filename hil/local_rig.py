@@ -2,9 +2,12 @@
 
 :class:`LocalBus` is a :class:`~controller.master.bus.Bus` that hands each output frame to
 the six :class:`~drive_emulator.drive.Drive` objects and their commands to the
-:class:`~plant.arm.ArmPlant`, through the same wire encoding the processes use. It is
-the benchmark's reference (what the distributed rig costs on top of the work itself)
-and a fast, exact stand-in for unit tests of the master.
+:class:`~plant.arm.ArmPlant` as the message objects the processes would decode, without
+the bytes in between: the codec is the wire's (each value checked where it enters a
+process, :mod:`contract.wire`), and nothing enters here. It is the benchmark's reference
+(what the distributed rig costs on top of the work itself), the campaigns' rig, and a
+fast, exact stand-in for unit tests of the master; the fingerprint tests hold it to the
+processes' bits.
 """
 
 from __future__ import annotations
@@ -32,12 +35,10 @@ from contract.jitter import JitterModel, NoJitter
 from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named, with_overrides
 from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
 from contract.wire import (
-    InputBatch,
     InputFrame,
     MailboxRequest,
     MailboxResponse,
     OutputFrame,
-    PlantCommandBatch,
 )
 from controller.experiments.master_report import master_report
 from controller.experiments.spec import ExperimentSpec, prepare
@@ -80,12 +81,9 @@ class LocalBus:
         """The master's events, as published (decoded)."""
 
     def send(self, frame: OutputFrame) -> None:
-        frame = OutputFrame.decode(frame.encode())
         inputs, commands = self.bank.cycle(
             frame.cycle, frame.outputs, self._positions, self._velocities, 0.0
         )
-        inputs = InputBatch.decode(inputs.encode())
-        commands = PlantCommandBatch.decode(commands.encode())
         result = step_with_faults(
             self.arm,
             self.plant_faults,
