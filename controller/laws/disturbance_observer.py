@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from controller.model.mass_solve import solve
+
 
 class DisturbanceObserver:
     """d̂ of method.md §4 with explicit state P [rad/s] and d̂ [rad/s²]."""
@@ -54,7 +56,7 @@ class DisturbanceObserver:
         if self._internal_rad_s is None:
             raise RuntimeError("DisturbanceObserver.update called before reset")
         estimate = self.gain_per_s * (velocity_rad_s - self._internal_rad_s)
-        derivative = np.linalg.solve(mass_matrix, applied_torque_nm) + drift_rad_s2 + estimate
+        derivative = solve(mass_matrix, applied_torque_nm) + drift_rad_s2 + estimate
         self._internal_rad_s = self._internal_rad_s + dt_s * derivative
         self._estimate_rad_s2 = estimate
         return estimate.copy()

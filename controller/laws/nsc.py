@@ -53,6 +53,7 @@ from controller.laws.nonsmooth import sig
 from controller.laws.nonsmooth_observer import NonsmoothEstimate, NonsmoothObserver
 from controller.laws.preset_law import PresetLaw
 from controller.model.dynamics_model import DynamicsModel
+from controller.model.mass_solve import solve
 
 _log = logging.getLogger(__name__)
 
@@ -109,7 +110,8 @@ class Nsc(PresetLaw[NscGains]):
             self._observer.reset(position_error, -reference.velocity_rad_s)
             self._observer_started = True
         at_latch = self._observer.estimate
-        input_acceleration = np.linalg.solve(model.mass_matrix(q), self._torque.acting_nm)
+        mass_at_q = model.mass_matrix(q)
+        input_acceleration = solve(mass_at_q, self._torque.acting_nm)
         at_next_sync = self._observer.update(
             position_error, reference, input_acceleration, model.drift, self._cycle_s
         )
@@ -117,10 +119,13 @@ class Nsc(PresetLaw[NscGains]):
             "velocity_rad_s": at_latch.velocity_error_rad_s + reference.velocity_rad_s,
             "disturbance_rad_s2": at_latch.disturbance_rad_s2,
         }
-        return self._torque.command(self._control(at_next_sync, control_input))
+        return self._torque.command(self._control(at_next_sync, control_input, mass_at_q))
 
-    def _control(self, estimate: NonsmoothEstimate, control_input: ControlInput) -> np.ndarray:
-        """τ = M (ℓ² v_c + u*) from ``estimate`` (the one for t_{k+1}) [N·m]."""
+    def _control(
+        self, estimate: NonsmoothEstimate, control_input: ControlInput, mass_at_q: np.ndarray
+    ) -> np.ndarray:
+        """τ = M (ℓ² v_c + u*) from ``estimate`` (the one for t_{k+1}) [N·m]; ``mass_at_q``
+        is M(x1) [kg·m²], already computed for the observer."""
         assert self._model is not None
         reference = control_input.reference
         reference_drift = self._model.drift(reference.position_rad, reference.velocity_rad_s)
@@ -131,7 +136,7 @@ class Nsc(PresetLaw[NscGains]):
         if self.mass_at_reference:
             mass = self._model.mass_matrix(reference.position_rad)
         else:
-            mass = self._model.mass_matrix(control_input.measured_position_rad)
+            mass = mass_at_q
         return mass @ (self._ell**2 * feedback + feedforward)
 
     def _describe_law(self) -> dict[str, Any]:

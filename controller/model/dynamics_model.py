@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio
 
 from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINTS, URDF_PATH
+from controller.model.mass_solve import solve
 
 
 class DynamicsModel:
@@ -63,7 +64,7 @@ class DynamicsModel:
     def drift(self, position_rad: np.ndarray, velocity_rad_s: np.ndarray) -> np.ndarray:
         """f(q, q̇) = −M(q)⁻¹ (C(q, q̇) q̇ + g(q) + f_ric(q̇)) [rad/s²] (method.md §1)."""
         load = self.bias(position_rad, velocity_rad_s) + self.friction(velocity_rad_s)
-        return -np.linalg.solve(self.mass_matrix(position_rad), load)
+        return -solve(self.mass_matrix(position_rad), load)
 
     def gravity(self, position_rad: np.ndarray) -> np.ndarray:
         """g(q) [N·m]."""
