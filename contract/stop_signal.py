@@ -5,17 +5,24 @@ is over, a peer died). Whichever comes first wins, and a signal must never kill 
 process instead of asking it to stop: not while it is still importing what it needs
 (:func:`hold_stop_signals`, called first thing in each ``__main__``), and not after it
 has done its work and only the interpreter's exit is left (:func:`ignore_stop_signals`).
+A process that does not stop when asked is killed by its launcher, which first sends
+:data:`STACKS_SIGNAL`: every thread's Python stack goes to the process's standard error
+(its log), so that where it hung is known.
 This module imports nothing heavy, so that it can be the first thing a process loads.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import threading
 import time
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 """The signals that ask a process to stop."""
+
+STACKS_SIGNAL = signal.SIGUSR1
+"""The signal on which a rig process writes every thread's Python stack to its stderr."""
 
 _held: list[int] = []
 """Stop signals received before a :class:`StopSignal` was installed."""
@@ -36,6 +43,7 @@ def hold_stop_signals() -> None:
     """
     for number in STOP_SIGNALS:
         signal.signal(number, _hold)
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
     # A launcher starts its children with these blocked (hil.launcher): one sent before
     # this point is pending, and is delivered to the handler now.
     signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)

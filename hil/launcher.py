@@ -23,7 +23,7 @@ from pathlib import Path
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError, RigTimeoutError
 from contract.rig_layout import RECORDER_ROLE, ROLES, RigLayout
-from contract.stop_signal import STOP_SIGNALS
+from contract.stop_signal import STACKS_SIGNAL, STOP_SIGNALS
 
 RECORDER_READY_S = 30.0
 """How long the launcher waits for the recorder's token before giving up [s] (the
@@ -331,8 +331,9 @@ class Launcher:
             try:
                 child.process.wait(timeout=remaining)
             except subprocess.TimeoutExpired:
+                where = _ask_for_stacks(child)
                 print(
-                    f"hil: {child.role} did not stop within {grace_s} s, killing it",
+                    f"hil: {child.role} did not stop within {grace_s} s, killing it{where}",
                     file=sys.stderr,
                 )
                 child.process.kill()
@@ -343,3 +344,20 @@ class Launcher:
 
     def __exit__(self, *_exc) -> None:
         self.stop()
+
+
+STACKS_WAIT_S = 0.5
+"""How long a hung process is given to write its threads' stacks before it is killed [s]."""
+
+
+def _ask_for_stacks(child: Child) -> str:
+    """Have a hung rig process write its threads' stacks to its log (each calls
+    :func:`contract.stop_signal.hold_stop_signals` first); what to add to the kill's
+    message."""
+    if child.log_path is None:
+        return ""
+    with contextlib.suppress(OSError):
+        child.process.send_signal(STACKS_SIGNAL)
+        time.sleep(STACKS_WAIT_S)
+        return f" (its threads' stacks are at the end of {child.log_path})"
+    return ""

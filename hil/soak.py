@@ -115,9 +115,10 @@ class ProcessSampler:
         return shares
 
     def report(self, settled_after_s: dict[str, float] | None = None) -> dict:
-        """Per role: first, last and largest [kB], and the growth over the second half
+        """Per role: first, last and largest [kB], the growth over the second half
         [kB/min] (a least-squares slope: a run's noise does not look like a leak), or
-        after ``settled_after_s[role]`` if that is later (None: no such stretch)."""
+        after ``settled_after_s[role]`` if that is later (None: no such stretch), and
+        every sample (seconds, kB), to tell a step from a slope."""
         settled_after_s = settled_after_s or {}
         report = {}
         for role, samples in self.samples.items():
@@ -134,6 +135,7 @@ class ProcessSampler:
                 "max_kb": int(kilobytes.max()),
                 "samples": len(samples),
                 "growth_kb_per_min": growth,
+                "series_s_kb": [[round(t, 1), kb] for t, kb in samples],
             }
         return report
 

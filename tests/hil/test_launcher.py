@@ -115,3 +115,30 @@ def test_a_recording_without_its_end_is_incomplete_even_after_exit_0(tmp_path):
     launcher.children = [Child(RECORDER_ROLE, exited(0), None, recording=path)]
     (problem,) = launcher.recording_problems()
     assert "run.mcap has no clean end (the recorder exited with 0" in problem
+
+
+def test_a_process_that_does_not_stop_leaves_its_stacks_in_its_log_and_is_killed(tmp_path, capsys):
+    script = textwrap.dedent(
+        """
+        import signal, threading, time
+        from contract.stop_signal import hold_stop_signals
+        hold_stop_signals()
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a process stuck past its stop
+        def stuck_in_a_wait():
+            threading.Event().wait()
+        print("ready", flush=True)
+        stuck_in_a_wait()
+        """
+    )
+    log_path = tmp_path / "plant.log"
+    with log_path.open("w") as log:
+        process = subprocess.Popen([sys.executable, "-c", script], stdout=log, stderr=log)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and "ready" not in log_path.read_text():
+        time.sleep(0.05)
+    launcher = Launcher(RigLayout(base_port=20000))
+    launcher.children = [Child("plant", process, log_path)]
+    launcher.stop(grace_s=0.5)
+    assert process.returncode == -9
+    assert f"its threads' stacks are at the end of {log_path}" in capsys.readouterr().err
+    assert "in stuck_in_a_wait" in log_path.read_text()
