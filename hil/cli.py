@@ -432,7 +432,8 @@ def _supervise(
     With ``out``, each run the master writes there (``out`` itself, or one directory per
     run when serving) is refereed against the plant's truth as soon as the master's record
     of it appears, and the last one after the master has stopped, before the plant does.
-    ``observe(launcher)`` is called every status period (``hil soak`` samples memory).
+    ``observe(launcher, monitor)`` is called every status period (``hil soak`` samples
+    memory while the master's telemetry says the run goes on).
     With ``plant_only`` (a user's master drives the segment), the line shows the plant.
     """
     from hil.monitor import PlantMonitor, TelemetryMonitor
@@ -470,7 +471,7 @@ def _supervise(
             if stop.wait(STATUS_PERIOD_S):
                 break
             if observe is not None:
-                observe(launcher)
+                observe(launcher, monitor)
             if out is not None:
                 _referee_runs(session, layout, out)
             # A terminal gets a live line; a log gets one line every few seconds.

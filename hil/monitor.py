@@ -47,6 +47,12 @@ class TelemetryMonitor:
             while now - self._clock[0][0] > CLOCK_WINDOW_S:
                 self._clock.popleft()
 
+    def last_heard_s(self) -> float | None:
+        """When the latest telemetry came (monotonic clock [s]); None before any: once
+        the master's run is over, when it stopped cycling."""
+        with self._lock:
+            return self._clock[-1][0] if self._clock else None
+
     def clock_ratio(self) -> float | None:
         """Bus time over wall time in the last seconds (1: the arm moves at its true
         speed); None until there is a second of telemetry."""

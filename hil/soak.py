@@ -85,17 +85,26 @@ class ProcessSampler:
     """Per role: (seconds since the first sample, kB)."""
     cpu: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     """Per role: (seconds since the first sample, CPU time so far [s])."""
+    run_heard_until_s: float | None = None
+    """When the master's telemetry was last heard [s since the first sample]: after it,
+    the master builds its report (on a 10-minute run, some 150 MB for a few seconds),
+    which is not the run's memory. None: not told."""
     _start: float | None = None
     _last: float = 0.0
 
-    def observe(self, launcher) -> None:
-        """Sample every child of ``launcher`` if a period has passed since the last time."""
+    def observe(self, launcher, monitor=None) -> None:
+        """Sample every child of ``launcher`` if a period has passed since the last time;
+        ``monitor`` (a :class:`hil.monitor.TelemetryMonitor`) tells until when the run
+        was heard cycling."""
         now = time.monotonic()
         if self._start is None:
             self._start = now
         elif now - self._last < self.period_s:
             return
         self._last = now
+        heard = monitor.last_heard_s() if monitor is not None else None
+        if heard is not None:
+            self.run_heard_until_s = heard - self._start
         for child in launcher.children:
             kb = resident_kb(child.process.pid)
             if kb is not None:
@@ -115,16 +124,18 @@ class ProcessSampler:
         return shares
 
     def report(self, settled_after_s: dict[str, float] | None = None) -> dict:
-        """Per role: first, last and largest [kB], the growth over the second half
-        [kB/min] (a least-squares slope: a run's noise does not look like a leak), or
+        """Per role: first, last and largest [kB], the growth over the second half of the
+        run [kB/min] (a least-squares slope: a run's noise does not look like a leak), or
         after ``settled_after_s[role]`` if that is later (None: no such stretch), and
-        every sample (seconds, kB), to tell a step from a slope."""
+        every sample (seconds, kB), to tell a step from a slope. The second half ends
+        where the run was last heard (:attr:`run_heard_until_s`), if known."""
         settled_after_s = settled_after_s or {}
         report = {}
         for role, samples in self.samples.items():
             times = np.array([t for t, _ in samples])
             kilobytes = np.array([kb for _, kb in samples], dtype=float)
-            judged = times >= max(times[-1] / 2, settled_after_s.get(role, 0.0))
+            end_s = times[-1] if self.run_heard_until_s is None else self.run_heard_until_s
+            judged = (times >= max(end_s / 2, settled_after_s.get(role, 0.0))) & (times <= end_s)
             growth = None
             if judged.sum() >= 3 and np.ptp(times[judged]) > 0:
                 slope = np.polyfit(times[judged], kilobytes[judged], 1)[0]

@@ -55,3 +55,37 @@ def test_the_master_is_judged_once_its_trace_has_filled_after_bring_up_and_appro
     fill = DEFAULT_CAPACITY_CYCLES * 2e-3 + 2 * SAMPLE_PERIOD_S
     assert trace_fill_s(2e-3) == fill
     assert trace_fill_s(2e-3, {"bring_up_cycles": 500, "approach_s": 4.5}) == 5.5 + fill
+
+
+def test_memory_after_the_run_was_last_heard_is_not_the_runs() -> None:
+    from hil.soak import ProcessSampler
+
+    # The 7-minute soak's master: flat from 260 s, its report's 145 MB after the run.
+    sampler = ProcessSampler()
+    sampler.samples["master"] = [(t, 205_000) for t in range(260, 400, 20)] + [(400, 350_000)]
+    assert sampler.report()["master"]["growth_kb_per_min"] > 10_000
+    sampler.run_heard_until_s = 398.0
+    assert sampler.report()["master"]["growth_kb_per_min"] == 0.0
+    # A leak while the run goes on still shows.
+    sampler.samples["master"] = [(t, 205_000 + 100 * t) for t in range(260, 400, 20)]
+    assert sampler.report()["master"]["growth_kb_per_min"] == 6000.0
+
+
+def test_the_sampler_hears_the_run_from_the_monitor() -> None:
+    from hil.soak import ProcessSampler
+
+    class Launcher:
+        children = ()
+
+    class Monitor:
+        heard = None
+
+        def last_heard_s(self):
+            return self.heard
+
+    sampler, monitor = ProcessSampler(period_s=0.0), Monitor()
+    sampler.observe(Launcher(), monitor)
+    assert sampler.run_heard_until_s is None
+    monitor.heard = sampler._start + 12.5
+    sampler.observe(Launcher(), monitor)
+    assert sampler.run_heard_until_s == 12.5
