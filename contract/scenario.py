@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from contract.errors import ConfigError
+from contract.following_error import window_from_values
 from contract.profile import DEFAULT_PROFILE, IDEAL, PROFILE_NAMES, with_overrides
 from contract.toml_file import read_toml
 
@@ -85,6 +86,11 @@ class Case:
     faults: tuple = ()
     """Faults on the run's timeline (:class:`contract.fault_timeline.TimedFault`), from the
     file's ``[[faults]]`` tables."""
+    following_error_window_deg: float | tuple[float, ...] | str | None = None
+    """The master's following-error window (:mod:`contract.following_error`): one width
+    [deg], one per joint, or ``"off"``; None: the default."""
+    following_error_time_ms: float | None = None
+    """Its time-out [ms]; None: the default."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -125,6 +131,11 @@ class Case:
                 f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
             )
         with_overrides(IDEAL, self.layers)  # names and types; ranges when built
+        window_from_values(
+            self.following_error_window_deg,
+            self.following_error_time_ms,
+            "following_error_window_deg / following_error_time_ms",
+        )
         if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
             raise ConfigError(
                 f"gains: expected one of {list(GAIN_PRESET_NAMES)}, got {self.gains!r}"
@@ -281,6 +292,8 @@ def case_from_table(table: dict[str, Any], source: str, default_name: str) -> Ca
         if not isinstance(entries, list):
             raise ConfigError(f"{source}: faults: expected [[faults]] tables, got {entries!r}")
         values["faults"] = tuple(timed_fault_from_table(entry, source) for entry in entries)
+    if isinstance(values.get("following_error_window_deg"), list):
+        values["following_error_window_deg"] = tuple(values["following_error_window_deg"])
     # TOML writes 10 for 10.0: accept integers where a number is meant.
     for key in ("payload_kg", "speed", "loop_s", "ramp_s"):
         if key in values and _is_number(values[key]):

@@ -331,6 +331,10 @@ def _launch(
         master_args += ["--excitation", str(args.excitation)]
     for fault in getattr(args, "faults", []):
         master_args += ["--fault", fault]
+    if getattr(args, "following_error", None) is not None:
+        master_args += ["--following-error", args.following_error]
+    if getattr(args, "following_error_time_ms", None) is not None:
+        master_args += ["--following-error-time-ms", repr(args.following_error_time_ms)]
     if duration is not None:
         master_args += ["--duration", repr(duration)]
     if getattr(args, "out", None) is not None:

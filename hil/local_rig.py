@@ -219,7 +219,7 @@ def local_experiment(
     )
     prepared = prepare(spec, config.cycle_s)
     master, bus = local_master(
-        replace(config, trajectory=prepared.name),
+        replace(config, trajectory=prepared.name, following_error=prepared.following_error),
         law=prepared.law,
         jitter=jitter,
         payload_kg=payload_kg,

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from contract.errors import ConfigError
 from contract.fault_timeline import TimedFault
+from contract.following_error import DEFAULT_WINDOW, FollowingErrorWindow, resolve_window
 from contract.profile import PROFILE_NAMES
 from controller.laws.law import ControlLaw
 from controller.laws.registry import GAIN_PRESETS, load_law
@@ -48,6 +49,12 @@ class ExperimentSpec:
     profile: str | None = None
     """Switch the plant and drives to this profile before the run (:mod:`contract.profile`);
     None: leave them as they are."""
+    following_error: str | None = None
+    """The following-error window as ``--following-error`` gives it (``10``,
+    ``10,10,8,8,5,5``, ``off``; :mod:`contract.following_error`); None: the case's, else
+    the default."""
+    following_error_time_ms: float | None = None
+    """Its time-out [ms]; None: the case's, else the default."""
 
     def __post_init__(self) -> None:
         if self.profile is not None and self.profile not in PROFILE_NAMES:
@@ -69,6 +76,7 @@ class ExperimentSpec:
             )
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
+        resolve_window(self.following_error, self.following_error_time_ms)
 
 
 @dataclass(frozen=True)
@@ -89,6 +97,8 @@ class Prepared:
     """The run's fault timeline: the case's, then the spec's."""
     profile: str | None = None
     """The profile the master switches the rig to before the run (None: none)."""
+    following_error: FollowingErrorWindow | None = DEFAULT_WINDOW
+    """The master's following-error window for the run (None: not supervised)."""
 
 
 def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
@@ -96,6 +106,7 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     law = load_law(spec.law, spec.gains)
     extras: dict = {"case": None, "payload_kg": None}
     case_faults: tuple[TimedFault, ...] = ()
+    case_window: tuple = (None, None)
     if spec.excitation:
         from controller.references.excitation_file import load_excitation
 
@@ -115,6 +126,7 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
             case=case.name, payload_kg=case.payload_kg, payload_offset_m=list(case.payload_offset_m)
         )
         case_faults = case.faults
+        case_window = (case.following_error_window_deg, case.following_error_time_ms)
     else:
         trajectory = TRAJECTORIES[spec.trajectory](spec.duration_s)
     model = load_model(spec.model)
@@ -124,4 +136,5 @@ def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     extras["faults"] = [fault.describe() for fault in faults]
     if spec.profile is not None:
         extras["profile"] = spec.profile
-    return Prepared(law, model, trajectory, trajectory.name, extras, faults, spec.profile)
+    window = resolve_window(spec.following_error, spec.following_error_time_ms, *case_window)
+    return Prepared(law, model, trajectory, trajectory.name, extras, faults, spec.profile, window)

@@ -39,6 +39,7 @@ from contract.ethercat import (
     AlState,
 )
 from contract.fault_timeline import FaultTimeline, TimedFault
+from contract.following_error import DEFAULT_WINDOW, OFF, FollowingErrorWindow
 from contract.pacing import Pacing
 from contract.profile import PROFILE_NAMES, PROFILE_OBJECT
 from contract.stop_signal import StopSignal
@@ -60,6 +61,7 @@ from controller.master.bringup import (
     write_object,
 )
 from controller.master.bus import Bus
+from controller.master.following_error_supervisor import FollowingErrorSupervisor
 from controller.master.pacer import LockstepPacer, RealtimePacer
 from controller.master.recent_values import RecentValues
 from controller.master.run_trace import RunTrace
@@ -130,6 +132,9 @@ class MasterConfig:
     """Lockstep only: never run ahead of the wall clock (cycle k no earlier than k·T
     after the first), so that bus time advances at the clock's speed when the rig keeps
     up; the bits are those of an unpaced run (:class:`LockstepPacer`)."""
+    following_error: FollowingErrorWindow | None = DEFAULT_WINDOW
+    """Each joint's following-error window and time-out, supervised from the approach to
+    the end of the run (:mod:`contract.following_error`); None: not supervised."""
 
     def __post_init__(self) -> None:
         if not 1 <= self.slave_count <= 255:
@@ -276,6 +281,14 @@ class Master:
         self.events: list[dict] = []
         """What happened at which cycle (phases, injections, the safety stop), in order;
         each is also published (:meth:`controller.master.bus.Bus.publish_event`)."""
+        self._following = (
+            FollowingErrorSupervisor(config.following_error, config.cycle_s)
+            if config.following_error is not None
+            else None
+        )
+        self.following_error_trip: dict | None = None
+        """The joint, error and cycle that tripped the following-error window (None: it
+        did not)."""
 
     # ------------------------------------------------------------------ helpers
 
@@ -470,6 +483,13 @@ class Master:
             self._step_stop(measured)
             return
         reference = self.reference_at(t)
+        if self._following is not None:
+            trip = self._following.update(measured - reference.position_rad)
+            if trip is not None:
+                self.following_error_trip = trip.as_dict(self._cycle - 1)
+                self._fail(trip.message(self.config.cycle_s))
+                self._step_stop(measured)  # the quick stop goes out in this cycle's frame
+                return
         self._torques_nm = self._law_torques(ControlInput(t, reference, measured))
         approach = self._approach.duration_s if self._approach else 0.0
         if t >= approach:
@@ -781,6 +801,12 @@ class Master:
             "missed_cycles": self.stats.missed_cycles,
             "error": self.error,
             "error_cycle": self.error_cycle,
+            "following_error": self.following_error_trip,
+            "following_error_window": (
+                self.config.following_error.as_dict()
+                if self.config.following_error is not None
+                else OFF
+            ),
             "events": list(self.events),
             "stop_cycle": self.stop_cycle,
             "standstill_cycle": self.standstill_cycle,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import zenoh
@@ -24,6 +25,7 @@ from contract.arm import JOINT_COUNT
 from contract.errors import HilError
 from contract.fault_request import PayloadRequest
 from contract.fault_timeline import parse_timed_fault
+from contract.following_error import DEFAULT_TIME_MS, DEFAULT_WINDOW_DEG
 from contract.json_request import json_request
 from contract.pacing import Pacing
 from contract.process import (
@@ -88,8 +90,29 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_following_error_arguments(parser: argparse.ArgumentParser) -> None:
+    """The following-error window's options (shared with ``hil run``)."""
+    parser.add_argument(
+        "--following-error",
+        default=None,
+        metavar="DEG|DEG,…|off",
+        help="each joint's following-error window around its reference [deg]: one width, "
+        "six, or off (default: the case's, else "
+        f"±{DEFAULT_WINDOW_DEG:g}°); a joint outside it for longer than the time-out "
+        "stops the run (quick stop, brakes on)",
+    )
+    parser.add_argument(
+        "--following-error-time-ms",
+        type=float,
+        default=None,
+        help=f"the window's time-out [ms] (default: the case's, else {DEFAULT_TIME_MS:g})",
+    )
+
+
 def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
-    """What to run: the law, its gains, the reference (shared with ``hil run``)."""
+    """What to run: the law, its gains, the reference, its supervision (shared with
+    ``hil run``)."""
+    add_following_error_arguments(parser)
     parser.add_argument(
         "--law",
         default=None,
@@ -162,6 +185,8 @@ def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
         model=args.model,
         excitation=args.excitation,
         faults=tuple(parse_timed_fault(text) for text in args.faults),
+        following_error=args.following_error,
+        following_error_time_ms=args.following_error_time_ms,
     )
 
 
@@ -269,7 +294,7 @@ def main(args: argparse.Namespace) -> int:
                 bus,
                 prepared.law,
                 prepared.model,
-                config,
+                replace(config, following_error=prepared.following_error),
                 control.run_stop(),
                 scheduling,
                 trajectory=prepared.trajectory,

@@ -145,3 +145,48 @@ def test_pacing_to_the_clock_is_refused_in_realtime():
 
     with pytest.raises(ConfigError, match="for lockstep"):
         MasterConfig(pacing=Pacing.REALTIME, paced=True)
+
+
+class _Limp(_Diverging):
+    """A law that gives up after 30 cycles: zero torque, the arm falls off its path."""
+
+    name = "limp"
+
+    def compute(self, control_input) -> np.ndarray:
+        self.calls += 1
+        torques = self.model.gravity(control_input.measured_position_rad)
+        return torques if self.calls <= 30 else np.zeros(6)
+
+
+def test_an_arm_off_its_path_is_stopped_by_the_following_error_window_brakes_on():
+    from contract.cia402 import CONTROLWORD_QUICK_STOP
+    from contract.following_error import FollowingErrorWindow
+
+    window = FollowingErrorWindow(time_ms=50.0)
+    master, bus = local_master(MasterConfig(duration_s=3.0, following_error=window), law=_Limp())
+    frames = []
+    send = bus.send
+    bus.send = lambda frame: (frames.append(frame), send(frame))
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    trip = result["following_error"]
+    assert trip["window_deg"] == [10.0] * 6 and trip["time_ms"] == 50.0
+    assert trip["outside_cycles"] == 51 and abs(trip["error_deg"]) > 10.0
+    assert result["error"].startswith(f"following error on J{trip['joint']}: ")
+    assert result["error_cycle"] == trip["cycle"] + 1 == result["stop_cycle"]
+    # The quick stop goes out in the frame of the cycle that tripped, to every drive.
+    stopping = next(f for f in frames if f.cycle == result["stop_cycle"])
+    assert {rx.controlword for rx in stopping.outputs} == {CONTROLWORD_QUICK_STOP}
+    assert master.phase.name == "STOPPED"
+
+
+def test_the_same_arm_without_supervision_runs_to_its_end():
+    master, bus = local_master(MasterConfig(duration_s=1.0, following_error=None), law=_Limp())
+    try:
+        result = master.run()
+    finally:
+        bus.arm.close()
+    assert result["error"] is None and result["following_error"] is None
+    assert result["following_error_window"] == "off"

@@ -1,0 +1,154 @@
+"""The following-error window: how far and how long a joint may lag its reference.
+
+CiA 402 gives a drive in a position mode a following-error window (0x6065) and time-out
+(0x6066): the drive faults when its actual position stays outside ``target ± window``
+for longer than the time-out. In cyclic synchronous torque the drive is never told the
+position target, so the master supervises instead, with the same two numbers per joint
+(:mod:`controller.master.following_error_supervisor`); a trip is the master's safety
+stop (quick stop, brakes on), as for a drive fault.
+
+Defaults (:data:`DEFAULT_WINDOW_DEG`, :data:`DEFAULT_TIME_MS`), chosen for this arm from
+what its runs do:
+
+* good runs stay far inside 10°: over the 16 runs of ``hil reproduce`` and the 32 of the
+  shipped jitter campaign (every law, Sync0 jitter up to 500 µs, frame loss up to 10 %)
+  the largest error of any joint was 1.8° (IDC, case III, J3); ``docs/supervision.md``
+  lists the runs measured, realistic profile and repeatability included;
+* a lost arm is far outside it within a fraction of a second: NSC diverging under jitter
+  in realtime reached 45–150°, gains tuned on the ideal arm run on the realistic one
+  100–120° (MRMSE);
+* 100 ms lets a push or a payload step (the cases' faults) pass, and stops a diverging
+  arm before it has moved a few degrees more at the rig's joint speeds (≤ 3 rad/s).
+
+A :class:`FollowingErrorWindow` of ``None`` (``off``) turns the supervision off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
+
+DEFAULT_WINDOW_DEG = 10.0
+"""Half-width of each joint's window around its reference [deg]."""
+
+DEFAULT_TIME_MS = 100.0
+"""How long a joint may stay outside its window before the stop [ms]."""
+
+MAX_TIME_MS = 10_000.0
+"""Longest time-out accepted [ms]: beyond it the window supervises nothing."""
+
+OFF = "off"
+"""What the option and the scenario key say to turn the supervision off."""
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class FollowingErrorWindow:
+    """Each joint's window [deg] and the time-out [ms] (module docstring)."""
+
+    window_deg: tuple[float, ...] = (DEFAULT_WINDOW_DEG,) * JOINT_COUNT
+    """Half-width of each joint's window around its reference [deg], joint 1 first; each
+    finite and > 0."""
+    time_ms: float = DEFAULT_TIME_MS
+    """How long a joint may stay outside its window before the stop [ms], in
+    [0, :data:`MAX_TIME_MS`]; 0 stops at the first cycle outside."""
+
+    def __post_init__(self) -> None:
+        window = self.window_deg
+        if (
+            not isinstance(window, tuple)
+            or len(window) != JOINT_COUNT
+            or not all(_is_number(v) and math.isfinite(v) and v > 0 for v in window)
+        ):
+            raise ConfigError(
+                f"following-error window: expected {JOINT_COUNT} finite widths > 0 [deg], "
+                f"got {window!r}"
+            )
+        if not (_is_number(self.time_ms) and 0.0 <= self.time_ms <= MAX_TIME_MS):
+            raise ConfigError(
+                f"following-error time: expected a time in [0, {MAX_TIME_MS:g}] ms, "
+                f"got {self.time_ms!r}"
+            )
+
+    def describe(self) -> str:
+        """``±10° on every joint for 100 ms`` or the widths joint by joint."""
+        widths = set(self.window_deg)
+        where = (
+            f"±{self.window_deg[0]:g}° on every joint"
+            if len(widths) == 1
+            else "±" + "/".join(f"{v:g}" for v in self.window_deg) + "° (J1…J6)"
+        )
+        return f"{where} for {self.time_ms:g} ms"
+
+    def as_dict(self) -> dict:
+        """For results: the widths [deg] and the time-out [ms]."""
+        return {"window_deg": list(self.window_deg), "time_ms": self.time_ms}
+
+
+DEFAULT_WINDOW = FollowingErrorWindow()
+"""The supervision every run gets unless told otherwise."""
+
+
+def window_from_values(
+    window: float | Sequence[float] | str | None,
+    time_ms: float | None = None,
+    source: str = "following-error window",
+) -> FollowingErrorWindow | None:
+    """The window an option or a scenario key gives: one width for every joint, one per
+    joint, or ``"off"`` (None); ``time_ms`` None keeps the default time-out. Whatever
+    else came is refused, naming ``source``."""
+    if isinstance(window, str) and window.strip().lower() == OFF:
+        return None
+    if window is None:
+        widths: tuple = (DEFAULT_WINDOW_DEG,) * JOINT_COUNT
+    elif _is_number(window):
+        widths = (float(window),) * JOINT_COUNT
+    elif isinstance(window, (list, tuple)):
+        widths = tuple(float(v) if _is_number(v) else v for v in window)
+    else:
+        raise ConfigError(
+            f"{source}: expected a width [deg], {JOINT_COUNT} widths or {OFF!r}, got {window!r}"
+        )
+    time = DEFAULT_TIME_MS if time_ms is None else time_ms
+    if _is_number(time):
+        time = float(time)
+    try:
+        return FollowingErrorWindow(widths, time)
+    except ConfigError as error:
+        raise ConfigError(f"{source}: {error}") from None
+
+
+def parse_window(text: str, time_ms: float | None = None) -> FollowingErrorWindow | None:
+    """``--following-error``'s value: ``10``, ``10,10,8,8,5,5`` or ``off``."""
+    if text.strip().lower() == OFF:
+        return None
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        raise ConfigError(
+            f"following-error window: expected a width [deg], {JOINT_COUNT} comma-separated "
+            f"widths or {OFF!r}, got {text!r}"
+        ) from None
+    return window_from_values(values[0] if len(values) == 1 else values, time_ms)
+
+
+def resolve_window(
+    option: str | None,
+    time_ms: float | None,
+    case_window: float | Sequence[float] | str | None = None,
+    case_time_ms: float | None = None,
+) -> FollowingErrorWindow | None:
+    """A run's window: the command line's (``option``, ``time_ms``) where given, else the
+    scenario's keys (``following_error_window_deg``, ``following_error_time_ms``), else
+    :data:`DEFAULT_WINDOW`."""
+    time = time_ms if time_ms is not None else case_time_ms
+    if option is not None:
+        return parse_window(option, time)
+    return window_from_values(case_window, time, "following_error_window_deg")
