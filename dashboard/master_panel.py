@@ -126,6 +126,12 @@ def master_panel_html(
         Field("cycle time", "cycle-time-ms", number(cycle_s * 1e3 if cycle_s else None, 3, "ms")),
         Field("trajectory", "trajectory", str(status.get("trajectory") or "—")),
         Field(
+            "following error",
+            "following-error-window",
+            str(status.get("following_error_window") or "—"),
+            FAULT_COLOR if status.get("following_error") else None,
+        ),
+        Field(
             "refused msgs",
             "decode-errors",
             str(decode_errors),

@@ -3,6 +3,7 @@ EtherCAT master drives the segment (``hil up --ethercat``), from the plant's sta
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
@@ -30,8 +31,25 @@ class TelemetryMonitor:
         self.cycle_s = cycle_s
         self._clock: deque[tuple[float, int]] = deque()
         """(wall time [s], cycle) of the telemetry of the last few seconds."""
+        self.stop_reason: str | None = None
+        """Why the latest run stopped in error (the master's error event), for the line;
+        None while a run goes well."""
         self._lock = threading.Lock()
         self._subscriber = session.declare_subscriber(keys.telemetry, self._on_sample)
+        self._events = session.declare_subscriber(keys.events, self._on_event)
+
+    def _on_event(self, sample: zenoh.Sample) -> None:
+        try:
+            event = json.loads(sample.payload.to_bytes())
+            kind, text = event["kind"], str(event["text"])
+        except (ValueError, UnicodeDecodeError, TypeError, KeyError):
+            self.dropped += 1
+            return
+        with self._lock:
+            if kind == "error":
+                self.stop_reason = text
+            elif kind == "phase" and text == MasterPhase.BRINGING_UP.name:
+                self.stop_reason = None
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         try:
@@ -71,6 +89,7 @@ class TelemetryMonitor:
             message = self.latest
             share = self.window.short_wkc_share()
             late_us = self.window.worst_lateness_us()
+            reason = self.stop_reason
         if message is None:
             return "waiting for the master's telemetry…"
         error = max(
@@ -88,10 +107,13 @@ class TelemetryMonitor:
         ratio = self.clock_ratio()
         if ratio is not None and message.phase is not MasterPhase.IDLE:
             line += f" | {ratio:.2f}× the clock"
+        if reason is not None and message.phase is not MasterPhase.RUNNING:
+            line += f" | stopped: {reason}"
         return line
 
     def close(self) -> None:
         self._subscriber.undeclare()
+        self._events.undeclare()
 
 
 class PlantMonitor:

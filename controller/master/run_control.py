@@ -190,6 +190,12 @@ class RunControl:
                 slave_wkc_errors=list(master.stats.slave_wkc_errors),
                 missed_cycles=master.stats.missed_cycles,
                 error=master.error,
+                following_error_window=(
+                    master.config.following_error.describe()
+                    if master.config.following_error is not None
+                    else "off"
+                ),
+                following_error=master.following_error_trip,
             )
             return reply
 

@@ -8,6 +8,7 @@ control loop does.
 from __future__ import annotations
 
 import json
+import time
 
 import numpy as np
 import zenoh
@@ -22,6 +23,9 @@ HISTORY_CHUNK_CYCLES = 256
 
 HISTORY_TIMEOUT_S = 10.0
 """How long the plant may take to answer one query after a run [s]."""
+
+RETRY_PERIOD_S = 0.05
+"""How soon a query that found no plant is asked again [s]."""
 
 
 class PlantHistoryClient:
@@ -46,17 +50,25 @@ class PlantHistoryClient:
         return np.concatenate(chunks)
 
     def _chunk(self, first: int, last: int) -> np.ndarray:
-        replies = self.session.get(
-            self.keys.plant_status,
-            payload=json.dumps({"op": "history", "first": first, "last": last}),
-            timeout=self.timeout_s,
-        )
-        for reply in replies:
-            if reply.ok is None:
-                raise HistoryUnavailableError(
-                    f"the plant refused the history: {reply.err.payload.to_string()}"
-                )
-            return decode_window(reply.ok.payload.to_bytes(), JOINT_COUNT)
+        # A session opened moments before (a run of a second, or stopped at once) may
+        # not know the plant's queryable yet: its query ends with no reply at all, and
+        # is asked again until the time-out.
+        deadline = time.monotonic() + self.timeout_s
+        while True:
+            replies = self.session.get(
+                self.keys.plant_status,
+                payload=json.dumps({"op": "history", "first": first, "last": last}),
+                timeout=max(0.1, deadline - time.monotonic()),
+            )
+            for reply in replies:
+                if reply.ok is None:
+                    raise HistoryUnavailableError(
+                        f"the plant refused the history: {reply.err.payload.to_string()}"
+                    )
+                return decode_window(reply.ok.payload.to_bytes(), JOINT_COUNT)
+            if time.monotonic() >= deadline:
+                break
+            time.sleep(RETRY_PERIOD_S)
         raise RigTimeoutError(
             f"the plant did not send its history of cycles {first}..{last} within "
             f"{self.timeout_s} s"

@@ -193,3 +193,26 @@ def test_a_realtime_master_panel_shows_the_last_second():
     lockstep = TelemetryWindow(cycle_s=1e-3)
     lockstep.add(telemetry(cycle=1000, lateness_ns=0))
     assert "recent-short-wkc" not in fields(master_panel_html(telemetry(), {}, 0.1, 0, lockstep))
+
+
+def test_master_panel_shows_the_following_error_window_and_a_trip_in_red() -> None:
+    shown = fields(
+        master_panel_html(
+            telemetry(),
+            {**STATUS, "following_error_window": "±10° on every joint for 100 ms"},
+            0.1,
+            0,
+        )
+    )
+    assert shown["following-error-window"] == "±10° on every joint for 100 ms"
+    message = "following error on J2: +12.40° outside its ±10° window for 101 ms"
+    tripped = {
+        **STATUS,
+        "following_error_window": "±10° on every joint for 100 ms",
+        "following_error": {"joint": 2, "error_deg": 12.4, "cycle": 900},
+        "error": message,
+    }
+    html = master_panel_html(telemetry(phase=MasterPhase.SAFETY_STOP), tripped, 0.1, 0)
+    assert fields(html)["error"] == message
+    row = re.search(r'<td[^>]*data-field="following-error-window"[^>]*>', html)
+    assert row is not None and FAULT_COLOR in row.group(0)

@@ -102,6 +102,30 @@ def test_a_drive_killed_mid_run_stops_the_run_and_every_process(rig):
     assert_nothing_left(rig)
 
 
+def test_a_joint_outside_its_following_error_window_stops_the_run_brakes_on(rig):
+    # A window narrower than the computed-torque law's own error: it must trip, name the
+    # joint, and stop the arm as a drive fault does.
+    code = rig.run(
+        "--drive-host",
+        "--duration",
+        "5",
+        "--following-error",
+        "0.05",
+        "--following-error-time-ms",
+        "20",
+    )
+    assert code != 0
+    result = rig.result()
+    trip = result["following_error"]
+    assert trip["window_deg"] == [0.05] * 6 and trip["time_ms"] == 20.0
+    assert abs(trip["error_deg"]) > 0.05 and trip["outside_cycles"] == 21
+    assert result["error"].startswith(f"following error on J{trip['joint']}: ")
+    assert result["error_cycle"] == result["stop_cycle"] == trip["cycle"] + 1
+    assert result["stop"]["time_to_standstill_s"] < STANDSTILL_WITHIN_S
+    assert f"error: following error on J{trip['joint']}" in rig.output()
+    assert_nothing_left(rig)
+
+
 def test_a_master_killed_mid_run_leaves_the_drives_safe_and_stops_everything(rig):
     rig.start("run", "--duration", "30")
     rig.wait_for(
