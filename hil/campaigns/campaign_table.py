@@ -29,6 +29,11 @@ CONFIG_COLUMNS = (
 )
 """The configuration's columns, first in the table."""
 
+FOLLOWING_ERROR_COLUMN = "stopped_by_following_error"
+"""Which joint's following-error window stopped the run, how far out, when (empty: it
+did not). Such a run's metrics cover its short stretch only: the summary leaves them
+out of its means and counts the stopped runs instead."""
+
 
 def campaign_frame(campaign: CampaignFile, store: RunStore) -> pd.DataFrame:
     """One row per run: its identity, configuration, labels, metrics and outcome."""
@@ -49,6 +54,10 @@ def campaign_frame(campaign: CampaignFile, store: RunStore) -> pd.DataFrame:
         result = (outcome or {}).get("result") or {}
         for metric in campaign.metrics:
             row[metric] = result.get(metric)
+        trip = result.get("following_error")
+        row[FOLLOWING_ERROR_COLUMN] = (
+            f"J{trip['joint']} {trip['error_deg']:+.1f}° at cycle {trip['cycle']}" if trip else ""
+        )
         row["ok"] = bool(outcome and outcome.get("ok"))
         row["failure"] = None if outcome is None or outcome.get("ok") else outcome.get("error")
         row["wall_s"] = (outcome or {}).get("wall_s")
@@ -71,7 +80,9 @@ def group_keys(frame: pd.DataFrame) -> list[str]:
     and values drawn at random (more than MOST_LEVELS of them: a group per run would
     summarise nothing; the figures show them run by run)."""
     candidates = [
-        c for c in frame.columns if c not in ("run_id", "seed", "ok", "failure", "wall_s")
+        c
+        for c in frame.columns
+        if c not in ("run_id", "seed", "ok", "failure", "wall_s", FOLLOWING_ERROR_COLUMN)
     ]
     return [
         column
@@ -82,8 +93,9 @@ def group_keys(frame: pd.DataFrame) -> list[str]:
 
 
 def summary_markdown(campaign: CampaignFile, frame: pd.DataFrame, notes=()) -> str:
-    """Mean ± standard deviation over seeds of each numeric metric, per group; ``notes``
-    (e.g. the bit check's line) under the table."""
+    """Mean ± standard deviation over seeds of each numeric metric, per group, without
+    the runs the following-error window stopped (counted in a column of their own when
+    there are any); ``notes`` (e.g. the bit check's line) under the table."""
     keys = group_keys(frame) or ["law"]
     drawn = [
         column
@@ -102,19 +114,24 @@ def summary_markdown(campaign: CampaignFile, frame: pd.DataFrame, notes=()) -> s
         + (f" and the values drawn ({', '.join(drawn)})" if drawn else "")
         + "."
     )
-    lines += ["", "| " + " | ".join([*keys, *numeric, "n"]) + " |"]
-    lines.append("|" + "---|" * (len(keys) + len(numeric) + 1))
+    stops = FOLLOWING_ERROR_COLUMN in frame and bool((frame[FOLLOWING_ERROR_COLUMN] != "").any())
+    stopped_column = ["stopped by the following error"] if stops else []
+    lines += ["", "| " + " | ".join([*keys, *numeric, *stopped_column, "n"]) + " |"]
+    lines.append("|" + "---|" * (len(keys) + len(numeric) + len(stopped_column) + 1))
     for group, rows in frame.groupby(keys, sort=False, dropna=False):
         group = group if isinstance(group, tuple) else (group,)
         cells = [str(value) for value in group]
+        stopped = rows[FOLLOWING_ERROR_COLUMN] != "" if stops else None
         for metric in numeric:
-            values = rows[metric].dropna()
+            values = (rows[metric] if stopped is None else rows[metric][~stopped]).dropna()
             if values.empty:
                 cells.append("—")
             elif len(values) == 1:
                 cells.append(f"{values.iloc[0]:.4g}")
             else:
                 cells.append(f"{values.mean():.4g} ± {values.std():.2g}")
+        if stopped is not None:
+            cells.append(str(int(stopped.sum())))
         cells.append(str(len(rows)))
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", *notes] if notes else []

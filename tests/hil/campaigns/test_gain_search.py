@@ -51,3 +51,12 @@ def test_a_trial_scores_the_mean_and_an_unfinished_run_scores_worst() -> None:
 def test_a_law_without_a_search_space_is_refused() -> None:
     with pytest.raises(ConfigError, match="--law: expected one of"):
         search_space("my_law:GravityPd")
+
+
+def test_a_trial_the_following_error_window_stopped_scores_worst_not_by_its_short_run() -> None:
+    stopped = {
+        "m": 0.01,  # a tenth of a second of tracking, before the arm left its path
+        "error": "following error on J2: +10.40° outside its ±10° window for 101 ms",
+        "following_error": {"joint": 2, "error_deg": 10.4, "cycle": 812},
+    }
+    assert trial_score([stopped], "m") == UNFINISHED_SCORE
