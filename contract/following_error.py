@@ -8,17 +8,18 @@ position target, so the master supervises instead, with the same two numbers per
 stop (quick stop, brakes on), as for a drive fault.
 
 Defaults (:data:`DEFAULT_WINDOW_DEG`, :data:`DEFAULT_TIME_MS`), chosen for this arm from
-what its runs do:
+what its runs do (``docs/supervision.md`` has the runs):
 
-* good runs stay far inside 10°: over the 16 runs of ``hil reproduce`` and the 32 of the
-  shipped jitter campaign (every law, Sync0 jitter up to 500 µs, frame loss up to 10 %)
-  the largest error of any joint was 1.8° (IDC, case III, J3); ``docs/supervision.md``
-  lists the runs measured, realistic profile and repeatability included;
-* a lost arm is far outside it within a fraction of a second: NSC diverging under jitter
-  in realtime reached 45–150°, gains tuned on the ideal arm run on the realistic one
-  100–120° (MRMSE);
-* 100 ms lets a push or a payload step (the cases' faults) pass, and stops a diverging
-  arm before it has moved a few degrees more at the rig's joint speeds (≤ 3 rad/s).
+* good runs stay far inside 10°: over 291 in-process runs (``hil reproduce`` on both
+  profiles, the shipped jitter, payload-burst and tuning campaigns, the realistic arm
+  under 500 µs of Sync0 jitter) the largest error of any joint at any cycle was 1.8°
+  (IDC, case III, J3);
+* a lost arm is far outside it at once: NSC with gains tuned on the ideal arm, run on
+  the realistic one, leaves ±10° on J1 and is at 13–55° 100 ms later (about 8 rad/s);
+* the time-out is for a reading, not a motion: no good run comes within five times the
+  window, so it only has to let one or two stale or noisy cycles pass (a late frame, an
+  encoder step); 20 ms is 20 cycles at 1 ms, 4 at 5 ms, and a diverging arm travels
+  about 9° more in it.
 
 A :class:`FollowingErrorWindow` of ``None`` (``off``) turns the supervision off.
 """
@@ -35,7 +36,7 @@ from contract.errors import ConfigError
 DEFAULT_WINDOW_DEG = 10.0
 """Half-width of each joint's window around its reference [deg]."""
 
-DEFAULT_TIME_MS = 100.0
+DEFAULT_TIME_MS = 20.0
 """How long a joint may stay outside its window before the stop [ms]."""
 
 MAX_TIME_MS = 10_000.0
@@ -78,7 +79,7 @@ class FollowingErrorWindow:
             )
 
     def describe(self) -> str:
-        """``±10° on every joint for 100 ms`` or the widths joint by joint."""
+        """``±10° on every joint for 20 ms`` or the widths joint by joint."""
         widths = set(self.window_deg)
         where = (
             f"±{self.window_deg[0]:g}° on every joint"

@@ -112,7 +112,6 @@ def add_following_error_arguments(parser: argparse.ArgumentParser) -> None:
 def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
     """What to run: the law, its gains, the reference, its supervision (shared with
     ``hil run``)."""
-    add_following_error_arguments(parser)
     parser.add_argument(
         "--law",
         default=None,
@@ -164,6 +163,7 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         default="joint_test",
         help="joint-space reference when there is no case (default joint_test)",
     )
+    add_following_error_arguments(parser)
 
 
 def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:

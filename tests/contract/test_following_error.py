@@ -65,5 +65,5 @@ def test_a_scenario_file_sets_the_window_and_a_bad_one_is_refused_naming_the_key
 
 def test_the_default_is_documented_and_described() -> None:
     assert DEFAULT_WINDOW.time_ms == DEFAULT_TIME_MS
-    assert DEFAULT_WINDOW.describe() == "±10° on every joint for 100 ms"
-    assert parse_window("1,2,3,4,5,6").describe() == "±1/2/3/4/5/6° (J1…J6) for 100 ms"
+    assert DEFAULT_WINDOW.describe() == "±10° on every joint for 20 ms"
+    assert parse_window("1,2,3,4,5,6").describe() == "±1/2/3/4/5/6° (J1…J6) for 20 ms"

@@ -199,16 +199,16 @@ def test_master_panel_shows_the_following_error_window_and_a_trip_in_red() -> No
     shown = fields(
         master_panel_html(
             telemetry(),
-            {**STATUS, "following_error_window": "±10° on every joint for 100 ms"},
+            {**STATUS, "following_error_window": "±10° on every joint for 20 ms"},
             0.1,
             0,
         )
     )
-    assert shown["following-error-window"] == "±10° on every joint for 100 ms"
-    message = "following error on J2: +12.40° outside its ±10° window for 101 ms"
+    assert shown["following-error-window"] == "±10° on every joint for 20 ms"
+    message = "following error on J2: +12.40° outside its ±10° window for 21 ms"
     tripped = {
         **STATUS,
-        "following_error_window": "±10° on every joint for 100 ms",
+        "following_error_window": "±10° on every joint for 20 ms",
         "following_error": {"joint": 2, "error_deg": 12.4, "cycle": 900},
         "error": message,
     }
