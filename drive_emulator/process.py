@@ -199,8 +199,15 @@ class DriveNode:
             if not progressed:
                 inbox = self._states if self._waiting_for_a_state() else self._frames
                 sample = inbox.wait(WATCH_S)
-                if sample is not None:
-                    (self._on_state if inbox is self._states else self._on_frame)(sample)
+                if sample is not None and inbox is self._states:
+                    self._on_state(sample)
+                elif sample is not None:
+                    # Woken by a frame: the states that came while the loop slept go in
+                    # first, or Sync0 latches the state of a cycle before (in realtime,
+                    # at every cycle the loop had time to sleep in).
+                    while (state := self._states.take()) is not None:
+                        self._on_state(state)
+                    self._on_frame(sample)
             self.check_wall_watchdog()
 
     def _waiting_for_a_state(self) -> bool:

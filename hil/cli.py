@@ -615,14 +615,16 @@ def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple
     return status, result
 
 
-def _summary(result: dict) -> str:
-    def figure(value) -> str:
-        return "n/a" if value is None else f"{value:.4g}"
+def _figure(value) -> str:
+    """A metric as the summaries print it (n/a: none)."""
+    return "n/a" if value is None else f"{value:.4g}"
 
+
+def _summary(result: dict) -> str:
     return (
-        f"{result['cycles']} cycles, MRMSE_J {figure(result['mrmse_joint_deg'])} deg, "
-        f"MRMSE_C {figure(result.get('mrmse_cart_mm'))} mm "
-        f"(true {figure(result.get('mrmse_cart_true_mm'))} mm), "
+        f"{result['cycles']} cycles, MRMSE_J {_figure(result['mrmse_joint_deg'])} deg, "
+        f"MRMSE_C {_figure(result.get('mrmse_cart_mm'))} mm "
+        f"(true {_figure(result.get('mrmse_cart_true_mm'))} mm), "
         f"wkc errors {result['wkc_errors']}, missed {result['missed_cycles']}"
         + (f", error: {result['error']}" if result["error"] else "")
     )
@@ -871,11 +873,14 @@ def cmd_soak(args: argparse.Namespace) -> int:
     from contract.process import REALTIME_PRIORITIES
     from hil.machine_limit import cyclictest_available, read_cyclictest, start_cyclictest
     from hil.soak import (
+        SAMPLE_PERIOD_S,
         ProcessSampler,
+        lockstep_twin,
         realtime_targets,
         recording_checks,
         state_ages,
         trace_fill_s,
+        tracking_check,
         verdict,
     )
 
@@ -925,7 +930,8 @@ def cmd_soak(args: argparse.Namespace) -> int:
             "not measured beside the run",
             file=sys.stderr,
         )
-    processes = ProcessSampler()
+    # Some twelve samples even in a short soak: its second half needs three to be judged.
+    processes = ProcessSampler(period_s=min(SAMPLE_PERIOD_S, args.duration / 12))
     try:
         status, result = _run_once(run_args, stop, observe=processes.observe)
     finally:
@@ -937,6 +943,8 @@ def cmd_soak(args: argparse.Namespace) -> int:
                 machine = read_cyclictest(histogram, interval_us).to_dict()
     if result is None:
         return status or 1
+    print("hil soak: the same timeline in lockstep, in-process, for the tracking…", file=sys.stderr)
+    tracking, worse = tracking_check(result, lockstep_twin(run_args, args.cycle_ms * 1e-3))
     checks = recording_checks(run_args.record, result["bus_cycles"])
     short = result["wkc_errors"] / max(1, result["bus_cycles"])
     ages = state_ages(run_args.statistics_dir)
@@ -951,12 +959,20 @@ def cmd_soak(args: argparse.Namespace) -> int:
         "cyclictest": machine,
         "plant_state_age": ages,
         "targets": targets,
+        "tracking": tracking,
         "memory": processes.report({"master": trace_fill_s(args.cycle_ms * 1e-3, result)}),
         "recording": checks,
     }
-    report["problems"] = verdict(result, report["memory"], checks) + missed
+    report["problems"] = verdict(result, report["memory"], checks) + missed + worse
     (args.out / "soak.json").write_text(json.dumps(report, indent=2) + "\n")
     print(f"hil soak: {_summary(result)}", file=sys.stderr)
+    if tracking["lockstep_mrmse_joint_deg"] is not None:
+        print(
+            f"hil soak:   tracking: MRMSE_J {_figure(tracking['realtime_mrmse_joint_deg'])}° "
+            f"against {tracking['lockstep_mrmse_joint_deg']:.4g}° in lockstep on the same "
+            f"timeline (at most {tracking['ratio_limit']:g}×)",
+            file=sys.stderr,
+        )
     shares = ", ".join(f"{role} {share:.2f}" for role, share in report["cpu_shares"].items())
     print(f"hil soak:   CPU (share of one CPU): {shares}", file=sys.stderr)
     if machine is not None:

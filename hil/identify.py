@@ -29,6 +29,16 @@ from pathlib import Path
 import numpy as np
 
 from contract.errors import ConfigError, HilError
+from contract.following_error import resolve_window
+
+IDENTIFICATION_WINDOW_DEG = 45.0
+"""The following-error window of the identification's runs [deg]
+(:mod:`contract.following_error`), unless ``--following-error`` says otherwise. The
+excitations are followed by computed-torque control on the nominal model, which knows
+no friction: J1 lags its reference by up to 7.5° on the fit excitation and 23.5° on the
+validation one (24.4° on the realistic arm; seed 0, measured 2026-12-24), past the ±10°
+every other run gets. Not quite twice the worst still stops an arm that has lost its
+path."""
 
 REPORT_SUFFIX = ".report.json"
 """The report is written beside the model file, with this suffix instead of ``.json``."""
@@ -144,6 +154,21 @@ def identify(
     save_excitation(files["fit"], fit_excitation)
     save_excitation(files["validation"], check_excitation)
 
+    window = args.following_error
+    if window is None:
+        window = f"{IDENTIFICATION_WINDOW_DEG:g}"
+    supervision = resolve_window(window, args.following_error_time_ms)
+    print(
+        "hil identify: each run supervised by a following-error window of "
+        + (supervision.describe() if supervision is not None else "none (off)")
+        + (
+            " (computed-torque control on the nominal model lags the excitations by up to "
+            "24°; --following-error to change it)"
+            if args.following_error is None
+            else ""
+        ),
+        file=sys.stderr,
+    )
     records = {}
     for index, (name, excitation) in enumerate(
         (("fit", fit_excitation), ("validation", check_excitation)), start=3
@@ -157,6 +182,7 @@ def identify(
                 "law": "idc",
                 "gains": None,
                 "model": "nominal",
+                "following_error": window,
             }
         )
         status = run_experiment(run_args)
@@ -178,6 +204,7 @@ def identify(
         "profile": args.profile,
         "layers": getattr(args, "layer_values", None) or None,
         "warm_k": getattr(args, "warm_k", None),
+        "following_error_window": supervision.as_dict() if supervision is not None else "off",
         "base_parameter_count": base.count,
         "condition_number": fit.condition_number,
         "design_condition_number": condition_number(fit_excitation, base_regressor),

@@ -49,6 +49,9 @@ SHORT_WKC_FLOOR = 1e-3
 FRESH_STATE_SHARE = 0.99
 """Share of Sync0s at which the plant's state must be at most one cycle old."""
 
+TRACKING_RATIO_LIMIT = 1.5
+"""Largest MRMSE_J of the realtime run over that of the same timeline in lockstep."""
+
 
 def resident_kb(pid: int) -> int | None:
     """A process's resident memory [kB] (None once it is gone)."""
@@ -266,3 +269,49 @@ def verdict(result: dict, memory: dict, recording: dict) -> list[str]:
             f"{recording['malformed']} malformed and {recording['dropped']} dropped messages"
         )
     return problems
+
+
+def lockstep_twin(run_args, cycle_s: float) -> dict:
+    """The soak's experiment in lockstep, in-process, with the same timeline (the law,
+    the reference, the injected jitter, the seed): what the law does without the wall
+    clock's disturbances. Its result (:func:`hil.local_rig.local_experiment`)."""
+    from contract.jitter import parse_jitter
+    from controller.master.bus_cycle import MasterConfig
+    from controller.master.process import experiment_spec
+    from hil.local_rig import local_experiment
+
+    return local_experiment(
+        MasterConfig(cycle_s=cycle_s, duration_s=run_args.duration, seed=run_args.seed),
+        experiment_spec(run_args),
+        jitter=parse_jitter(run_args.jitter),
+        payload_kg=run_args.payload_kg,
+        profile=run_args.profile,
+        layers=run_args.layer_values or None,
+        payload_offset_m=tuple(run_args.payload_offset_m),
+    )
+
+
+def tracking_check(realtime: dict, lockstep: dict) -> tuple[dict, list[str]]:
+    """The realtime run's MRMSE_J beside its lockstep twin's, and what fell short: more
+    than :data:`TRACKING_RATIO_LIMIT` times the twin's, or a run the twin completed
+    that the realtime one did not."""
+    ours, theirs = realtime.get("mrmse_joint_deg"), lockstep.get("mrmse_joint_deg")
+    ratio = ours / theirs if ours is not None and theirs else None
+    figures = {
+        "realtime_mrmse_joint_deg": ours,
+        "lockstep_mrmse_joint_deg": theirs,
+        "ratio": ratio,
+        "ratio_limit": TRACKING_RATIO_LIMIT,
+        "lockstep_error": lockstep.get("error"),
+    }
+    problems = []
+    if ratio is not None and ratio > TRACKING_RATIO_LIMIT:
+        problems.append(
+            f"the law tracked {ratio:.2f} times worse than in lockstep on the same timeline "
+            f"(MRMSE_J {ours:.4g}° against {theirs:.4g}°; at most {TRACKING_RATIO_LIMIT:g}×)"
+        )
+    if realtime.get("error") and not lockstep.get("error"):
+        problems.append(
+            f"the realtime run stopped ({realtime['error']}) where lockstep ran to its end"
+        )
+    return figures, problems

@@ -89,3 +89,21 @@ def test_the_sampler_hears_the_run_from_the_monitor() -> None:
     monitor.heard = sampler._start + 12.5
     sampler.observe(Launcher(), monitor)
     assert sampler.run_heard_until_s == 12.5
+
+
+def test_tracking_is_judged_against_the_same_timeline_in_lockstep() -> None:
+    from hil.soak import tracking_check
+
+    figures, problems = tracking_check({"mrmse_joint_deg": 0.15}, {"mrmse_joint_deg": 0.12})
+    assert problems == [] and figures["ratio"] == 0.15 / 0.12
+    # The 5 ms soak of the next issue: NSC diverged in realtime, 1.09° in lockstep.
+    figures, problems = tracking_check({"mrmse_joint_deg": 59.0}, {"mrmse_joint_deg": 1.09})
+    assert problems == [
+        "the law tracked 54.13 times worse than in lockstep on the same timeline "
+        "(MRMSE_J 59° against 1.09°; at most 1.5×)"
+    ]
+    stopped = {"mrmse_joint_deg": 0.1, "error": "following error on J1: …"}
+    _, problems = tracking_check(stopped, {"mrmse_joint_deg": 0.1, "error": None})
+    assert problems == [
+        "the realtime run stopped (following error on J1: …) where lockstep ran to its end"
+    ]
