@@ -12,6 +12,7 @@ hil soak --out DIR          a long realtime run with jitter and the recorder; ch
 hil identify [--out FILE]   identify the dynamics through the rig; write the model file
 hil status                  list the live processes and their states
 hil log FILE                summary of a recording (--record), --csv DIR exports it
+hil compare A B             two runs' joint errors cycle by cycle: where they part, and why
 hil bench [--json FILE]     throughput and timing figures
 hil master|drive|plant ...  start one process on its own (the rig can span hosts)
 hil record --out FILE       record a running rig to an MCAP file
@@ -1592,6 +1593,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     log_command.add_arguments(log)
     log.set_defaults(handler=log_command.main)
+
+    compare = commands.add_parser(
+        "compare", help="two runs' joint errors cycle by cycle: where they part, and why"
+    )
+    from hil import compare as compare_command
+
+    compare_command.add_arguments(compare)
+    compare.set_defaults(handler=compare_command.main)
 
     bench = commands.add_parser("bench", help="throughput and realtime timing figures")
     bench.add_argument("--json", default=None, help="also write the figures to this file")

@@ -108,3 +108,38 @@ def comparison_figure(path: Path, table: dict[str, dict[str, float | None]], yla
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     pyplot.close(figure)
+
+
+def comparison_traces_figure(
+    path: Path,
+    time_s: np.ndarray,
+    error_a_deg: np.ndarray,
+    error_b_deg: np.ndarray,
+    names: tuple[str, str],
+    parting_s: float | None,
+) -> None:
+    """Two runs' joint errors [deg] per joint, and their difference, against time; the
+    instant they part marked (``hil compare``)."""
+    pyplot = _pyplot()
+    joints = error_a_deg.shape[1]
+    figure, axes = pyplot.subplots(joints + 1, 1, figsize=(10, 2 + 1.6 * joints), sharex=True)
+    for j in range(joints):
+        axes[j].plot(time_s, error_a_deg[:, j], linewidth=0.8, label=f"A: {names[0]}")
+        axes[j].plot(time_s, error_b_deg[:, j], linewidth=0.8, label=f"B: {names[1]}")
+        axes[j].set_ylabel(f"J{j + 1} [deg]")
+        axes[j].grid(True, alpha=0.3)
+    axes[0].legend(fontsize="x-small", loc="upper right")
+    difference = error_b_deg - error_a_deg
+    for j in range(joints):
+        axes[-1].plot(time_s, difference[:, j], linewidth=0.8, label=f"J{j + 1}")
+    axes[-1].set_ylabel("B − A [deg]")
+    axes[-1].legend(ncol=joints, fontsize="x-small", loc="upper right")
+    axes[-1].grid(True, alpha=0.3)
+    axes[-1].set_xlabel("tracked time [s]")
+    if parting_s is not None:
+        for axis in axes:
+            axis.axvline(parting_s, color="k", linestyle="--", linewidth=0.8)
+    figure.suptitle("Joint errors q − q_r, run B against run A")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    pyplot.close(figure)
