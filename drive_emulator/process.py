@@ -61,6 +61,7 @@ from drive_emulator.drive import Drive, DriveConfig
 from drive_emulator.drive_bank import DriveBank
 from drive_emulator.layers import current_loop_for, encoder_for
 from drive_emulator.state_age import StateAges
+from drive_emulator.wall_watchdog import WallWatchdog
 
 WATCH_S = 0.01
 """The longest the main loop waits for a message before it looks at the watchdog and
@@ -118,7 +119,7 @@ class DriveNode:
         self._latest_state: PlantState | None = None
         self._next_cycle: int | None = None
         self._replies: dict[int, list[tuple[object, bytes]]] = {}
-        self._last_frame_wall = time.monotonic()
+        self._watchdog = WallWatchdog(time.monotonic())
         self._plant_lost = False
         self._said_stale: set[int] = set()
         self.state_ages = StateAges()
@@ -229,7 +230,7 @@ class DriveNode:
             self.dropped.drop("output frame", error)
             return
         with self._lock:
-            self._last_frame_wall = time.monotonic()
+            self._watchdog.frame(time.monotonic())
             cached = self._replies.get(frame.cycle)
             if cached is not None:
                 # A retransmission: answer exactly as the first time.
@@ -329,11 +330,12 @@ class DriveNode:
     # ---------------------------------------------------------------- watchdog
 
     def check_wall_watchdog(self) -> None:
-        """Realtime: no frame for the watchdog time means the master is gone."""
+        """Realtime: no frame for the watchdog time means the master is gone (the drive
+        process's own stalls not counted: :mod:`drive_emulator.wall_watchdog`)."""
         if self.pacing is not Pacing.REALTIME:
             return
         with self._lock:
-            silent = time.monotonic() - self._last_frame_wall
+            silent = self._watchdog.silent_s(time.monotonic())
             for drive in self.drives:
                 if silent > drive.config.watchdog_s and drive.application_layer.outputs_valid:
                     drive.communication_lost()
