@@ -100,11 +100,11 @@ DEFAULT_WINDOW = FollowingErrorWindow()
 def window_from_values(
     window: float | Sequence[float] | str | None,
     time_ms: float | None = None,
-    source: str = "following-error window",
+    source: str | None = None,
 ) -> FollowingErrorWindow | None:
     """The window an option or a scenario key gives: one width for every joint, one per
     joint, or ``"off"`` (None); ``time_ms`` None keeps the default time-out. Whatever
-    else came is refused, naming ``source``."""
+    else came is refused, naming ``source`` if given (a file's keys)."""
     if isinstance(window, str) and window.strip().lower() == OFF:
         return None
     if window is None:
@@ -115,7 +115,8 @@ def window_from_values(
         widths = tuple(float(v) if _is_number(v) else v for v in window)
     else:
         raise ConfigError(
-            f"{source}: expected a width [deg], {JOINT_COUNT} widths or {OFF!r}, got {window!r}"
+            f"{source or 'following-error window'}: expected a width [deg], {JOINT_COUNT} "
+            f"widths or {OFF!r}, got {window!r}"
         )
     time = DEFAULT_TIME_MS if time_ms is None else time_ms
     if _is_number(time):
@@ -123,6 +124,8 @@ def window_from_values(
     try:
         return FollowingErrorWindow(widths, time)
     except ConfigError as error:
+        if source is None:
+            raise
         raise ConfigError(f"{source}: {error}") from None
 
 
@@ -152,4 +155,4 @@ def resolve_window(
     time = time_ms if time_ms is not None else case_time_ms
     if option is not None:
         return parse_window(option, time)
-    return window_from_values(case_window, time, "following_error_window_deg")
+    return window_from_values(case_window, time)
