@@ -17,6 +17,7 @@ parting marked; ``compare.json`` holds the figures.
 
 from __future__ import annotations
 
+import argparse
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -237,7 +238,7 @@ def write_comparison(comparison: Comparison, out: Path) -> dict[str, Path]:
     return paths
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     """``hil compare``'s options."""
     parser.add_argument("a", type=Path, help="the first run's directory (hil run --out)")
     parser.add_argument("b", type=Path, help="the second run's directory")
@@ -256,7 +257,7 @@ def add_arguments(parser) -> None:
     )
 
 
-def main(args) -> int:
+def main(args: argparse.Namespace) -> int:
     """Compare, print the lines, write the files."""
     comparison = compare_runs(load_run(args.a), load_run(args.b), args.threshold_deg)
     for line in comparison_lines(comparison.figures):
