@@ -10,7 +10,7 @@ stop (quick stop, brakes on), as for a drive fault.
 Defaults (:data:`DEFAULT_WINDOW_DEG`, :data:`DEFAULT_TIME_MS`), chosen for this arm from
 what its runs do (``docs/supervision.md`` has the runs):
 
-* good runs stay far inside 10°: over 291 in-process runs (``hil reproduce`` on both
+* good runs stay far inside 10°: over some 300 runs (``hil reproduce`` on both
   profiles, the shipped jitter, payload-burst and tuning campaigns, the realistic arm
   under 500 µs of Sync0 jitter) the largest error of any joint at any cycle was 1.8°
   (IDC, case III, J3);
