@@ -8,7 +8,8 @@ the common rows, per joint, with e = q − q_r the error each run's master saw:
 * each run's RMS and largest error, and B's RMS over A's (the growth);
 * the RMS of e_B − e_A, also as a share of A's RMS (how far B's trace is from A's);
 * the first row where any joint's errors part by more than the threshold, which joint,
-  and the events of both runs (injections, errors, phase changes) in the cycles before.
+  and what came before it in both runs: their events (injections, errors, phase changes)
+  and their bus (replies missing, set-points missed, Sync0 offsets).
 
 For a realtime run and its lockstep replay, for two laws, profiles or seeds. The figure
 (``compare.png``) shows both runs' errors per joint and their difference, with the
@@ -32,6 +33,9 @@ DEFAULT_THRESHOLD_DEG = 0.01
 EVENTS_BEFORE_S = 0.5
 """How far before the parting the runs' events are listed [s]."""
 
+BUS_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
+"""The trace's record of the bus, per row and slave."""
+
 _TIME_RESOLUTION_S = 1e-6
 """Rows whose tracked times agree to this are the same instant [s]."""
 
@@ -52,6 +56,9 @@ class RunErrors:
     """The run's bus cycle [s]."""
     events: list[dict]
     """The run's events (cycle, kind, text), as its result lists them."""
+    bus: dict[str, np.ndarray]
+    """The bus's record per row, where the trace has it (:data:`BUS_FIELDS`, as
+    :class:`controller.master.run_trace.TraceArrays` describes them)."""
     summary: str
     """Law, mode and error, in a few words."""
 
@@ -68,6 +75,7 @@ def load_run(directory: Path) -> RunErrors:
             time_s = np.asarray(trace["time_s"], dtype=float)
             cycles = np.asarray(trace["plant_cycles"])
             error = np.degrees(trace["measured_rad"] - trace["reference_rad"])
+            bus = {name: trace[name] for name in BUS_FIELDS if name in trace.files}
     except (OSError, ValueError, KeyError) as error_:
         raise ConfigError(f"{directory}: unreadable run ({error_})") from None
     if error.ndim != 2 or len(error) != len(time_s) or len(time_s) == 0:
@@ -83,6 +91,7 @@ def load_run(directory: Path) -> RunErrors:
         error,
         float(result.get("cycle_s", 1e-3)),
         list(result.get("events") or []),
+        bus,
         summary,
     )
 
@@ -138,6 +147,10 @@ def compare_runs(
                 "a": _events_before(a, cycle_a),
                 "b": _events_before(b, cycle_b),
             },
+            "bus_before": {
+                "a": _bus_before(a, int(rows_a[row])),
+                "b": _bus_before(b, int(rows_b[row])),
+            },
         }
     joints = []
     for j in range(error_a.shape[1]):
@@ -186,6 +199,40 @@ def _events_before(run: RunErrors, cycle: int) -> list[str]:
     ]
 
 
+def _bus_before(run: RunErrors, row: int) -> dict | None:
+    """What the bus did in the :data:`EVENTS_BEFORE_S` up to trace row ``row``: per
+    slave, the rows with its reply missing and the set-points it missed, and the largest
+    Sync0 offset [µs]; None if the trace has no record of it."""
+    if set(run.bus) != set(BUS_FIELDS):
+        return None
+    first = max(0, row - round(EVENTS_BEFORE_S / run.cycle_s))
+    missing = run.bus["reply_missing"][first : row + 1]
+    counts = run.bus["missed_set_points"][first : row + 1].astype(np.int64)
+    missed = np.sum(np.diff(counts, axis=0) % 65536, axis=0) if len(counts) > 1 else None
+    offsets = run.bus["sync0_offset_ns"][first : row + 1]
+    return {
+        "replies_missing": [int(v) for v in missing.sum(axis=0)],
+        "set_points_missed": [int(v) for v in missed] if missed is not None else None,
+        "largest_sync0_offset_us": float(np.max(np.abs(offsets)) / 1e3),
+    }
+
+
+def _bus_line(run: str, bus: dict) -> str | None:
+    """One line of what the bus did before the parting, or None if it did nothing."""
+    parts = []
+    missing = [f"{n} on slave {s}" for s, n in enumerate(bus["replies_missing"], 1) if n]
+    if missing:
+        parts.append("replies missing " + ", ".join(missing))
+    missed = [f"{n} on slave {s}" for s, n in enumerate(bus["set_points_missed"] or (), 1) if n]
+    if missed:
+        parts.append("set-points missed " + ", ".join(missed))
+    if bus["largest_sync0_offset_us"]:
+        parts.append(f"Sync0 offsets up to {bus['largest_sync0_offset_us']:.0f} µs")
+    if not parts:
+        return None
+    return f"{run}'s bus in the {EVENTS_BEFORE_S:g} s before it: " + "; ".join(parts)
+
+
 def comparison_lines(comparison: dict) -> list[str]:
     """A few lines of text for the terminal, from :attr:`Comparison.figures`."""
     lines = [
@@ -211,6 +258,10 @@ def comparison_lines(comparison: dict) -> list[str]:
             events = parting["events_before"][run]
             if events:
                 lines.append(f"{run.upper()}'s events before it: " + "; ".join(events))
+            bus = parting["bus_before"][run]
+            line = _bus_line(run.upper(), bus) if bus is not None else None
+            if line is not None:
+                lines.append(line)
     grown = [
         f"J{j['joint']} ×{j['growth']:.3g}" for j in comparison["joints"] if j["growth"] is not None
     ]

@@ -247,6 +247,9 @@ class Master:
         self._controlwords = [0] * n
         self._torques_nm = np.zeros(n)
         self._per_mille = [0] * n
+        self._bus_record: tuple[list, list, list] | None = None
+        """This cycle's reply-missing flags, Sync0 offsets and missed set-points, per
+        slave, for the trace (:class:`~controller.master.run_trace.TraceArrays`)."""
         self._first_cycle = first_cycle
         self._cycle = first_cycle
         self._phase_cycle = first_cycle
@@ -507,6 +510,7 @@ class Master:
                 self._torques_nm,
                 estimates() if estimates else None,
                 self._torque_actual(),
+                self._bus_record,
             )
         self._last_reference = reference.position_rad
         inputs = self.inputs
@@ -618,10 +622,18 @@ class Master:
         for slave, reply in replies.items():
             if reply.working_counter:
                 self.inputs[slave] = reply
+        missing, offsets, missed = [], [], []
+        inputs = self.inputs
         for index, slave in enumerate(self._slaves()):
             reply = replies.get(slave)
-            if reply is None or reply.working_counter < SLAVE_WORKING_COUNTER:
+            short = reply is None or reply.working_counter < SLAVE_WORKING_COUNTER
+            if short:
                 self.stats.slave_wkc_errors[index] += 1
+            latest = inputs.get(slave)
+            missing.append(short)
+            offsets.append(latest.sync0_offset_ns if latest is not None else 0)
+            missed.append(latest.missed_sync_events if latest is not None else 0)
+        self._bus_record = (missing, offsets, missed)
         if wkc < self._expected_wkc():
             self.stats.wkc_errors += 1
             self.stats.consecutive_failures += 1

@@ -38,6 +38,15 @@ class TraceArrays:
     """The law's velocity estimate [rad/s], shape (N, n), if it reports one."""
     disturbance_estimate_rad_s2: np.ndarray | None
     """The law's lumped-disturbance estimate d̂ [rad/s²], shape (N, n), if it has one."""
+    reply_missing: np.ndarray | None = None
+    """Per slave, whether its reply to the cycle this row measured was missing or short
+    (its position is then its previous reply's), bool, shape (N, n); what a realtime
+    run's wall clock did to the master (None: not recorded)."""
+    sync0_offset_ns: np.ndarray | None = None
+    """Per slave, its Sync0's offset from k·T as its latest reply says [ns], shape (N, n)."""
+    missed_set_points: np.ndarray | None = None
+    """Per slave, its count of set-points that came too late for their Sync0, as its
+    latest reply says (wrapping at 65,536), shape (N, n)."""
 
     def __len__(self) -> int:
         return len(self.time_s)
@@ -60,6 +69,10 @@ _VECTOR_FIELDS = (
 )
 
 
+_BUS_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
+_BUS_TYPES = (bool, np.int32, np.int32)
+
+
 class RunTrace:
     """One row per tracked cycle, in arrays allocated once; the oldest rows give way."""
 
@@ -74,6 +87,9 @@ class RunTrace:
         self._vectors: dict[str, np.ndarray] = {}
         """Per field of :data:`_VECTOR_FIELDS`, a (capacity, n) array, made on first use."""
         self._estimate_rows = {"velocity_estimate_rad_s": 0, "disturbance_estimate_rad_s2": 0}
+        self._bus: dict[str, np.ndarray] = {}
+        """The bus's record per row (:class:`TraceArrays`' last three), made on first use."""
+        self._bus_rows = 0
 
     def __len__(self) -> int:
         return min(self._count, self.capacity)
@@ -94,8 +110,11 @@ class RunTrace:
         torque_nm: np.ndarray,
         estimates: dict[str, np.ndarray] | None,
         torque_actual_nm: np.ndarray | None = None,
+        bus: tuple[list, list, list] | None = None,
     ) -> None:
-        """Record one cycle; ``estimates`` is what the law's ``estimates()`` returned."""
+        """Record one cycle; ``estimates`` is what the law's ``estimates()`` returned,
+        ``bus`` the slaves' reply-missing flags, Sync0 offsets [ns] and missed set-point
+        counts (:class:`TraceArrays`)."""
         row = self._count % self.capacity
         self._count += 1
         self._plant_cycles[row] = plant_cycle
@@ -109,6 +128,13 @@ class RunTrace:
             row,
             np.full(len(torque_nm), np.nan) if torque_actual_nm is None else torque_actual_nm,
         )
+        if bus is not None:
+            for name, dtype, values in zip(_BUS_FIELDS, _BUS_TYPES, bus, strict=True):
+                array = self._bus.get(name)
+                if array is None:
+                    array = self._bus[name] = np.zeros((self.capacity, len(values)), dtype)
+                array[row] = values
+            self._bus_rows += 1
         estimates = estimates or {}
         for field_name, key in (
             ("velocity_estimate_rad_s", "velocity_rad_s"),
@@ -132,9 +158,11 @@ class RunTrace:
             complete = kept > 0 and self._estimate_rows[name] == self._count
             return rows(name) if complete else None
 
+        complete_bus = kept > 0 and self._bus_rows == self._count
         return TraceArrays(
             plant_cycles=self._plant_cycles[order],
             time_s=self._time_s[order],
             **{name: rows(name) for name in _VECTOR_FIELDS[:5]},
             **{name: optional(name) for name in _VECTOR_FIELDS[5:]},
+            **{name: self._bus[name][order] if complete_bus else None for name in _BUS_FIELDS},
         )

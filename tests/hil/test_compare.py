@@ -28,6 +28,8 @@ def runs(tmp_path_factory):
     run(root / "again")
     push = parse_timed_fault("0.4 plant push torques_nm=0,0,15,0,0,0 duration_s=0.05")
     run(root / "pushed", faults=(push,))
+    loss = parse_timed_fault("0.5 slave 2 frame_loss probability=0.5 duration_s=0.3")
+    run(root / "lossy", faults=(loss,))
     return root
 
 
@@ -51,6 +53,22 @@ def test_a_push_parts_the_runs_where_it_came_and_names_it(runs) -> None:
     lines = comparison_lines(figures)
     assert any(line.startswith("the errors part at t = 0.4") for line in lines)
     assert any(line.startswith("B's events before it:") and "push" in line for line in lines)
+
+
+def test_the_bus_before_the_parting_names_the_slave_whose_replies_were_missing(runs) -> None:
+    figures = compare_runs(load_run(runs / "a"), load_run(runs / "lossy")).figures
+    parting = figures["parting"]
+    assert parting["time_s"] >= 0.5
+    lossy, clean = parting["bus_before"]["b"], parting["bus_before"]["a"]
+    assert (
+        lossy["replies_missing"][1] > 0
+        and sum(lossy["replies_missing"]) == (lossy["replies_missing"][1])
+    )
+    assert sum(clean["replies_missing"]) == 0
+    assert any(
+        line.startswith("B's bus in the 0.5 s before it: replies missing") and "on slave 2" in line
+        for line in comparison_lines(figures)
+    )
 
 
 def test_what_is_not_a_run_is_refused(runs, tmp_path) -> None:

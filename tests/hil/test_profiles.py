@@ -26,6 +26,9 @@ IDEAL_FINGERPRINTS = {
 commit before the first non-ideal layer (x86-64 Linux, the pinned PyBullet and pinocchio):
 the ideal profile must give these bits for ever."""
 
+BUS_RECORD_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
+"""The trace's fields that record the bus rather than the arm."""
+
 RUNS = {
     "nsc on case II": (
         MasterConfig(duration_s=2.0, seed=11),
@@ -67,7 +70,10 @@ def fingerprint(name: str, profile: str = "ideal", switch_to: str | None = None)
         arrays = master.trace.arrays()
         for field in dataclasses.fields(arrays):
             value = getattr(arrays, field.name)
-            if value is not None:
+            # The bus's own record (reply flags, Sync0 offsets, missed set-points), added
+            # after these digests were taken and not the physics, is left out: its
+            # determinism is tested with the master (tests/controller/master).
+            if value is not None and field.name not in BUS_RECORD_FIELDS:
                 digest.update(np.ascontiguousarray(value).tobytes())
         digest.update(bus.history.window(0, bus.history.newest_cycle).tobytes())
         if switch_to is not None:

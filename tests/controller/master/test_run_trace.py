@@ -41,3 +41,39 @@ def test_a_long_run_keeps_its_latest_cycles_in_bounded_memory():
     assert np.allclose(arrays.time_s, [0.003, 0.004, 0.005, 0.006, 0.007])
     # Cycle 1 gave no estimate: the series is incomplete, so it is left out.
     assert arrays.velocity_estimate_rad_s is None and arrays.disturbance_estimate_rad_s2 is None
+
+
+def test_the_trace_records_which_replies_were_missing_and_the_drives_sync0_offsets():
+    from contract.fault_timeline import parse_timed_fault
+    from contract.jitter import parse_jitter
+    from controller.experiments.spec import ExperimentSpec, prepare
+    from controller.master.bus_cycle import MasterConfig
+    from hil.local_rig import local_master
+
+    def bus_record():
+        spec = ExperimentSpec(
+            duration_s=1.0,
+            model="nominal",
+            faults=(parse_timed_fault("0.3 slave 3 frame_loss probability=0.3 duration_s=0.4"),),
+        )
+        prepared = prepare(spec, 1e-3)
+        master, bus = local_master(
+            MasterConfig(duration_s=1.0, seed=5),
+            jitter=parse_jitter("gaussian:std=50us"),
+            faults=prepared.faults,
+        )
+        try:
+            master.run()
+        finally:
+            bus.arm.close()
+        arrays = master.trace.arrays()
+        return arrays.time_s, arrays.reply_missing, arrays.sync0_offset_ns
+
+    time_s, missing, offsets = bus_record()
+    assert missing.shape == offsets.shape == (len(time_s), 6)
+    lost = time_s[missing[:, 2]]
+    assert len(lost) > 50 and lost.min() >= 0.3 and lost.max() <= 0.75
+    assert not missing[:, [0, 1, 3, 4, 5]].any()
+    assert 20_000 < offsets.std() < 80_000  # 50 µs of Gaussian jitter, in ns
+    again = bus_record()
+    assert all((x == y).all() for x, y in zip(again, (time_s, missing, offsets), strict=True))
