@@ -3,6 +3,7 @@ plant's truth, or with the reason why the truth was unavailable."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -49,12 +50,22 @@ def test_a_run_that_never_tracked_still_gets_a_result(tmp_path, prepared):
 def test_a_record_reads_back_bit_for_bit(tmp_path, prepared):
     model = DynamicsModel()
     truth = model_truth(model, 30, np.array([1.0, 30.0, 10.0, 0.5, 0.5, 0.1]))
-    record = master_report(BASE, trace_of(truth, offset_rad=1e-3), prepared, model)
+    trace = trace_of(truth, offset_rad=1e-3)
+    rows, slaves = trace.measured_rad.shape
+    bus = np.random.default_rng(3).integers(0, 2**15, (3, rows, slaves))
+    trace = dataclasses.replace(
+        trace, reply_missing=bus[0] % 2 == 1, sync0_offset_ns=bus[1], missed_set_points=bus[2]
+    )
+    record = master_report(BASE, trace, prepared, model)
     write_record(tmp_path, record)
     back = read_record(tmp_path)
+    assert back.trace.reply_missing.dtype == bool and back.trace.reply_missing.any()
     assert back.result == json.loads(json.dumps(record.result))
     assert np.array_equal(back.desired_flange_m, record.desired_flange_m)
     for name, value in vars(record.trace).items():
+        if value is None:  # a field the trace did not record stays unrecorded
+            assert getattr(back.trace, name) is None, name
+            continue
         assert np.array_equal(getattr(back.trace, name), value, equal_nan=True), name
     assert back.stop_times_s is None
 
