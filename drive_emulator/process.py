@@ -189,11 +189,8 @@ class DriveNode:
         here, until the stop; every wait is bounded by :data:`WATCH_S`, after which the
         realtime watchdog is looked at."""
         while not self.stop.is_set():
-            progressed = False
             # States first: in realtime a frame's cycle takes the latest state there is.
-            while (sample := self._states.take()) is not None:
-                self._on_state(sample)
-                progressed = True
+            progressed = self._take_states()
             while (sample := self._frames.take()) is not None:
                 self._on_frame(sample)
                 progressed = True
@@ -206,10 +203,17 @@ class DriveNode:
                     # Woken by a frame: the states that came while the loop slept go in
                     # first, or Sync0 latches the state of a cycle before (in realtime,
                     # at every cycle the loop had time to sleep in).
-                    while (state := self._states.take()) is not None:
-                        self._on_state(state)
+                    self._take_states()
                     self._on_frame(sample)
             self.check_wall_watchdog()
+
+    def _take_states(self) -> bool:
+        """Take every plant state that has come; whether there was one."""
+        took = False
+        while (sample := self._states.take()) is not None:
+            self._on_state(sample)
+            took = True
+        return took
 
     def _waiting_for_a_state(self) -> bool:
         """Lockstep: the next cycle's frame is here and its plant state is not."""

@@ -26,15 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from contract.errors import ConfigError
+from controller.master.run_trace import BUS_FIELDS
 
 DEFAULT_THRESHOLD_DEG = 0.01
 """How far the two runs' errors of one joint may differ before they have parted [deg]."""
 
 EVENTS_BEFORE_S = 0.5
 """How far before the parting the runs' events are listed [s]."""
-
-BUS_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
-"""The trace's record of the bus, per row and slave."""
 
 _TIME_RESOLUTION_S = 1e-6
 """Rows whose tracked times agree to this are the same instant [s]."""

@@ -247,9 +247,8 @@ class Master:
         self._controlwords = [0] * n
         self._torques_nm = np.zeros(n)
         self._per_mille = [0] * n
-        self._bus_record: tuple[list, list, list] | None = None
-        """This cycle's reply-missing flags, Sync0 offsets and missed set-points, per
-        slave, for the trace (:class:`~controller.master.run_trace.TraceArrays`)."""
+        self._reply_missing: list[bool] = [False] * n
+        """Per slave, whether this cycle's reply was missing or short (for the trace)."""
         self._first_cycle = first_cycle
         self._cycle = first_cycle
         self._phase_cycle = first_cycle
@@ -305,6 +304,16 @@ class Master:
         counts = [0 if reply is None else reply.position_counts for reply in replies]
         self._per_mille = [0 if reply is None else reply.torque_per_mille for reply in replies]
         return positions_rad(np.array(counts, dtype=float), self._bus_scaling)
+
+    def _bus_record(self) -> tuple[list, list, list]:
+        """This cycle's reply-missing flags and, from the latest replies, the drives'
+        Sync0 offsets [ns] and missed set-points, per slave, for the trace."""
+        replies = [self.inputs.get(slave) for slave in self._slaves()]
+        return (
+            self._reply_missing,
+            [0 if reply is None else reply.sync0_offset_ns for reply in replies],
+            [0 if reply is None else reply.missed_sync_events for reply in replies],
+        )
 
     def _torque_actual(self) -> np.ndarray:
         """The drives' torque actual values of the latest replies [N·m] (those
@@ -510,7 +519,7 @@ class Master:
                 self._torques_nm,
                 estimates() if estimates else None,
                 self._torque_actual(),
-                self._bus_record,
+                self._bus_record(),
             )
         self._last_reference = reference.position_rad
         inputs = self.inputs
@@ -622,18 +631,14 @@ class Master:
         for slave, reply in replies.items():
             if reply.working_counter:
                 self.inputs[slave] = reply
-        missing, offsets, missed = [], [], []
-        inputs = self.inputs
+        missing = []
         for index, slave in enumerate(self._slaves()):
             reply = replies.get(slave)
             short = reply is None or reply.working_counter < SLAVE_WORKING_COUNTER
             if short:
                 self.stats.slave_wkc_errors[index] += 1
-            latest = inputs.get(slave)
             missing.append(short)
-            offsets.append(latest.sync0_offset_ns if latest is not None else 0)
-            missed.append(latest.missed_sync_events if latest is not None else 0)
-        self._bus_record = (missing, offsets, missed)
+        self._reply_missing = missing
         if wkc < self._expected_wkc():
             self.stats.wkc_errors += 1
             self.stats.consecutive_failures += 1

@@ -69,7 +69,8 @@ _VECTOR_FIELDS = (
 )
 
 
-_BUS_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
+BUS_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
+"""The fields of :class:`TraceArrays` that record the bus rather than the arm."""
 _BUS_TYPES = (bool, np.int32, np.int32)
 
 
@@ -129,7 +130,7 @@ class RunTrace:
             np.full(len(torque_nm), np.nan) if torque_actual_nm is None else torque_actual_nm,
         )
         if bus is not None:
-            for name, dtype, values in zip(_BUS_FIELDS, _BUS_TYPES, bus, strict=True):
+            for name, dtype, values in zip(BUS_FIELDS, _BUS_TYPES, bus, strict=True):
                 array = self._bus.get(name)
                 if array is None:
                     array = self._bus[name] = np.zeros((self.capacity, len(values)), dtype)
@@ -164,5 +165,5 @@ class RunTrace:
             time_s=self._time_s[order],
             **{name: rows(name) for name in _VECTOR_FIELDS[:5]},
             **{name: optional(name) for name in _VECTOR_FIELDS[5:]},
-            **{name: self._bus[name][order] if complete_bus else None for name in _BUS_FIELDS},
+            **{name: self._bus[name][order] if complete_bus else None for name in BUS_FIELDS},
         )

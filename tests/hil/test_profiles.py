@@ -14,6 +14,7 @@ from contract.fault_timeline import parse_timed_fault
 from contract.profile import PROFILE_NAMES, PROFILE_OBJECT
 from controller.experiments.spec import ExperimentSpec, prepare
 from controller.master.bus_cycle import MasterConfig
+from controller.master.run_trace import BUS_FIELDS
 from hil.local_rig import local_master
 
 IDEAL_FINGERPRINTS = {
@@ -25,9 +26,6 @@ IDEAL_FINGERPRINTS = {
 """SHA-256 of the trace and the plant's true history of each run below, recorded on the
 commit before the first non-ideal layer (x86-64 Linux, the pinned PyBullet and pinocchio):
 the ideal profile must give these bits for ever."""
-
-BUS_RECORD_FIELDS = ("reply_missing", "sync0_offset_ns", "missed_set_points")
-"""The trace's fields that record the bus rather than the arm."""
 
 RUNS = {
     "nsc on case II": (
@@ -73,7 +71,7 @@ def fingerprint(name: str, profile: str = "ideal", switch_to: str | None = None)
             # The bus's own record (reply flags, Sync0 offsets, missed set-points), added
             # after these digests were taken and not the physics, is left out: its
             # determinism is tested with the master (tests/controller/master).
-            if value is not None and field.name not in BUS_RECORD_FIELDS:
+            if value is not None and field.name not in BUS_FIELDS:
                 digest.update(np.ascontiguousarray(value).tobytes())
         digest.update(bus.history.window(0, bus.history.newest_cycle).tobytes())
         if switch_to is not None:
