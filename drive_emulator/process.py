@@ -28,6 +28,7 @@ from pathlib import Path
 
 import zenoh
 
+from contract import cycle_record
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError, HilError, WireError
 from contract.ethercat import AlState
@@ -124,6 +125,15 @@ class DriveNode:
         self._said_stale: set[int] = set()
         self.state_ages = StateAges()
         """The plant state's age at each cycle's Sync0 (:mod:`drive_emulator.state_age`)."""
+        self.cycle_record = (
+            cycle_record.CycleRecord(("state_age", "frame_absent", "watchdog"))
+            if pacing is Pacing.REALTIME
+            else None
+        )
+        """Realtime: per cycle, the plant state's age at Sync0 [cycles], whether the frame
+        was absent, whether the wall-clock watchdog had fired before it
+        (:func:`contract.cycle_record.drives_file`; ``hil replay`` imposes them)."""
+        self._watchdog_fired = False
         if batch:
             self._input_publishers = [
                 session.declare_publisher(keys.input_batch(self.slaves[0]), express=True)
@@ -292,6 +302,11 @@ class DriveNode:
 
     def _run_cycle(self, cycle: int, outputs: tuple | None, state: PlantState) -> None:
         self.state_ages.record(cycle - state.cycle)
+        if self.cycle_record is not None:
+            self.cycle_record.append(
+                cycle, (cycle - state.cycle, outputs is None, self._watchdog_fired)
+            )
+            self._watchdog_fired = False
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
         if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
@@ -343,6 +358,7 @@ class DriveNode:
             for drive in self.drives:
                 if silent > drive.config.watchdog_s and drive.application_layer.outputs_valid:
                     drive.communication_lost()
+                    self._watchdog_fired = True
                     report_safe(drive, f"no frame for {silent * 1e3:.0f} ms")
 
     def close(self) -> None:
@@ -553,6 +569,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="at exit, write what the drives measured (the plant state's age at Sync0) to "
         "drives-FIRST-LAST.json here",
     )
+    parser.add_argument(
+        "--disturbance-dir",
+        type=Path,
+        default=None,
+        help="realtime: at exit, write the drives' record of each cycle (the plant state's "
+        "age, absent frames) here, for hil replay",
+    )
 
 
 def main(args: argparse.Namespace) -> int:
@@ -597,6 +620,10 @@ def main(args: argparse.Namespace) -> int:
             print(f"{name}: {node.state_ages.describe()}", file=sys.stderr)
         if args.statistics_dir is not None:
             write_statistics(args.statistics_dir, node)
+        if args.disturbance_dir is not None and node.cycle_record is not None:
+            node.cycle_record.write(
+                args.disturbance_dir / cycle_record.drives_file(node.slaves), slaves=node.slaves
+            )
     return 0
 
 

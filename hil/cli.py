@@ -13,6 +13,7 @@ hil identify [--out FILE]   identify the dynamics through the rig; write the mod
 hil status                  list the live processes and their states
 hil log FILE                summary of a recording (--record), --csv DIR exports it
 hil compare A B             two runs' joint errors cycle by cycle: where they part, and why
+hil replay RUN --out DIR    a realtime run in lockstep with its recorded disturbances
 hil bench [--json FILE]     throughput and timing figures
 hil master|drive|plant ...  start one process on its own (the rig can span hosts)
 hil record --out FILE       record a running rig to an MCAP file
@@ -24,11 +25,13 @@ import argparse
 import contextlib
 import json
 import shlex
+import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+from contract import cycle_record
 from contract.errors import ConfigError, HilError
 from contract.keys import Keys
 from contract.pacing import Pacing
@@ -301,8 +304,14 @@ def _launch(
         args.mode,
         args.seed,
         args.cycle_ms,
-        plant_args=_plant_args(args),
-        drive_args=["--jitter", args.jitter, *_profile_args(args), *_statistics_args(args)],
+        plant_args=_plant_args(args) + _disturbance_args(args, serve),
+        drive_args=[
+            "--jitter",
+            args.jitter,
+            *_profile_args(args),
+            *_statistics_args(args),
+            *_disturbance_args(args, serve),
+        ],
         drive_host=args.drive_host,
     )
     if getattr(args, "record", None) is not None and launcher.starts(RECORDER_ROLE):
@@ -352,6 +361,15 @@ def _statistics_args(args: argparse.Namespace) -> list[str]:
     """Where the drives write what they measured at exit, if asked (``hil soak``)."""
     directory = getattr(args, "statistics_dir", None)
     return [] if directory is None else ["--statistics-dir", str(directory)]
+
+
+def _disturbance_args(args: argparse.Namespace, serve: bool) -> list[str]:
+    """Realtime, one run into a directory: where the drives and the plant write their
+    record of each cycle at exit (:mod:`contract.cycle_record`, for ``hil replay``)."""
+    out = getattr(args, "out", None)
+    if serve or out is None or args.mode != Pacing.REALTIME.value:
+        return []
+    return ["--disturbance-dir", str(out / cycle_record.DIRECTORY)]
 
 
 def _profile_args(args: argparse.Namespace) -> list[str]:
@@ -586,10 +604,14 @@ def _run_once(args: argparse.Namespace, stop: StopSignal, observe=None) -> tuple
     """Start a rig for one experiment into ``args.out``; return the status and result."""
     args.out.mkdir(parents=True, exist_ok=True)
     from controller.experiments.run_record import MASTER_RESULT_FILE, RESULT_FILE, write_json
+    from hil.replay import write_experiment
 
     result_path = args.out / RESULT_FILE
     result_path.unlink(missing_ok=True)
     (args.out / MASTER_RESULT_FILE).unlink(missing_ok=True)
+    # An earlier run's records must not pass for this one's.
+    shutil.rmtree(args.out / cycle_record.DIRECTORY, ignore_errors=True)
+    write_experiment(args.out, args)
     layout = _layout(args)
     launcher, master = _launch(args, layout, args.out / "logs", duration=args.duration)
     status = _supervise(
@@ -873,10 +895,10 @@ def cmd_tune(args: argparse.Namespace) -> int:
 def cmd_soak(args: argparse.Namespace) -> int:
     from contract.process import REALTIME_PRIORITIES
     from hil.machine_limit import cyclictest_available, read_cyclictest, start_cyclictest
+    from hil.replay import lockstep_run
     from hil.soak import (
         SAMPLE_PERIOD_S,
         ProcessSampler,
-        lockstep_twin,
         realtime_targets,
         recording_checks,
         state_ages,
@@ -945,7 +967,9 @@ def cmd_soak(args: argparse.Namespace) -> int:
     if result is None:
         return status or 1
     print("hil soak: the same timeline in lockstep, in-process, for the tracking…", file=sys.stderr)
-    tracking, worse = tracking_check(result, lockstep_twin(run_args, args.cycle_ms * 1e-3))
+    # The same timeline without the wall clock's disturbances (the law, the reference,
+    # the injected jitter, the seed): what the law does on its own.
+    tracking, worse = tracking_check(result, lockstep_run(run_args))
     checks = recording_checks(run_args.record, result["bus_cycles"])
     short = result["wkc_errors"] / max(1, result["bus_cycles"])
     ages = state_ages(run_args.statistics_dir)
@@ -1601,6 +1625,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     compare_command.add_arguments(compare)
     compare.set_defaults(handler=compare_command.main)
+
+    replay = commands.add_parser(
+        "replay", help="a realtime run again in lockstep, with its disturbances imposed"
+    )
+    from hil import replay as replay_command
+
+    replay_command.add_arguments(replay)
+    replay.set_defaults(handler=replay_command.main)
 
     bench = commands.add_parser("bench", help="throughput and realtime timing figures")
     bench.add_argument("--json", default=None, help="also write the figures to this file")

@@ -13,7 +13,7 @@ processes' bits.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -158,10 +158,14 @@ def local_master(
     profile: str = DEFAULT_PROFILE,
     layers: dict | None = None,
     payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M,
+    warm_k: float | None = None,
+    bus_factory: Callable[[list[Drive], ArmPlant, str], LocalBus] = LocalBus,
 ) -> tuple[Master, LocalBus]:
     """A master over a local bus with the rig's defaults (the plant at home), the plant
     and drives with ``profile``'s layers (:mod:`contract.profile`), ``layers`` replacing
-    some of its values."""
+    some of its values, the joints ``warm_k`` above ambient [K]; ``bus_factory`` makes
+    the bus from the drives, the arm and the profile's name (a :class:`LocalBus`, or one
+    that imposes a realtime run's disturbances, :mod:`hil.replay`)."""
     chosen = with_overrides(profile_named(profile), layers or {})
     drives = [
         Drive(
@@ -177,7 +181,7 @@ def local_master(
         )
         for slave in range(1, JOINT_COUNT + 1)
     ]
-    plant = plant_layers(chosen)
+    plant = plant_layers(chosen, warm_k=warm_k)
     arm = ArmPlant(
         build_true_robot(
             seed=config.seed,
@@ -190,7 +194,7 @@ def local_master(
         **plant.arm_options(),
     )
     arm.reset(np.radians(HOME_POSE_DEG))
-    bus = LocalBus(drives, arm, profile)
+    bus = bus_factory(drives, arm, profile)
     model = model or DynamicsModel()
     master = Master(
         bus, law or ComputedTorque(), model, config, trajectory=trajectory, faults=faults
@@ -207,12 +211,15 @@ def local_experiment(
     layers: dict | None = None,
     payload_offset_m: tuple[float, float, float] = DEFAULT_PAYLOAD_OFFSET_M,
     out: Path | None = None,
+    warm_k: float | None = None,
+    bus_factory: Callable[[list[Drive], ArmPlant, str], LocalBus] = LocalBus,
 ) -> dict:
     """The full result of one experiment in-process: what ``hil run`` would write.
 
     ``spec`` defaults to the configuration's trajectory and duration with IDC. With
     ``out``, the run's files go there as ``hil run`` writes them (``trace.npz`` with the
-    truth, ``tracking.png``, ``result.json``).
+    truth, ``tracking.png``, ``result.json``). ``warm_k`` and ``bus_factory`` as
+    :func:`local_master` takes them.
     """
     spec = spec or ExperimentSpec(
         trajectory=config.trajectory, duration_s=config.duration_s, model="nominal"
@@ -229,6 +236,8 @@ def local_experiment(
         profile=profile,
         layers=layers,
         payload_offset_m=payload_offset_m,
+        warm_k=warm_k,
+        bus_factory=bus_factory,
     )
     try:
         record = master_report(master.run(), master.trace.arrays(), prepared, master.model)

@@ -271,26 +271,6 @@ def verdict(result: dict, memory: dict, recording: dict) -> list[str]:
     return problems
 
 
-def lockstep_twin(run_args, cycle_s: float) -> dict:
-    """The soak's experiment in lockstep, in-process, with the same timeline (the law,
-    the reference, the injected jitter, the seed): what the law does without the wall
-    clock's disturbances. Its result (:func:`hil.local_rig.local_experiment`)."""
-    from contract.jitter import parse_jitter
-    from controller.master.bus_cycle import MasterConfig
-    from controller.master.process import experiment_spec
-    from hil.local_rig import local_experiment
-
-    return local_experiment(
-        MasterConfig(cycle_s=cycle_s, duration_s=run_args.duration, seed=run_args.seed),
-        experiment_spec(run_args),
-        jitter=parse_jitter(run_args.jitter),
-        payload_kg=run_args.payload_kg,
-        profile=run_args.profile,
-        layers=run_args.layer_values or None,
-        payload_offset_m=tuple(run_args.payload_offset_m),
-    )
-
-
 def tracking_check(realtime: dict, lockstep: dict) -> tuple[dict, list[str]]:
     """The realtime run's MRMSE_J beside its lockstep twin's, and what fell short: more
     than :data:`TRACKING_RATIO_LIMIT` times the twin's, or a run the twin completed

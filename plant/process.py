@@ -25,11 +25,13 @@ import json
 import sys
 import threading
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import zenoh
 
+from contract import cycle_record
 from contract.arm import HOME_POSE_DEG, JOINT_COUNT, JOINTS
 from contract.errors import ConfigError, FaultRequestError, HilError, WireError
 from contract.fault_request import PLANT, FaultRequest
@@ -108,6 +110,15 @@ class PlantNode:
         """Realtime: (wall time [s], cycle) of the latest sync, what the pace is checked
         against."""
         self._behind_said = False
+        self.cycle_record = (
+            cycle_record.CycleRecord(
+                [f"late_{joint + 1}" for joint in range(JOINT_COUNT)] + ["behind_us"]
+            )
+            if pacing is Pacing.REALTIME
+            else None
+        )
+        """Realtime: per cycle integrated, which joints' commands were late, and how far
+        behind the bus's wall clock it ended (:data:`contract.cycle_record.PLANT_FILE`)."""
         self._step_wall_s = 0.0
         self._steps_timed = 0
         self._commands = Inbox(session, keys.all_plant_commands, wake_key=keys.plant_commands_wake)
@@ -197,6 +208,7 @@ class PlantNode:
                 return
             self._pending.pop(self._cycle, None)
             joint_commands = []
+            late = [0] * JOINT_COUNT
             for joint in range(JOINT_COUNT):
                 if joint not in self._live_joints:
                     joint_commands.append(HOLD)
@@ -205,11 +217,15 @@ class PlantNode:
                 else:  # late in realtime: the previous torque goes on from the start
                     last = self._last[joint]
                     joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
+                    late[joint] = 1
             self._last = joint_commands
             started = time.perf_counter()
             result = step_with_faults(self.arm, self.injected, joint_commands)
             if self.pacing is Pacing.REALTIME:
-                self._check_pace(time.perf_counter() - started)
+                behind_s = self._check_pace(time.perf_counter() - started)
+                self.cycle_record.append(
+                    self._cycle, [*late, max(-(2**31) + 1, min(2**31 - 1, round(behind_s * 1e6)))]
+                )
             self._applied = result.applied_torques_nm
             self._cycle += 1
             self.cycles += 1
@@ -222,16 +238,17 @@ class PlantNode:
             if self.injected.active or self._injection.announced:
                 self._injection.announce_if_changed(self._cycle)
 
-    def _check_pace(self, step_s: float) -> None:
-        """Realtime: say once when the plant has fallen behind the bus's wall clock (the
-        drives fault on states that come too late)."""
+    def _check_pace(self, step_s: float) -> float:
+        """Realtime: how far behind the bus's wall clock the cycle just integrated ended
+        [s] (0 before the master's sync); said once when too far (the drives fault on
+        states that come too late)."""
         self._step_wall_s += step_s
         self._steps_timed += 1
-        if self._pace is None or self._behind_said:
-            return
+        if self._pace is None:
+            return 0.0
         origin_s, origin_cycle = self._pace
         behind_s = time.monotonic() - origin_s - (self._cycle + 1 - origin_cycle) * self.arm.cycle_s
-        if behind_s > BEHIND_WARNING_S:
+        if behind_s > BEHIND_WARNING_S and not self._behind_said:
             self._behind_said = True
             print(
                 f"plant: integrating {behind_s * 1e3:.0f} ms behind the bus at cycle "
@@ -242,6 +259,7 @@ class PlantNode:
                 file=sys.stderr,
                 flush=True,
             )
+        return behind_s
 
     def _publish(self, positions, velocities, motor_positions, motor_velocities) -> None:
         """Publish what the encoders see; keep the links' truth for the referee."""
@@ -440,6 +458,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default 0, a cold arm)",
     )
     parser.add_argument(
+        "--disturbance-dir",
+        type=Path,
+        default=None,
+        help="realtime: at exit, write the plant's record of each cycle (late commands, "
+        "how far behind the wall clock) here, for hil replay",
+    )
+    parser.add_argument(
         "--home-deg",
         type=float,
         nargs=JOINT_COUNT,
@@ -497,4 +522,6 @@ def main(args: argparse.Namespace) -> int:
         node.close()
         close_session(session, "plant")
         arm.close()
+        if args.disturbance_dir is not None and node.cycle_record is not None:
+            node.cycle_record.write(args.disturbance_dir / cycle_record.PLANT_FILE)
     return 0

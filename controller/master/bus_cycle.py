@@ -31,6 +31,7 @@ from contract.cia402 import (
     power_state_from_statusword,
     reports_operation_enabled,
 )
+from contract.cycle_record import CycleRecord
 from contract.errors import ConfigError, HilError
 from contract.ethercat import (
     AL_STATE_MASK,
@@ -264,6 +265,13 @@ class Master:
         self.trajectory: Trajectory = trajectory
         self.trace = RunTrace()
         """The tracked cycles, for reports after the run (:mod:`controller.master.run_trace`)."""
+        self.reply_record = (
+            CycleRecord([f"reply_absent_{slave}" for slave in self._slaves()])
+            if config.pacing is Pacing.REALTIME
+            else None
+        )
+        """Realtime: per bus cycle and slave, whether its reply was not there at the
+        deadline (what the wall clock did; ``hil replay`` imposes it in lockstep)."""
         self._approach: PointToPoint | None = None
         self._hold_reference: Reference | None = None
         self._squared_error = np.zeros(n)
@@ -639,6 +647,10 @@ class Master:
                 self.stats.slave_wkc_errors[index] += 1
             missing.append(short)
         self._reply_missing = missing
+        if self.reply_record is not None:
+            self.reply_record.append(
+                self._cycle - 1, [slave not in replies for slave in self._slaves()]
+            )
         if wkc < self._expected_wkc():
             self.stats.wkc_errors += 1
             self.stats.consecutive_failures += 1

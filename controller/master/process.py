@@ -21,6 +21,7 @@ from pathlib import Path
 
 import zenoh
 
+from contract import cycle_record
 from contract.arm import JOINT_COUNT
 from contract.errors import HilError
 from contract.fault_request import PayloadRequest
@@ -311,6 +312,10 @@ def main(args: argparse.Namespace) -> int:
             result = record.result
             directory = _run_directory(args, run, prepared)
             if directory is not None:
+                if master.reply_record is not None:
+                    master.reply_record.write(
+                        directory / cycle_record.DIRECTORY / cycle_record.MASTER_FILE
+                    )
                 write_record(directory, record)
             control.finish(result)
             _report_result(result)

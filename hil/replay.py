@@ -1,0 +1,463 @@
+"""``hil replay RUN_DIR --out DIR``: a realtime run again, in lockstep, with exactly the
+disturbances its wall clock made.
+
+A realtime run differs from its lockstep twin only where the wall clock intervened, and
+each process knows where, cycle by cycle (:mod:`contract.cycle_record`): the master which
+replies were not there at its deadline; each drive host which plant state its Sync0
+latched (the state's age) and whether a frame was absent or its wall-clock watchdog had
+fired; the plant which joints' commands were late when it integrated (the previous torque
+went on). ``hil run`` and ``hil soak`` in realtime have them write it in the run's
+``disturbances/``, and the experiment itself in ``experiment.json``.
+
+The replay runs that experiment in-process (:mod:`hil.local_rig`, the lockstep rig the
+fingerprint tests hold to the processes' bits) over a :class:`ReplayBus`, which imposes
+each recorded disturbance at its cycle, and writes a run directory as ``hil run`` does.
+Everything else that differs between the two modes is drawn the same: the Sync0 jitter
+and the injected faults come from the same seeded streams, the fault timeline acts in the
+same cycles. So the replay is bit-exact against itself, and what it does not reproduce of
+the realtime run is what the records do not hold — :func:`hil.compare.compare_runs` says
+how much that is, in the two measures of ``replay.json``: the MRMSE_J ratio and the RMS
+difference of the joint-error traces as a share of the realtime run's MRMSE_J.
+
+Not replayed: faults injected from outside the run's timeline (``hil inject``, the
+dashboard) while it ran, and runs on the EtherCAT segment (its wire has no such record).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from contract import cycle_record
+from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
+from contract.pacing import Pacing
+from contract.wire import InputFrame, OutputFrame, PlantCommand
+from drive_emulator.drive import Drive
+from hil.local_rig import LocalBus
+from plant.arm import ArmPlant, JointCommand
+from plant.command import HOLD
+from plant.fault_injection import step_with_faults
+
+EXPERIMENT_FILE = "experiment.json"
+"""The experiment of a run, in its directory: the resolved options it ran with."""
+
+REPLAY_FILE = "replay.json"
+"""What a replay explains of its realtime run, in the replay's directory."""
+
+TARGET_SHARE = 0.10
+"""The replay explains its run when the MRMSE_J ratio is within 1 ± this and the RMS
+difference of the error traces at most this share of the run's MRMSE_J."""
+
+_EXPERIMENT_KEYS = (
+    "law",
+    "gains",
+    "case",
+    "trajectory",
+    "repeatability",
+    "duration",
+    "model",
+    "excitation",
+    "faults",
+    "following_error",
+    "following_error_time_ms",
+    "mode",
+    "seed",
+    "cycle_ms",
+    "jitter",
+    "payload_kg",
+    "payload_offset_m",
+    "profile",
+    "layers",
+    "layer_values",
+    "warm_k",
+    "max_consecutive_failures",
+    "drive_host",
+)
+"""What of ``hil run``'s resolved options makes the experiment (nothing of where it ran)."""
+
+_KEPT_STATES = 256
+"""Plant states the replay keeps for drives that latched an old one [cycles]; older
+ones are far past the drives' stale-state limit."""
+
+
+def write_experiment(out: Path, args: argparse.Namespace) -> Path:
+    """``experiment.json`` in ``out``: the options of ``args`` that make the experiment."""
+    values = {}
+    for key in _EXPERIMENT_KEYS:
+        value = getattr(args, key, None)
+        if isinstance(value, Path):
+            value = str(value)
+        elif isinstance(value, tuple):
+            value = list(value)
+        values[key] = value
+    path = out / EXPERIMENT_FILE
+    path.write_text(json.dumps(values, indent=2) + "\n")
+    return path
+
+
+def read_experiment(run: Path) -> argparse.Namespace:
+    """The experiment :func:`write_experiment` left in ``run`` (raises ConfigError)."""
+    path = run / EXPERIMENT_FILE
+    try:
+        values = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(
+            f"{run}: no {EXPERIMENT_FILE} (not a run directory of hil run or hil soak, or "
+            "one written before runs recorded their experiment)"
+        ) from None
+    except (OSError, ValueError) as error:
+        raise ConfigError(f"{path}: unreadable ({error})") from None
+    missing = [key for key in _EXPERIMENT_KEYS if key not in values]
+    if not isinstance(values, dict) or missing:
+        raise ConfigError(f"{path}: lacks {missing}")
+    values["faults"] = list(values["faults"] or [])
+    values["payload_offset_m"] = tuple(values["payload_offset_m"])
+    return argparse.Namespace(**values)
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """A realtime run's record of each cycle, one row per bus cycle from ``first_cycle``
+    (slaves and joints in columns, slave j driving joint j)."""
+
+    first_cycle: int
+    """The cycle of row 0."""
+    reply_absent: np.ndarray
+    """Per slave, its reply was not at the master by the deadline (bool, (N, slaves))."""
+    state_age: np.ndarray
+    """Per slave, the age of the plant state its Sync0 latched [cycles] ((N, slaves))."""
+    frame_absent: np.ndarray
+    """Per slave, Sync0 came without the master's frame (bool, (N, slaves))."""
+    watchdog: np.ndarray
+    """Per slave, its wall-clock watchdog had fired before the cycle (bool, (N, slaves))."""
+    late: np.ndarray
+    """Per joint, the plant integrated without its command (bool, (N, joints))."""
+    behind_us: np.ndarray
+    """How far behind the wall clock the plant ended each cycle [µs], shape (N,)."""
+    unknown_rows: int
+    """Rows some process has no record of (it did not run the cycle): left undisturbed."""
+
+    def row(self, cycle: int) -> int | None:
+        """The row of ``cycle``, or None outside the record."""
+        row = cycle - self.first_cycle
+        return row if 0 <= row < len(self.state_age) else None
+
+    def counts(self) -> dict:
+        """How many of each disturbance the record holds (JSON-ready)."""
+        ages = self.state_age
+        return {
+            "cycles": len(ages),
+            "replies_absent": int(self.reply_absent.sum()),
+            "sync0s_with_an_old_state": int((ages > 0).sum()),
+            "sync0s_with_a_state_from_after": int((ages < 0).sum()),
+            "oldest_state_cycles": int(ages.max()) if ages.size else 0,
+            "frames_absent": int(self.frame_absent.sum()),
+            "watchdog_expiries": int(self.watchdog.sum()),
+            "late_commands": int(self.late.sum()),
+            "plant_most_behind_ms": float(self.behind_us.max()) / 1e3 if ages.size else 0.0,
+            "unknown_rows": self.unknown_rows,
+        }
+
+
+def load_disturbances(run: Path, slave_count: int = JOINT_COUNT) -> Disturbances:
+    """The records of ``run/disturbances/`` merged by cycle (raises ConfigError saying
+    which record is missing, truncated or incomplete)."""
+    directory = run / cycle_record.DIRECTORY
+    if not directory.is_dir():
+        raise ConfigError(
+            f"{run}: no {cycle_record.DIRECTORY}/ (the record of a realtime run's "
+            "disturbances, which hil run and hil soak write in realtime)"
+        )
+    master = _read(directory / cycle_record.MASTER_FILE)
+    plant = _read(directory / cycle_record.PLANT_FILE)
+    drive_records = []
+    for path in sorted(directory.glob("drives-*.npz")):
+        record = _read(path)
+        drive_records.append((record, [int(s) for s in record.metadata.get("slaves", [])]))
+    hosted = sorted(slave for _, slaves in drive_records for slave in slaves)
+    if hosted != list(range(1, slave_count + 1)):
+        raise ConfigError(
+            f"{directory}: the drives' records cover slaves {hosted}, expected "
+            f"1 to {slave_count} once each (a drive process that did not end cleanly "
+            "writes none)"
+        )
+    first = master.first_cycle
+    last = max(master.last_cycle, *(record.last_cycle for record, _ in drive_records))
+    rows = last - first + 1
+
+    def spread(record: cycle_record.RecordedCycles, columns: list[str]) -> np.ndarray:
+        """``columns`` of ``record`` on the master's rows (UNKNOWN where it has none)."""
+        out = np.full((rows, len(columns)), cycle_record.UNKNOWN, dtype=np.int64)
+        start = record.first_cycle - first
+        values = np.stack([record.column(name) for name in columns], axis=1)
+        lo, hi = max(0, start), min(rows, start + len(values))
+        if hi > lo:
+            out[lo:hi] = values[lo - start : hi - start]
+        return out
+
+    absent = spread(master, [f"reply_absent_{s}" for s in range(1, slave_count + 1)])
+    late_and_behind = spread(
+        plant, [*(f"late_{j}" for j in range(1, slave_count + 1)), "behind_us"]
+    )
+    drives = np.full((rows, slave_count, 3), cycle_record.UNKNOWN, dtype=np.int64)
+    for record, slaves in drive_records:
+        values = spread(record, ["state_age", "frame_absent", "watchdog"])
+        for slave in slaves:
+            drives[:, slave - 1] = values
+    # The last frame's replies are never awaited, and a drive may run a cycle the plant
+    # never integrates: rows at the ends that some process lacks are left undisturbed.
+    unknown = (
+        (absent == cycle_record.UNKNOWN).any(axis=1)
+        | (late_and_behind == cycle_record.UNKNOWN).any(axis=1)
+        | (drives == cycle_record.UNKNOWN).any(axis=(1, 2))
+    )
+    known = lambda values: np.where(values == cycle_record.UNKNOWN, 0, values)  # noqa: E731
+    return Disturbances(
+        first_cycle=first,
+        reply_absent=known(absent).astype(bool),
+        state_age=known(drives[:, :, 0]),
+        frame_absent=known(drives[:, :, 1]).astype(bool),
+        watchdog=known(drives[:, :, 2]).astype(bool),
+        late=known(late_and_behind[:, :slave_count]).astype(bool),
+        behind_us=known(late_and_behind[:, slave_count]),
+        unknown_rows=int(unknown[1:-1].sum()) if rows > 2 else 0,
+    )
+
+
+def _read(path: Path) -> cycle_record.RecordedCycles:
+    if not path.is_file():
+        raise ConfigError(
+            f"{path.parent.parent}: the disturbance record lacks {path.name} (its process "
+            "did not end cleanly, or the run was not realtime)"
+        )
+    record = cycle_record.read_cycle_record(path)
+    if record.truncated:
+        raise ConfigError(
+            f"{path}: the record stopped after {len(record.values)} cycles (its capacity): "
+            "the run is longer than a replay can follow"
+        )
+    return record
+
+
+class ReplayBus(LocalBus):
+    """The in-process bus with a realtime run's disturbances imposed at their cycles.
+
+    At cycle k, in the order the processes would have met them: each drive whose
+    watchdog had fired leaves OP; each drive latches the state its record names (k − age;
+    a state older than the drives' stale limit faults it, as in its process); a frame
+    recorded absent is a Sync0 without a set-point; the plant integrates with the late
+    joints' previous commands (offset 0); a drive that latched the state after k (eight
+    processes, its frame late) runs after the plant; the master gets only the replies
+    that were there at its deadline.
+    """
+
+    def __init__(
+        self, drives: list[Drive], arm: ArmPlant, profile: str, disturbances: Disturbances
+    ) -> None:
+        super().__init__(drives, arm, profile)
+        self.disturbances = disturbances
+        self._states: dict[int, tuple[list[float], list[float]]] = {
+            0: (self._positions, self._velocities)
+        }
+        self._state_cycle = 0
+        self._last_commands = [HOLD] * len(drives)
+        self._said_stale: set[int] = set()
+
+    def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
+        super().sync_plant(cycle, timeout_s, profile)
+        self._state_cycle = cycle
+        self._states = {cycle: (self._positions, self._velocities)}
+
+    def send(self, frame: OutputFrame) -> None:
+        from drive_emulator.process import STALE_STATE_S, fault_on_stale_state
+
+        cycle = frame.cycle
+        row = self.disturbances.row(cycle)
+        cycle_s = self.arm.cycle_s
+        inputs: list[InputFrame | None] = [None] * len(self.drives)
+        commands: list[PlantCommand | None] = [None] * len(self.drives)
+        after = []
+
+        def run(index: int, age: int, absent: bool) -> None:
+            drive = self.drives[index]
+            positions, velocities = self._states[cycle - age]
+            inputs[index], commands[index] = drive.cycle_at(
+                cycle,
+                None if absent else frame.outputs[index],
+                positions[index],
+                velocities[index],
+                age * cycle_s,
+            )
+
+        for index, drive in enumerate(self.drives):
+            if row is None:
+                run(index, 0, False)
+                continue
+            d = self.disturbances
+            if d.watchdog[row, index]:
+                drive.communication_lost()
+            age = int(d.state_age[row, index])
+            if age < 0:
+                after.append(index)
+                continue
+            age = min(age, cycle - min(self._states))
+            if age * cycle_s > STALE_STATE_S:
+                fault_on_stale_state([drive], age, age * cycle_s, self._said_stale)
+            run(index, age, bool(d.frame_absent[row, index]))
+        joint_commands = []
+        for index, command in enumerate(commands):
+            late = command is None or (row is not None and self.disturbances.late[row, index])
+            if late:
+                last = self._last_commands[index]
+                joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
+            else:
+                joint_commands.append(
+                    JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
+                )
+        self._last_commands = joint_commands
+        result = step_with_faults(self.arm, self.plant_faults, joint_commands)
+        self._positions = result.motor_positions_rad.tolist()
+        self._velocities = result.motor_velocities_rad_s.tolist()
+        self._states[cycle + 1] = (self._positions, self._velocities)
+        self._states.pop(cycle + 1 - _KEPT_STATES, None)
+        self.history.record(
+            cycle + 1, result.positions_rad, result.velocities_rad_s, result.applied_torques_nm
+        )
+        for index in after:
+            run(index, -1, bool(self.disturbances.frame_absent[row, index]))
+        replies = {}
+        for index, reply in enumerate(inputs):
+            if row is None or not self.disturbances.reply_absent[row, index]:
+                replies[reply.slave] = reply
+        self._replies = {cycle: replies}
+
+
+def replay(run: Path, out: Path) -> dict:
+    """Replay ``run`` into ``out``; return what ``replay.json`` says (module docstring)."""
+    from hil.compare import compare_runs, comparison_lines, load_run, write_comparison
+
+    run_result = _realtime_result(run)
+    experiment = read_experiment(run)
+    disturbances = load_disturbances(run)
+    if out.resolve() == run.resolve():
+        raise ConfigError(f"--out must not be the run's own directory ({run})")
+    out.mkdir(parents=True, exist_ok=True)
+    result = lockstep_run(
+        experiment,
+        out=out,
+        bus_factory=lambda drives, arm, profile: ReplayBus(drives, arm, profile, disturbances),
+    )
+    comparison = compare_runs(load_run(run), load_run(out))
+    write_comparison(comparison, out)
+    figures = comparison.figures
+    ratio, share = figures["mrmse_ratio"], figures["rms_difference_share"]
+    report = {
+        "run": str(run),
+        "disturbances": disturbances.counts(),
+        "realtime_mrmse_joint_deg": run_result.get("mrmse_joint_deg"),
+        "replay_mrmse_joint_deg": result.get("mrmse_joint_deg"),
+        "mrmse_ratio": ratio,
+        "rms_difference_share": share,
+        "explained": (
+            ratio is not None
+            and share is not None
+            and abs(ratio - 1) <= TARGET_SHARE
+            and share <= TARGET_SHARE
+        ),
+        "realtime_error": run_result.get("error"),
+        "replay_error": result.get("error"),
+        "comparison": comparison_lines(figures),
+    }
+    (out / REPLAY_FILE).write_text(json.dumps(report, indent=2) + "\n")
+    from controller.experiments.run_record import RESULT_FILE, write_json
+
+    result["replay"] = {k: report[k] for k in ("run", "mrmse_ratio", "rms_difference_share")}
+    write_json(out / RESULT_FILE, result)
+    write_experiment(out, argparse.Namespace(**{**vars(experiment), "mode": "lockstep"}))
+    return report
+
+
+def _realtime_result(run: Path) -> dict:
+    path = run / "result.json"
+    try:
+        result = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{run}: not a run directory of hil run (no result.json)") from None
+    except (OSError, ValueError) as error:
+        raise ConfigError(f"{path}: unreadable ({error})") from None
+    if result.get("mode") != Pacing.REALTIME.value:
+        raise ConfigError(
+            f"{run}: a {result.get('mode')} run; only a realtime run has disturbances to "
+            "replay (a lockstep run replays as itself: run it again)"
+        )
+    return result
+
+
+def lockstep_run(
+    run_args: argparse.Namespace,
+    out: Path | None = None,
+    bus_factory=LocalBus,
+) -> dict:
+    """The experiment of ``run_args`` (``hil run``'s resolved options) in lockstep,
+    in-process, over ``bus_factory``'s bus; its result, and with ``out`` its files."""
+    from contract.jitter import parse_jitter
+    from controller.master.bus_cycle import MasterConfig
+    from controller.master.process import experiment_spec
+    from hil.local_rig import local_experiment
+
+    failures = run_args.max_consecutive_failures
+    return local_experiment(
+        MasterConfig(
+            cycle_s=run_args.cycle_ms * 1e-3,
+            duration_s=run_args.duration,
+            seed=run_args.seed,
+            max_consecutive_failures=failures or 2**31,
+        ),
+        experiment_spec(run_args),
+        jitter=parse_jitter(run_args.jitter),
+        payload_kg=run_args.payload_kg,
+        profile=run_args.profile,
+        layers=run_args.layer_values or None,
+        payload_offset_m=tuple(run_args.payload_offset_m),
+        out=out,
+        warm_k=run_args.warm_k,
+        bus_factory=bus_factory,
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """``hil replay``'s options."""
+    parser.add_argument("run", type=Path, help="a realtime run's directory (hil run --out)")
+    parser.add_argument(
+        "--out", type=Path, required=True, help="where the replay's run directory goes"
+    )
+
+
+def main(args: argparse.Namespace) -> int:
+    """Replay, print what it explains, write the files."""
+    print(f"hil replay: {args.run} in lockstep with its disturbances…", file=sys.stderr)
+    report = replay(args.run, args.out)
+    counts = report["disturbances"]
+    print(
+        f"hil replay: imposed over {counts['cycles']} cycles: {counts['replies_absent']} "
+        f"replies absent, {counts['sync0s_with_an_old_state']} Sync0s on an old plant "
+        f"state (oldest {counts['oldest_state_cycles']} cycles), {counts['late_commands']} "
+        f"late commands, {counts['frames_absent']} frames absent, "
+        f"{counts['watchdog_expiries']} watchdog expiries",
+        file=sys.stderr,
+    )
+    for line in report["comparison"]:
+        print(f"hil replay:   {line}", file=sys.stderr)
+    verdict = "explains" if report["explained"] else "does not explain"
+    print(
+        f"hil replay: the replay {verdict} the run within {100 * TARGET_SHARE:g} % "
+        f"(MRMSE_J ratio, RMS difference); {args.out / REPLAY_FILE}",
+        file=sys.stderr,
+    )
+    return 0
