@@ -1,0 +1,43 @@
+"""A realtime run of real processes, replayed in lockstep from what they recorded: the
+replay reproduces the run's trace bit for bit, in both layouts, however many
+disturbances the wall clock made (the records say how many; none is needed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hil.replay import replay
+from tests.integration.conftest import assert_nothing_left
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.mark.parametrize(
+    ("layout", "cycle_ms"), [(("--drive-host",), "1"), ((), "2")], ids=["drive-host", "eight"]
+)
+def test_a_realtime_run_replays_bit_for_bit(rig, tmp_path, layout, cycle_ms) -> None:
+    code = rig.run(
+        "--mode",
+        "realtime",
+        *layout,
+        "--cycle-ms",
+        cycle_ms,
+        "--law",
+        "nsc",
+        "--case",
+        "1",
+        "--duration",
+        "3",
+    )
+    assert code == 0, rig.output()
+    assert_nothing_left(rig)
+    report = replay(rig.out, tmp_path / "replay")
+    with np.load(rig.out / "trace.npz") as run, np.load(tmp_path / "replay" / "trace.npz") as again:
+        for name in ("measured_rad", "torque_nm", "reply_missing", "truth"):
+            assert np.array_equal(run[name], again[name]), (name, report["disturbances"])
+    assert report["explained"] and report["mrmse_ratio"] == 1.0, report
+    figures = json.loads((tmp_path / "replay" / "replay.json").read_text())
+    assert figures["disturbances"]["cycles"] >= rig.result()["bus_cycles"]
