@@ -36,6 +36,7 @@ import numpy as np
 from contract import cycle_record
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
+from contract.json_file import read_json
 from contract.pacing import Pacing
 from contract.wire import InputFrame, OutputFrame, PlantCommand
 from drive_emulator.drive import Drive
@@ -104,17 +105,15 @@ def write_experiment(out: Path, args: argparse.Namespace) -> Path:
 def read_experiment(run: Path) -> argparse.Namespace:
     """The experiment :func:`write_experiment` left in ``run`` (raises ConfigError)."""
     path = run / EXPERIMENT_FILE
-    try:
-        values = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(
-            f"{run}: no {EXPERIMENT_FILE} (not a run directory of hil run or hil soak, or "
-            "one written before runs recorded their experiment)"
-        ) from None
-    except (OSError, ValueError) as error:
-        raise ConfigError(f"{path}: unreadable ({error})") from None
+    values = read_json(
+        path,
+        f"no {EXPERIMENT_FILE} (not a run directory of hil run or hil soak, or one written "
+        "before runs recorded their experiment)",
+    )
+    if not isinstance(values, dict):
+        raise ConfigError(f"{path}: expected the run's options (an object), got {values!r:.40}")
     missing = [key for key in _EXPERIMENT_KEYS if key not in values]
-    if not isinstance(values, dict) or missing:
+    if missing:
         raise ConfigError(f"{path}: lacks {missing}")
     values["faults"] = list(values["faults"] or [])
     values["payload_offset_m"] = tuple(values["payload_offset_m"])
@@ -385,12 +384,9 @@ def replay(run: Path, out: Path) -> dict:
 
 def _realtime_result(run: Path) -> dict:
     path = run / "result.json"
-    try:
-        result = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{run}: not a run directory of hil run (no result.json)") from None
-    except (OSError, ValueError) as error:
-        raise ConfigError(f"{path}: unreadable ({error})") from None
+    result = read_json(path, "not there: not a run directory of hil run")
+    if not isinstance(result, dict):
+        raise ConfigError(f"{path}: expected a run's result (an object), got {result!r:.40}")
     if result.get("mode") != Pacing.REALTIME.value:
         raise ConfigError(
             f"{run}: a {result.get('mode')} run; only a realtime run has disturbances to "

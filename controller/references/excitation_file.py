@@ -15,6 +15,7 @@ import json
 from pathlib import Path
 
 from contract.errors import ConfigError
+from contract.json_file import read_json
 from controller.references.fourier_excitation import FourierExcitation
 
 FORMAT = "xb4-hil excitation"
@@ -44,12 +45,7 @@ def save_excitation(path: Path, excitation: FourierExcitation) -> None:
 def load_excitation(path: Path) -> FourierExcitation:
     """Read an excitation file; a wrong format, version or field is a ConfigError."""
     path = Path(path)
-    try:
-        document = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such excitation file") from None
-    except (ValueError, UnicodeDecodeError) as error:
-        raise ConfigError(f"{path}: not JSON: {error}") from None
+    document = read_json(path, "no such excitation file")
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ConfigError(f"{path}: expected format {FORMAT!r}, got {document.get('format')!r}")
     if document.get("version") != VERSION:

@@ -159,6 +159,12 @@ def test_what_is_not_a_realtime_run_with_a_full_record_is_refused(clean, tmp_pat
     full.write(partial / cycle_record.DIRECTORY / cycle_record.MASTER_FILE)
     with pytest.raises(ConfigError, match="stopped after 2 cycles"):
         load_disturbances(partial)
+    (partial / "experiment.json").write_text("[1, 2]")
+    with pytest.raises(ConfigError, match="expected the run's options"):
+        replay(partial, tmp_path / "x")
+    (partial / "experiment.json").write_text('{"law": "nsc"}')
+    with pytest.raises(ConfigError, match=r"lacks \['gains'"):
+        replay(partial, tmp_path / "x")
     (partial / "experiment.json").unlink()
     with pytest.raises(ConfigError, match=r"no experiment\.json"):
         replay(partial, tmp_path / "x")
