@@ -61,6 +61,9 @@ from plant.truth import build_true_robot
 class LocalBus:
     """Drives and plant called in-process, in the lockstep order of the real rig."""
 
+    telemetry_wanted = False
+    """Nobody listens in-process."""
+
     def __init__(self, drives: list[Drive], arm: ArmPlant, profile: str = DEFAULT_PROFILE) -> None:
         self.drives = drives
         self.bank = DriveBank(drives)

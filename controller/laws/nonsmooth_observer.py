@@ -35,7 +35,7 @@ import numpy as np
 from contract.arm import JOINTS
 from controller.laws.gains import NscGains
 from controller.laws.law import Reference
-from controller.laws.nonsmooth import clip_symmetric, sig
+from controller.laws.nonsmooth import sig
 
 Drift = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """f(x1, x2) [rad/s²] of method.md §1, e.g.
@@ -79,6 +79,11 @@ class NonsmoothObserver:
         """Upper clip of x̂1 in ⟨f̂⟩_N [rad]."""
         self.velocity_max_rad_s = np.array(velocity_max_rad_s, dtype=float)
         """Symmetric clip of x̂2 in ⟨f̂⟩_N [rad/s]."""
+        if np.any(~(self.velocity_max_rad_s >= 0.0)):
+            raise ValueError(
+                f"observer: expected velocity bounds ≥ 0 [rad/s], got {self.velocity_max_rad_s}"
+            )
+        self._velocity_min_rad_s = -self.velocity_max_rad_s
         ell, sigma = gains.ell, gains.sigma
         # The gains with their powers of ℓ, and the exponents m2, m3, m4, fixed per run.
         self._gain1 = ell * np.asarray(gains.l1)
@@ -104,14 +109,17 @@ class NonsmoothObserver:
 
     def clipped_state(self, reference: Reference) -> tuple[np.ndarray, np.ndarray]:
         """⟨x̂1⟩_N [rad] and ⟨x̂2⟩_N [rad/s] against ``reference`` (module docstring)."""
-        estimate = self.estimate
-        position = np.clip(
-            estimate.position_error_rad + reference.position_rad,
-            self.position_min_rad,
+        if self._z1 is None or self._z2 is None:
+            raise RuntimeError("NonsmoothObserver used before reset")
+        # np.clip's arithmetic (the larger of the value and the lower bound, then the
+        # smaller of that and the upper), without its dispatch: the bounds are fixed.
+        position = np.minimum(
+            np.maximum(self._z1 + reference.position_rad, self.position_min_rad),
             self.position_max_rad,
         )
-        velocity = clip_symmetric(
-            estimate.velocity_error_rad_s + reference.velocity_rad_s, self.velocity_max_rad_s
+        velocity = np.minimum(
+            np.maximum(self._z2 + reference.velocity_rad_s, self._velocity_min_rad_s),
+            self.velocity_max_rad_s,
         )
         return position, velocity
 

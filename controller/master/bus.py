@@ -42,6 +42,9 @@ class Bus(Protocol):
 
     slave_count: int
     """Slaves on the bus, numbered 1..slave_count."""
+    telemetry_wanted: bool
+    """Whether anyone may read the cycle's telemetry (the in-process bus has no reader:
+    the master then does not build it)."""
 
     def send(self, frame: OutputFrame) -> None:
         """Send cycle ``frame.cycle``'s output frame to every slave."""

@@ -786,7 +786,7 @@ class Master:
                     if lateness + execution > config.cycle_s * 1e9:
                         self.stats.missed_cycles += 1
                 self.stats.execution_ns.append(execution)
-                if self._cycle % config.telemetry_every == 0:
+                if self._cycle % config.telemetry_every == 0 and self.bus.telemetry_wanted:
                     self._publish_telemetry(lateness, execution)
                 self._cycle += 1
                 self.stats.cycles = self._cycle - self._first_cycle

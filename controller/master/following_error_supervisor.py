@@ -59,20 +59,25 @@ class FollowingErrorSupervisor:
         # first cycle outside).
         self._trip_after = math.floor(window.time_ms * 1e-3 / cycle_s + 1e-9) + 1
         self._outside = np.zeros(len(window.window_deg), dtype=np.int64)
+        self._counting = False
+        """Whether some joint's count is above 0 (a flag, not a reduction per cycle)."""
 
     def reset(self) -> None:
         """Forget the counts (a new run)."""
         self._outside[:] = 0
+        self._counting = False
 
     def update(self, error_rad: np.ndarray) -> FollowingErrorTrip | None:
         """One cycle's following error (measured − reference) [rad], joint 1 first; a
         trip, or None. A non-finite error counts as outside."""
         outside = ~(np.abs(error_rad) <= self._window_rad)
         if not outside.any():
-            if self._outside.any():
+            if self._counting:
                 self._outside[:] = 0
+                self._counting = False
             return None
         self._outside = np.where(outside, self._outside + 1, 0)
+        self._counting = True
         tripped = self._outside >= self._trip_after
         if not tripped.any():
             return None

@@ -102,5 +102,6 @@ def torques_nm(per_mille: np.ndarray, bus: BusScaling) -> np.ndarray:
 def torques_per_mille(torques: np.ndarray, bus: BusScaling) -> list[int]:
     """Joint torques [N·m] → target torque values (0x6071), rounded and clamped to peak."""
     limit = bus.max_torque_per_mille
-    values = np.clip(np.rint(torques / bus.rated_torque_nm * 1000.0), -limit, limit)
+    # np.clip's arithmetic without its dispatch (the limits are > 0).
+    values = np.minimum(np.maximum(np.rint(torques / bus.rated_torque_nm * 1000.0), -limit), limit)
     return values.astype(np.int64).tolist()

@@ -43,6 +43,9 @@ class ZenohBus:
     until every live slave has answered.
     """
 
+    telemetry_wanted = True
+    """The dashboard, the recorder and ``hil status`` read it."""
+
     def __init__(self, session: zenoh.Session, keys: Keys, slave_count: int) -> None:
         self.session = session
         self.keys = keys
