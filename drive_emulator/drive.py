@@ -44,7 +44,7 @@ from contract.wire import (
     MailboxService,
     PlantCommand,
     RxPdo,
-    trusted,
+    trusted_builder,
 )
 from drive_emulator.application_layer import ApplicationLayer
 from drive_emulator.current_loop import CurrentLoop, CurrentLoopConfig
@@ -88,6 +88,9 @@ SYNC_MANAGER_TYPES = (1, 2, 3, 4)
 """Object 0x1C00: SM0 mailbox out, SM1 mailbox in, SM2 outputs, SM3 inputs."""
 
 _INTERNAL_LIMIT_BIT = 1 << 11
+
+_new_input_frame = trusted_builder(InputFrame)
+_new_plant_command = trusted_builder(PlantCommand)
 
 
 @dataclass(frozen=True)
@@ -308,8 +311,7 @@ class Drive:
         statusword = power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)
 
         offset_ns = _ns(offset_s)
-        inputs = trusted(
-            InputFrame,
+        inputs = _new_input_frame(
             cycle,
             config.slave,
             al.al_status_register,
@@ -324,8 +326,7 @@ class Drive:
             self._missed_sync_events,
             offset_ns,
         )
-        command = trusted(
-            PlantCommand,
+        command = _new_plant_command(
             cycle,
             config.slave,
             # No torque without CST: the brake holds the joint then, too.

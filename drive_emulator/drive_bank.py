@@ -11,8 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from contract.wire import InputBatch, PlantCommandBatch, RxPdo, trusted
+from contract.wire import InputBatch, PlantCommandBatch, RxPdo, trusted_builder
 from drive_emulator.drive import Drive
+
+_new_input_batch = trusted_builder(InputBatch)
+_new_command_batch = trusted_builder(PlantCommandBatch)
 
 
 class DriveBank:
@@ -44,6 +47,4 @@ class DriveBank:
             )
             inputs.append(frame)
             commands.append(command)
-        return trusted(InputBatch, cycle, tuple(inputs)), trusted(
-            PlantCommandBatch, cycle, tuple(commands)
-        )
+        return _new_input_batch(cycle, tuple(inputs)), _new_command_batch(cycle, tuple(commands))

@@ -25,6 +25,16 @@ def sig(x: ArrayLike, r: float) -> np.ndarray:
     return np.sign(values) * np.abs(values) ** r
 
 
+def sigs(x: ArrayLike, exponents: tuple[float, ...]) -> list[np.ndarray]:
+    """``[sig(x, r) for r in exponents]``, the sign and magnitude of ``x`` taken once
+    (the same arithmetic, so the same bits); every r ≥ 0."""
+    if not all(r >= 0.0 for r in exponents):
+        raise ValueError(f"sig: expected exponents r ≥ 0, got {exponents}")
+    values = np.asarray(x, dtype=float)
+    sign, magnitude = np.sign(values), np.abs(values)
+    return [sign * magnitude**r for r in exponents]
+
+
 def clip_symmetric(x: ArrayLike, bound: ArrayLike) -> np.ndarray:
     """⟨x⟩_N: x clipped to [−bound, bound] element-wise (bound ≥ 0, broadcast against x)."""
     limits = np.asarray(bound, dtype=float)

@@ -35,7 +35,7 @@ import numpy as np
 from contract.arm import JOINTS
 from controller.laws.gains import NscGains
 from controller.laws.law import Reference
-from controller.laws.nonsmooth import sig
+from controller.laws.nonsmooth import sigs
 
 Drift = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """f(x1, x2) [rad/s²] of method.md §1, e.g.
@@ -139,18 +139,18 @@ class NonsmoothObserver:
         """
         if self._z1 is None or self._z2 is None or self._z3 is None:
             raise RuntimeError("NonsmoothObserver.update called before reset")
-        m2, m3, m4 = self._exponents
         innovation = position_error_rad - self._z1
         clipped_drift = drift(*self.clipped_state(reference))
-        z1_rate = self._z2 + self._gain1 * sig(innovation, m2)
+        sig_m2, sig_m3, sig_m4 = sigs(innovation, self._exponents)
+        z1_rate = self._z2 + self._gain1 * sig_m2
         z2_rate = (
             clipped_drift
             + input_acceleration_rad_s2
             + self._z3
             - reference.acceleration_rad_s2
-            + self._gain2 * sig(innovation, m3)
+            + self._gain2 * sig_m3
         )
-        z3_rate = self._gain3 * sig(innovation, m4)
+        z3_rate = self._gain3 * sig_m4
         self._z1 = self._z1 + dt_s * z1_rate
         self._z2 = self._z2 + dt_s * z2_rate
         self._z3 = self._z3 + dt_s * z3_rate

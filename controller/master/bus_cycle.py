@@ -13,6 +13,7 @@ in-process (:class:`~hil.local_rig.LocalBus`).
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import math
 import time
@@ -52,7 +53,7 @@ from contract.wire import (
     SlaveStatus,
     SlaveTelemetry,
     Telemetry,
-    trusted,
+    trusted_builder,
 )
 from controller.laws.law import ControlInput, ControlLaw, Reference
 from controller.master.bringup import (
@@ -84,6 +85,9 @@ from controller.references.trajectory import (
 
 MODE_CST = 10
 """Modes of operation: cyclic synchronous torque."""
+
+_new_rx_pdo = trusted_builder(RxPdo)
+_new_output_frame = trusted_builder(OutputFrame)
 
 SLAVE_WORKING_COUNTER = LRW_WORKING_COUNTER_READ + LRW_WORKING_COUNTER_WRITE
 """What each slave in SAFE-OP or OP adds to the cyclic LRW's working counter."""
@@ -683,12 +687,9 @@ class Master:
         torques = torques_per_mille(self._torques_nm, self._bus_scaling)
         # The master's own words and the law's torques, checked when taken, in range
         # after torques_per_mille's clamp.
-        outputs = tuple(
-            trusted(RxPdo, word, MODE_CST, torque)
-            for word, torque in zip(self._controlwords, torques, strict=True)
-        )
-        return trusted(
-            OutputFrame, self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs
+        outputs = tuple(map(_new_rx_pdo, self._controlwords, itertools.repeat(MODE_CST), torques))
+        return _new_output_frame(
+            self._cycle, round(self._cycle * self.config.cycle_s * 1e9), outputs
         )
 
     def _publish_telemetry(self, lateness_ns: int, execution_ns: int) -> None:
