@@ -38,7 +38,6 @@ from contract.session import close_session, open_session
 from contract.stop_signal import StopSignal
 from dashboard.commands import RigCommands
 from dashboard.master_status import MasterStatusFeed
-from dashboard.presenter import Presenter
 from dashboard.telemetry_feed import TelemetryFeed
 from dashboard.tracking_history import TrackingHistory
 from dashboard.web_server import DEFAULT_HOST, DEFAULT_HTTP_PORT, dashboard_url, start_web_server
@@ -123,7 +122,10 @@ def main(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
+    # The page's modules (viser, its URDF loader, trimesh) only where the page is made:
+    # every hil command builds its parser from add_arguments above.
     from dashboard.arm_pose import FlangeKinematics
+    from dashboard.presenter import Presenter
     from dashboard.view import DashboardView
 
     try:

@@ -13,6 +13,7 @@ from hil.local_rig import local_master
 def test_slave_telemetry_comes_with_each_telemetry_message() -> None:
     master, bus = local_master(MasterConfig(duration_s=0.3, seed=1))
     published: list[Telemetry | SlaveTelemetry] = []
+    bus.telemetry_wanted = True  # a reader, as the dashboard and the recorder are
     bus.publish_telemetry = lambda payload: published.append(Telemetry.decode(payload))
     bus.publish_slave_telemetry = lambda payload: published.append(SlaveTelemetry.decode(payload))
     result = master.run()
