@@ -28,6 +28,7 @@ import pinocchio
 from contract.arm import FLANGE_FRAME, JOINT_COUNT, JOINTS, URDF_PATH
 from contract.errors import ConfigError
 from controller.laws.law import Reference
+from controller.model.mass_solve import solve
 
 ELBOW_UP_SEED_RAD = tuple(np.radians((0.0, 20.0, -10.0, 0.0, 80.0, 0.0)))
 """Start guess for a first solve [rad]: the home pose with the tool pitched straight
@@ -37,6 +38,8 @@ down (J2 + J3 + J5 = 90°), which picks the elbow-up, wrist-not-flipped branch."
 class InverseKinematicsError(ConfigError):
     """No joint solution within the limits for a requested flange pose."""
 
+
+_IDENTITY = np.eye(6)
 
 _POSITION_MIN = np.array([joint.position_min_rad for joint in JOINTS])
 _POSITION_MAX = np.array([joint.position_max_rad for joint in JOINTS])
@@ -148,9 +151,7 @@ class FlangeInverseKinematics:
                 self._model, self._data, self._flange, pinocchio.LOCAL_WORLD_ALIGNED
             )
             squared_damping = self.damping * float(error @ error)
-            step = jacobian.T @ np.linalg.solve(
-                jacobian @ jacobian.T + squared_damping * np.eye(6), error
-            )
+            step = jacobian.T @ solve(jacobian @ jacobian.T + squared_damping * _IDENTITY, error)
             step_norm = float(np.linalg.norm(step))
             if step_norm > self.max_step_rad:
                 step *= self.max_step_rad / step_norm
@@ -173,12 +174,16 @@ class FlangeInverseKinematics:
                 f"[{np.degrees(spec.position_min_rad):.1f}, "
                 f"{np.degrees(spec.position_max_rad):.1f}] deg"
             )
-        condition = np.linalg.cond(
+        # numpy.linalg.cond's 2-norm: the largest singular value over the smallest.
+        singular_values = np.linalg.svd(
             pinocchio.getFrameJacobian(
                 self._model, self._data, self._flange, pinocchio.LOCAL_WORLD_ALIGNED
-            )
+            ),
+            compute_uv=False,
         )
-        if condition > self.max_condition_number:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            condition = singular_values[0] / singular_values[-1]
+        if not condition <= self.max_condition_number:  # a singular J's is inf (or NaN)
             raise InverseKinematicsError(
                 f"IK for flange position {np.round(target, 6).tolist()} m: the pose "
                 f"{np.round(np.degrees(q), 3).tolist()} deg is next to a singularity "
@@ -202,11 +207,11 @@ class FlangeInverseKinematics:
             self._model, self._data, self._flange, pinocchio.LOCAL_WORLD_ALIGNED
         )
         twist = np.concatenate((np.asarray(velocity_m_s, dtype=float), np.zeros(3)))
-        dq = np.linalg.solve(jacobian, twist)
+        dq = solve(jacobian, twist)
         pinocchio.forwardKinematics(self._model, self._data, q, dq, np.zeros(JOINT_COUNT))
         drift = pinocchio.getFrameClassicalAcceleration(
             self._model, self._data, self._flange, pinocchio.LOCAL_WORLD_ALIGNED
         ).vector
         wanted = np.concatenate((np.asarray(acceleration_m_s2, dtype=float), np.zeros(3)))
-        ddq = np.linalg.solve(jacobian, wanted - drift)
+        ddq = solve(jacobian, wanted - drift)
         return Reference(q, dq, ddq)
