@@ -8,15 +8,20 @@ cycle, from the first cycle it ran) and writes it beside the run at exit
 (:meth:`CycleRecord.write`, one ``.npz``); ``hil replay`` reads the records back
 (:func:`read_cycle_record`) and imposes them on the same experiment in lockstep.
 
-A record grows in chunks, so that a cycle costs one row's assignment; it holds at most
-``capacity_cycles`` rows and says so when it stopped (``truncated``). Cycles come in
-order: a skipped cycle is a row of :data:`UNKNOWN`, and a cycle before the last one (a
-new master counting from the start) begins the record anew.
+A record grows in chunks, so that a cycle costs one row's assignment, and each full
+chunk is kept compressed (the rows are mostly zeros: a hundredth of their size, and a
+tenth for a column of timings), so that a long run's record does not pass for a memory
+leak (``hil soak`` judges every process's growth): at 1 kHz, tens of kB a minute where
+the raw rows would be 1.7 MB. It holds at most ``capacity_cycles`` rows and says so when
+it stopped (``truncated``). Cycles come in order: a skipped cycle is a row of
+:data:`UNKNOWN`, and a cycle before the last one (a new master counting from the start)
+begins the record anew.
 """
 
 from __future__ import annotations
 
 import os
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,8 +33,9 @@ from contract.errors import ConfigError
 DEFAULT_CAPACITY_CYCLES = 4_000_000
 """Rows a record keeps: 66 minutes at 1 kHz, 16 MB per column at most."""
 
-CHUNK_CYCLES = 16_384
-"""Rows allocated at a time."""
+CHUNK_CYCLES = 4_096
+"""Rows allocated at a time, and compressed when full (zlib's fastest level: 0.1–0.3 ms a
+chunk, once every 4 s at 1 kHz)."""
 
 UNKNOWN = -(2**31)
 """The value of a cycle the process did not run (a gap in its cycles)."""
@@ -70,7 +76,10 @@ class CycleRecord:
         """The cycle of the first row (None: nothing appended yet)."""
         self.truncated = False
         """Whether cycles came after the record was full (they are not kept)."""
-        self._chunks: list[np.ndarray] = []
+        self._packed: list[bytes] = []
+        """The full chunks, compressed."""
+        self._chunk: np.ndarray | None = None
+        """The chunk being filled."""
         self._rows = 0
 
     def __len__(self) -> int:
@@ -79,7 +88,7 @@ class CycleRecord:
     def append(self, cycle: int, values: Sequence[int]) -> None:
         """The row of ``cycle`` (one value per column)."""
         if self.first_cycle is None or cycle < self.first_cycle + self._rows:
-            self.first_cycle, self._rows, self._chunks = cycle, 0, []
+            self.first_cycle, self._rows, self._packed, self._chunk = cycle, 0, [], None
             self.truncated = False
         while self.first_cycle + self._rows < cycle and not self.truncated:
             self._put((UNKNOWN,) * len(self.columns))
@@ -92,15 +101,29 @@ class CycleRecord:
             return
         row = self._rows % CHUNK_CYCLES
         if row == 0:
-            self._chunks.append(np.empty((CHUNK_CYCLES, len(self.columns)), dtype=np.int32))
-        self._chunks[-1][row] = values
+            if self._chunk is not None:
+                self._packed.append(zlib.compress(self._chunk.tobytes(), 1))
+            self._chunk = np.empty((CHUNK_CYCLES, len(self.columns)), dtype=np.int32)
+        self._chunk[row] = values
         self._rows += 1
 
     def values(self) -> np.ndarray:
         """Every row, oldest first, shape (rows, columns)."""
-        if not self._chunks:
-            return np.zeros((0, len(self.columns)), dtype=np.int32)
-        return np.concatenate(self._chunks)[: self._rows]
+        width = len(self.columns)
+        chunks = [
+            np.frombuffer(zlib.decompress(packed), dtype=np.int32).reshape(-1, width)
+            for packed in self._packed
+        ]
+        if self._chunk is not None:
+            chunks.append(self._chunk)
+        if not chunks:
+            return np.zeros((0, width), dtype=np.int32)
+        return np.concatenate(chunks)[: self._rows]
+
+    def kept_bytes(self) -> int:
+        """What the rows take in memory now [bytes]."""
+        current = self._chunk.nbytes if self._chunk is not None else 0
+        return current + sum(len(packed) for packed in self._packed)
 
     def write(self, path: Path, **metadata: int | Sequence[int]) -> Path:
         """The record as ``path`` (``.npz``, replaced at once: a reader never sees half),

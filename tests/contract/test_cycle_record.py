@@ -21,6 +21,16 @@ def test_rows_come_back_as_written_with_their_first_cycle(tmp_path) -> None:
     assert list(read.metadata["slaves"]) == [1, 2]
 
 
+def test_a_long_record_of_mostly_zeros_keeps_little_memory() -> None:
+    record = CycleRecord([f"x{n}" for n in range(7)])
+    for cycle in range(600_000):  # ten minutes at 1 kHz
+        record.append(cycle, (0, 0, int(cycle % 500 == 0), 0, 0, 0, 0))
+    raw = 600_000 * 7 * 4
+    assert record.kept_bytes() < raw / 50, record.kept_bytes()
+    values = record.values()
+    assert values.shape == (600_000, 7) and values[:, 2].sum() == 1200
+
+
 def test_a_skipped_cycle_is_unknown_and_an_earlier_one_starts_anew() -> None:
     record = CycleRecord(("x",))
     record.append(10, (1,))
