@@ -20,6 +20,7 @@ begins the record anew.
 
 from __future__ import annotations
 
+import json
 import os
 import zlib
 from collections.abc import Sequence
@@ -51,6 +52,41 @@ PLANT_FILE = "plant.npz"
 """The plant's record: per joint, ``late_N`` (1: integrated without its command, the
 previous torque going on), and ``behind_us``, how far the integration of the cycle
 ended behind the bus's wall clock [µs]."""
+
+
+def injections_file(record_file: str) -> str:
+    """Where a process's applied fault injections go beside its record
+    (``plant.npz`` → ``plant-injections.json``): each with the cycle it acted from."""
+    return record_file.removesuffix(".npz") + "-injections.json"
+
+
+def write_injections(path: Path, injections: Sequence[dict]) -> Path:
+    """``injections`` (``{"cycle", "target", "request"}`` each: the first cycle it acted
+    in, ``"plant"`` or a slave number, the request as JSON) as ``path``, at once."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(path.name + ".partial")
+    partial.write_text(json.dumps(list(injections), indent=1) + "\n")
+    os.replace(partial, path)
+    return path
+
+
+def read_injections(path: Path) -> list[dict]:
+    """What :func:`write_injections` left (raises ConfigError saying what is wrong)."""
+    try:
+        injections = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such record of injections") from None
+    except (OSError, ValueError) as error:
+        raise ConfigError(f"{path}: unreadable ({error})") from None
+    if not isinstance(injections, list) or not all(
+        isinstance(entry, dict)
+        and isinstance(entry.get("cycle"), int)
+        and (entry.get("target") == "plant" or isinstance(entry.get("target"), int))
+        and isinstance(entry.get("request"), dict)
+        for entry in injections
+    ):
+        raise ConfigError(f"{path}: expected a list of {{cycle, target, request}} objects")
+    return injections
 
 
 def drives_file(slaves: Sequence[int]) -> str:

@@ -172,6 +172,12 @@ class DriveNode:
         self._plant_watch = PeerWatch(session, keys.plant_alive, self._on_plant)
         self._tokens: list = []
 
+    @property
+    def injections_applied(self) -> list[dict]:
+        """The fault injections applied so far, each with the cycle it acts from (None:
+        before the first frame)."""
+        return self._injections.applied
+
     def announce(self, timeout_s: float) -> bool:
         """Declare the slaves' tokens once the plant is reachable (False if it never was).
 
@@ -389,6 +395,9 @@ class DriveInjections:
         self._drives = drives
         self._lock = lock
         self._next_cycle = next_cycle
+        self.applied: list[dict] = []
+        """Each request applied: the cycle it acts from, the slave, the request (JSON), for
+        the run's record (:func:`contract.cycle_record.write_injections`)."""
         self._services = [
             InjectionService(
                 session,
@@ -405,7 +414,11 @@ class DriveInjections:
         def apply(request: FaultRequest) -> tuple[int | None, list[str]]:
             with self._lock:
                 drive.injected.apply(request)
-                return self._next_cycle(), drive.injected.describe()
+                cycle = self._next_cycle()
+                self.applied.append(
+                    {"cycle": cycle, "target": drive.config.slave, "request": request.to_json()}
+                )
+                return cycle, drive.injected.describe()
 
         return apply
 
@@ -621,9 +634,17 @@ def main(args: argparse.Namespace) -> int:
         if args.statistics_dir is not None:
             write_statistics(args.statistics_dir, node)
         if args.disturbance_dir is not None and node.cycle_record is not None:
-            node.cycle_record.write(
-                args.disturbance_dir / cycle_record.drives_file(node.slaves), slaves=node.slaves
+            name = cycle_record.drives_file(node.slaves)
+            first = node.cycle_record.first_cycle or 0
+            cycle_record.write_injections(
+                args.disturbance_dir / cycle_record.injections_file(name),
+                # One applied before the first frame acts from the first cycle.
+                [
+                    {**entry, "cycle": first if entry["cycle"] is None else entry["cycle"]}
+                    for entry in node.injections_applied
+                ],
             )
+            node.cycle_record.write(args.disturbance_dir / name, slaves=node.slaves)
     return 0
 
 

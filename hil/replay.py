@@ -19,13 +19,20 @@ the realtime run is what the records do not hold — :func:`hil.compare.compare_
 how much that is, in the two measures of ``replay.json``: the MRMSE_J ratio and the RMS
 difference of the joint-error traces as a share of the realtime run's MRMSE_J.
 
-Not replayed: faults injected from outside the run's timeline (``hil inject``, the
-dashboard) while it ran, and runs on the EtherCAT segment (its wire has no such record).
+The processes also record each fault injection they applied and the cycle it acted
+from: the timeline's (which real time may apply a cycle earlier than lockstep, when a
+drive has not yet run the previous frame) and any from outside it (``hil inject``, the
+dashboard). The replay applies them all at those cycles; its master still runs the
+timeline, answered as the processes answered it but applied from the record.
+
+Not replayed: runs on the EtherCAT segment (its wire has no such record), and ``hil up``'s
+(its runs share processes).
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import sys
 from dataclasses import dataclass
@@ -35,7 +42,15 @@ import numpy as np
 
 from contract import cycle_record
 from contract.arm import JOINT_COUNT
-from contract.errors import ConfigError
+from contract.errors import ConfigError, HilError
+from contract.fault_request import (
+    PLANT,
+    FaultRequest,
+    Target,
+    accepted_reply,
+    parse_fault_request,
+    refused_reply,
+)
 from contract.json_file import read_json
 from contract.pacing import Pacing
 from contract.wire import InputFrame, OutputFrame, PlantCommand
@@ -141,6 +156,9 @@ class Disturbances:
     """How far behind the wall clock the plant ended each cycle [µs], shape (N,)."""
     unknown_rows: int
     """Rows some process has no record of (it did not run the cycle): left undisturbed."""
+    injections: tuple[dict, ...] = ()
+    """The fault injections the processes applied (the timeline's and any from outside),
+    each ``{"cycle", "target", "request"}``, in the order of their cycles."""
 
     def row(self, cycle: int) -> int | None:
         """The row of ``cycle``, or None outside the record."""
@@ -161,6 +179,7 @@ class Disturbances:
             "late_commands": int(self.late.sum()),
             "plant_most_behind_ms": float(self.behind_us.max()) / 1e3 if ages.size else 0.0,
             "unknown_rows": self.unknown_rows,
+            "injections": len(self.injections),
         }
 
 
@@ -175,10 +194,16 @@ def load_disturbances(run: Path, slave_count: int = JOINT_COUNT) -> Disturbances
         )
     master = _read(directory / cycle_record.MASTER_FILE)
     plant = _read(directory / cycle_record.PLANT_FILE)
+    injections = cycle_record.read_injections(
+        directory / cycle_record.injections_file(cycle_record.PLANT_FILE)
+    )
     drive_records = []
     for path in sorted(directory.glob("drives-*.npz")):
         record = _read(path)
         drive_records.append((record, [int(s) for s in record.metadata.get("slaves", [])]))
+        injections += cycle_record.read_injections(
+            directory / cycle_record.injections_file(path.name)
+        )
     hosted = sorted(slave for _, slaves in drive_records for slave in slaves)
     if hosted != list(range(1, slave_count + 1)):
         raise ConfigError(
@@ -226,6 +251,7 @@ def load_disturbances(run: Path, slave_count: int = JOINT_COUNT) -> Disturbances
         late=known(late_and_behind[:, :slave_count]).astype(bool),
         behind_us=known(late_and_behind[:, slave_count]),
         unknown_rows=int(unknown[1:-1].sum()) if rows > 2 else 0,
+        injections=tuple(sorted(injections, key=lambda entry: entry["cycle"])),
     )
 
 
@@ -267,6 +293,32 @@ class ReplayBus(LocalBus):
         self._state_cycle = 0
         self._last_commands = [HOLD] * len(drives)
         self._said_stale: set[int] = set()
+        self._injections = [
+            (entry["cycle"], entry["target"], parse_fault_request(entry["request"]))
+            for entry in disturbances.injections
+        ]
+        """The recorded injections still to apply, the earliest first."""
+
+    def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
+        """Answer the master's timeline as its process did, without applying: every
+        injection the run's processes applied, the timeline's among them, is applied at
+        the cycle they applied it (:meth:`send`)."""
+        request = parse_fault_request(json.loads(json.dumps(request.to_json())))
+        try:
+            faults = self.plant_faults if target == PLANT else self.drives[int(target) - 1].injected
+            copy.deepcopy(faults).apply(request)  # refused as the process would refuse it
+        except HilError as error:
+            return refused_reply(str(error))
+        return accepted_reply(request, None)
+
+    def _apply_injections(self, cycle: int) -> None:
+        """The recorded injections that acted from ``cycle`` (or before: none is lost)."""
+        while self._injections and self._injections[0][0] <= cycle:
+            _, target, request = self._injections.pop(0)
+            if target == PLANT:
+                self.plant_faults.apply(request)
+            else:
+                self.drives[int(target) - 1].injected.apply(request)
 
     def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
         super().sync_plant(cycle, timeout_s, profile)
@@ -277,6 +329,7 @@ class ReplayBus(LocalBus):
         from drive_emulator.process import STALE_STATE_S, fault_on_stale_state
 
         cycle = frame.cycle
+        self._apply_injections(cycle)
         row = self.disturbances.row(cycle)
         cycle_s = self.arm.cycle_s
         inputs: list[InputFrame | None] = [None] * len(self.drives)

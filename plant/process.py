@@ -101,6 +101,8 @@ class PlantNode:
             arm.cycle_s, arm.robot.payload_kg, arm.robot.payload_offset_m
         )
         """Pushes and payload changes injected at run time."""
+        self.injections_applied: list[dict] = []
+        """Each request applied, with the cycle it acts from (for the run's record)."""
         self._drive_keys = {keys.slave_alive(j + 1): j for j in range(JOINT_COUNT)}
         self._live_joints: set[int] = set()
         self._latest: bytes | None = None
@@ -362,6 +364,9 @@ class PlantNode:
             if self._closed:
                 raise FaultRequestError("the plant is stopping")
             self.injected.apply(request)
+            self.injections_applied.append(
+                {"cycle": self._cycle, "target": PLANT, "request": request.to_json()}
+            )
             return self._cycle, self.injected.describe()
 
     def _reply_history(self, query: zenoh.Query, request: dict) -> None:
@@ -523,5 +528,9 @@ def main(args: argparse.Namespace) -> int:
         close_session(session, "plant")
         arm.close()
         if args.disturbance_dir is not None and node.cycle_record is not None:
+            cycle_record.write_injections(
+                args.disturbance_dir / cycle_record.injections_file(cycle_record.PLANT_FILE),
+                node.injections_applied,
+            )
             node.cycle_record.write(args.disturbance_dir / cycle_record.PLANT_FILE)
     return 0

@@ -47,10 +47,14 @@ def experiment(**changes) -> argparse.Namespace:
     return argparse.Namespace(**values)
 
 
-def realtime_run(directory, disturb=None, drive_hosts=((1, 2, 3, 4, 5, 6),)):
+def realtime_run(
+    directory, disturb=None, drive_hosts=((1, 2, 3, 4, 5, 6),), injections=(), faults=()
+):
     """An undisturbed in-process run in ``directory``, passed off as a realtime run with
-    records of each process; ``disturb(kind, cycle)`` gives a row's values."""
-    args = experiment()
+    records of each process; ``disturb(kind, cycle)`` gives a row's values, ``injections``
+    what the processes applied (``{"cycle", "target", "request"}``), ``faults`` the run's
+    timeline."""
+    args = experiment(faults=list(faults))
     result = lockstep_run(args, out=directory)
     result["mode"] = "realtime"
     (directory / "result.json").write_text(json.dumps(result))
@@ -65,11 +69,19 @@ def realtime_run(directory, disturb=None, drive_hosts=((1, 2, 3, 4, 5, 6),)):
         plant.append(cycle, [*(disturb("late", cycle, j) for j in range(1, 7)), 0])
     master.write(records / cycle_record.MASTER_FILE)
     plant.write(records / cycle_record.PLANT_FILE)
+    on_plant = [entry for entry in injections if entry["target"] == "plant"]
+    cycle_record.write_injections(
+        records / cycle_record.injections_file(cycle_record.PLANT_FILE), on_plant
+    )
     for slaves in drive_hosts:
         drives = cycle_record.CycleRecord(("state_age", "frame_absent", "watchdog"))
         for cycle in range(cycles):
             drives.append(cycle, [disturb(k, cycle, slaves[0]) for k in ("age", "frame", "dog")])
         drives.write(records / cycle_record.drives_file(slaves), slaves=slaves)
+        on_drives = [entry for entry in injections if entry["target"] in slaves]
+        cycle_record.write_injections(
+            records / cycle_record.injections_file(cycle_record.drives_file(slaves)), on_drives
+        )
     return result
 
 
@@ -135,6 +147,51 @@ def test_each_disturbance_acts_at_its_cycles_and_replays_alike(kind, hosts, clea
     if expected:
         assert counts[expected] == len(range(300, counts["cycles"], 50)) > 0
     assert first["mrmse_ratio"] == second["mrmse_ratio"] != 1.0
+
+
+PUSH = {"fault": "push", "torques_nm": [0, 20, 0, 0, 0, 0], "duration_s": 0.1}
+LOSS = {"fault": "frame_loss", "probability": 0.5, "duration_s": 0.2}
+
+
+def test_an_injection_from_outside_the_timeline_acts_at_its_cycle(clean, tmp_path) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    injections = [
+        {"cycle": 350, "target": "plant", "request": PUSH},
+        {"cycle": 420, "target": 3, "request": LOSS},
+    ]
+    realtime_run(run, injections=injections)
+    first, second = replay(run, tmp_path / "one"), replay(run, tmp_path / "two")
+    assert first["disturbances"]["injections"] == 2
+    with (
+        np.load(tmp_path / "one" / "trace.npz") as one,
+        np.load(tmp_path / "two" / "trace.npz") as two,
+        np.load(clean / "trace.npz") as undisturbed,
+    ):
+        assert np.array_equal(one["truth"], two["truth"])  # bit-exact against itself
+        changed = np.flatnonzero((one["torque_nm"] != undisturbed["torque_nm"]).any(axis=1))
+        assert one["plant_cycles"][changed[0]] >= 350
+        lost = np.flatnonzero(one["reply_missing"][:, 2])
+        assert len(lost) and one["plant_cycles"][lost[0]] >= 420
+    assert first["mrmse_ratio"] == second["mrmse_ratio"] != 1.0
+
+
+def test_the_timeline_is_applied_from_the_record_once(tmp_path) -> None:
+    """A timeline push that the plant recorded at the cycle the master sent it: the
+    replay is the lockstep run of that timeline, bit for bit (not pushed twice)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    result = realtime_run(run, faults=["0.3 plant push torques_nm=0,20,0,0,0,0 duration_s=0.1"])
+    [event] = [e for e in result["events"] if e["kind"] == "injection"]
+    injection = {"cycle": event["cycle"], "target": "plant", "request": PUSH}
+    cycle_record.write_injections(
+        run / cycle_record.DIRECTORY / cycle_record.injections_file(cycle_record.PLANT_FILE),
+        [injection],
+    )
+    report = replay(run, tmp_path / "replay")
+    assert report["rms_difference_share"] == 0.0 and report["mrmse_ratio"] == 1.0
+    replayed = json.loads((tmp_path / "replay" / "result.json").read_text())
+    assert [e["kind"] for e in replayed["events"]].count("injection") == 1
 
 
 def test_what_is_not_a_realtime_run_with_a_full_record_is_refused(clean, tmp_path) -> None:

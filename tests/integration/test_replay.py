@@ -41,3 +41,37 @@ def test_a_realtime_run_replays_bit_for_bit(rig, tmp_path, layout, cycle_ms) -> 
     assert report["explained"] and report["mrmse_ratio"] == 1.0, report
     figures = json.loads((tmp_path / "replay" / "replay.json").read_text())
     assert figures["disturbances"]["cycles"] >= rig.result()["bus_cycles"]
+
+
+def test_faults_injected_from_outside_during_a_realtime_run_replay_too(rig, tmp_path) -> None:
+    from tests.integration.test_injection import inject
+
+    rig.start(
+        "run",
+        "--mode",
+        "realtime",
+        "--drive-host",
+        "--cycle-ms",
+        "2",
+        "--law",
+        "nsc",
+        "--trajectory",
+        "joint_test",
+        "--duration",
+        "6",
+    )
+    rig.wait_for(
+        lambda: (rig.status().get("master") or {}).get("phase") == "RUNNING", 60, "running"
+    )
+    pushed = inject(rig, "plant", "push", "torques_nm=0,15,0,0,0,0", "duration_s=0.2")
+    lossy = inject(rig, "slave", "3", "frame_loss", "probability=0.5", "duration_s=0.3")
+    assert pushed.returncode == 0 and lossy.returncode == 0, (pushed, lossy)
+    assert rig.wait() == 0, rig.output()
+    assert_nothing_left(rig)
+    report = replay(rig.out, tmp_path / "replay")
+    assert report["disturbances"]["injections"] == 2, report
+    with np.load(rig.out / "trace.npz") as run, np.load(tmp_path / "replay" / "trace.npz") as again:
+        for name in ("measured_rad", "torque_nm", "reply_missing", "truth"):
+            assert np.array_equal(run[name], again[name]), (name, report["disturbances"])
+    # Neither was the master's: the run and its replay have no injection among their events.
+    assert not [e for e in rig.result()["events"] if e["kind"] == "injection"]
