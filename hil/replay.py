@@ -405,10 +405,31 @@ def replay(run: Path, out: Path) -> dict:
         out=out,
         bus_factory=lambda drives, arm, profile: ReplayBus(drives, arm, profile, disturbances),
     )
-    comparison = compare_runs(load_run(run), load_run(out))
-    write_comparison(comparison, out)
-    figures = comparison.figures
-    ratio, share = figures["mrmse_ratio"], figures["rms_difference_share"]
+    same_end = (run_result.get("error"), run_result.get("error_cycle")) == (
+        result.get("error"),
+        result.get("error_cycle"),
+    )
+    if run_result.get("cycles") and result.get("cycles"):
+        comparison = compare_runs(load_run(run), load_run(out))
+        write_comparison(comparison, out)
+        figures = comparison.figures
+        ratio, share = figures["mrmse_ratio"], figures["rms_difference_share"]
+        lines = comparison_lines(figures)
+        explained = (
+            ratio is not None
+            and share is not None
+            and abs(ratio - 1) <= TARGET_SHARE
+            and share <= TARGET_SHARE
+        )
+    else:
+        # A run stopped before it tracked a cycle: nothing to compare but how it ended.
+        ratio = share = None
+        explained = same_end
+        lines = [
+            f"no tracked cycles to compare (the run: {run_result.get('cycles')}, the "
+            f"replay: {result.get('cycles')}); both ended "
+            + ("alike" if same_end else "differently")
+        ]
     report = {
         "run": str(run),
         "disturbances": disturbances.counts(),
@@ -416,15 +437,11 @@ def replay(run: Path, out: Path) -> dict:
         "replay_mrmse_joint_deg": result.get("mrmse_joint_deg"),
         "mrmse_ratio": ratio,
         "rms_difference_share": share,
-        "explained": (
-            ratio is not None
-            and share is not None
-            and abs(ratio - 1) <= TARGET_SHARE
-            and share <= TARGET_SHARE
-        ),
+        "explained": explained,
         "realtime_error": run_result.get("error"),
         "replay_error": result.get("error"),
-        "comparison": comparison_lines(figures),
+        "same_end": same_end,
+        "comparison": lines,
     }
     (out / REPLAY_FILE).write_text(json.dumps(report, indent=2) + "\n")
     from controller.experiments.run_record import RESULT_FILE, write_json

@@ -48,19 +48,24 @@ def experiment(**changes) -> argparse.Namespace:
 
 
 def realtime_run(
-    directory, disturb=None, drive_hosts=((1, 2, 3, 4, 5, 6),), injections=(), faults=()
+    directory,
+    disturb=None,
+    drive_hosts=((1, 2, 3, 4, 5, 6),),
+    injections=(),
+    faults=(),
+    cycles=None,
 ):
     """An undisturbed in-process run in ``directory``, passed off as a realtime run with
     records of each process; ``disturb(kind, cycle)`` gives a row's values, ``injections``
     what the processes applied (``{"cycle", "target", "request"}``), ``faults`` the run's
-    timeline."""
+    timeline, ``cycles`` the records' length (default: the run's)."""
     args = experiment(faults=list(faults))
     result = lockstep_run(args, out=directory)
     result["mode"] = "realtime"
     (directory / "result.json").write_text(json.dumps(result))
     write_experiment(directory, args)
     records = directory / cycle_record.DIRECTORY
-    cycles = result["bus_cycles"]
+    cycles = cycles or result["bus_cycles"]
     disturb = disturb or (lambda kind, cycle, key: 0)
     master = cycle_record.CycleRecord([f"reply_absent_{s}" for s in range(1, 7)])
     plant = cycle_record.CycleRecord([*(f"late_{j}" for j in range(1, 7)), "behind_us"])
@@ -225,3 +230,19 @@ def test_what_is_not_a_realtime_run_with_a_full_record_is_refused(clean, tmp_pat
     (partial / "experiment.json").unlink()
     with pytest.raises(ConfigError, match=r"no experiment\.json"):
         replay(partial, tmp_path / "x")
+
+
+def test_a_run_stopped_before_it_tracked_replays_to_the_same_stop(tmp_path) -> None:
+    """Every reply absent from cycle 5 on, in the bring-up: the bring-up never ends, and
+    the replay stops as the record says the run met it, before any tracked cycle."""
+    run = tmp_path / "run"
+    run.mkdir()
+    absent = lambda kind, cycle, key: int(kind == "absent" and cycle >= 5)  # noqa: E731
+    result = realtime_run(run, absent, cycles=20_000)
+    # The record says what the realtime run met; its own result is the replay's to match.
+    report = replay(run, tmp_path / "replay")
+    replayed = json.loads((tmp_path / "replay" / "result.json").read_text())
+    assert replayed["error"] and replayed["cycles"] == 0, replayed
+    assert report["mrmse_ratio"] is None and result["error"] is None
+    assert not report["same_end"] and not report["explained"]
+    assert "no tracked cycles to compare" in report["comparison"][0]

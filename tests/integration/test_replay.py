@@ -1,6 +1,8 @@
 """A realtime run of real processes, replayed in lockstep from what they recorded: the
 replay reproduces the run's trace bit for bit, in both layouts, however many
-disturbances the wall clock made (the records say how many; none is needed)."""
+disturbances the wall clock made (the records say how many; none is needed) and however
+the run ended: a loaded machine may stop it (a safety stop, the following-error window),
+and the replay stops alike."""
 
 from __future__ import annotations
 
@@ -13,6 +15,14 @@ from hil.replay import replay
 from tests.integration.conftest import assert_nothing_left
 
 pytestmark = pytest.mark.integration
+
+
+def assert_same_trace(run_dir, replay_dir, report) -> None:
+    """Every array of the run's trace.npz, bit for bit in the replay's."""
+    with np.load(run_dir / "trace.npz") as run, np.load(replay_dir / "trace.npz") as again:
+        assert sorted(run.files) == sorted(again.files)
+        for name in run.files:
+            assert np.array_equal(run[name], again[name]), (name, report["disturbances"])
 
 
 @pytest.mark.parametrize(
@@ -32,13 +42,11 @@ def test_a_realtime_run_replays_bit_for_bit(rig, tmp_path, layout, cycle_ms) -> 
         "--duration",
         "3",
     )
-    assert code == 0, rig.output()
+    assert code in (0, 1) and (rig.out / "result.json").is_file(), rig.output()
     assert_nothing_left(rig)
     report = replay(rig.out, tmp_path / "replay")
-    with np.load(rig.out / "trace.npz") as run, np.load(tmp_path / "replay" / "trace.npz") as again:
-        for name in ("measured_rad", "torque_nm", "reply_missing", "truth"):
-            assert np.array_equal(run[name], again[name]), (name, report["disturbances"])
-    assert report["explained"] and report["mrmse_ratio"] == 1.0, report
+    assert_same_trace(rig.out, tmp_path / "replay", report)
+    assert report["explained"] and report["same_end"], report
     figures = json.loads((tmp_path / "replay" / "replay.json").read_text())
     assert figures["disturbances"]["cycles"] >= rig.result()["bus_cycles"]
 
@@ -66,12 +74,11 @@ def test_faults_injected_from_outside_during_a_realtime_run_replay_too(rig, tmp_
     pushed = inject(rig, "plant", "push", "torques_nm=0,15,0,0,0,0", "duration_s=0.2")
     lossy = inject(rig, "slave", "3", "frame_loss", "probability=0.5", "duration_s=0.3")
     assert pushed.returncode == 0 and lossy.returncode == 0, (pushed, lossy)
-    assert rig.wait() == 0, rig.output()
+    assert rig.wait() in (0, 1) and (rig.out / "result.json").is_file(), rig.output()
     assert_nothing_left(rig)
     report = replay(rig.out, tmp_path / "replay")
     assert report["disturbances"]["injections"] == 2, report
-    with np.load(rig.out / "trace.npz") as run, np.load(tmp_path / "replay" / "trace.npz") as again:
-        for name in ("measured_rad", "torque_nm", "reply_missing", "truth"):
-            assert np.array_equal(run[name], again[name]), (name, report["disturbances"])
+    assert_same_trace(rig.out, tmp_path / "replay", report)
+    assert report["same_end"], report
     # Neither was the master's: the run and its replay have no injection among their events.
     assert not [e for e in rig.result()["events"] if e["kind"] == "injection"]
