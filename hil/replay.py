@@ -290,7 +290,6 @@ class ReplayBus(LocalBus):
         self._states: dict[int, tuple[list[float], list[float]]] = {
             0: (self._positions, self._velocities)
         }
-        self._state_cycle = 0
         self._last_commands = [HOLD] * len(drives)
         self._said_stale: set[int] = set()
         self._injections = [
@@ -322,7 +321,6 @@ class ReplayBus(LocalBus):
 
     def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
         super().sync_plant(cycle, timeout_s, profile)
-        self._state_cycle = cycle
         self._states = {cycle: (self._positions, self._velocities)}
 
     def send(self, frame: OutputFrame) -> None:
