@@ -89,6 +89,38 @@ def read_injections(path: Path) -> list[dict]:
     return injections
 
 
+def write_process_records(
+    directory: Path,
+    name: str,
+    record: CycleRecord,
+    injections: Sequence[dict],
+    **metadata: int | Sequence[int],
+) -> None:
+    """A process's record ``name`` in ``directory`` and its injections beside it
+    (:func:`injections_file`); an injection applied before the first cycle (its cycle
+    None) acted from the record's first. The record last: its file says both are there."""
+    first = record.first_cycle or 0
+    write_injections(
+        directory / injections_file(name),
+        [
+            {**entry, "cycle": first if entry["cycle"] is None else entry["cycle"]}
+            for entry in injections
+        ],
+    )
+    record.write(directory / name, **metadata)
+
+
+def add_disturbance_argument(parser, whose: str, what: str) -> None:
+    """``--disturbance-dir`` of a realtime process (``whose``: "the drives'", "the
+    plant's")."""
+    parser.add_argument(
+        "--disturbance-dir",
+        type=Path,
+        default=None,
+        help=f"realtime: at exit, write {whose} record of each cycle ({what}) here, for hil replay",
+    )
+
+
 def drives_file(slaves: Sequence[int]) -> str:
     """A drive host's record: ``state_age`` (the plant state's age at Sync0 [cycles]) and
     ``frame_absent`` (1: Sync0 without the master's frame), the same for every slave it

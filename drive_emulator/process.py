@@ -582,12 +582,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="at exit, write what the drives measured (the plant state's age at Sync0) to "
         "drives-FIRST-LAST.json here",
     )
-    parser.add_argument(
-        "--disturbance-dir",
-        type=Path,
-        default=None,
-        help="realtime: at exit, write the drives' record of each cycle (the plant state's "
-        "age, absent frames) here, for hil replay",
+    cycle_record.add_disturbance_argument(
+        parser, "the drives'", "the plant state's age, absent frames, injections"
     )
 
 
@@ -634,17 +630,13 @@ def main(args: argparse.Namespace) -> int:
         if args.statistics_dir is not None:
             write_statistics(args.statistics_dir, node)
         if args.disturbance_dir is not None and node.cycle_record is not None:
-            name = cycle_record.drives_file(node.slaves)
-            first = node.cycle_record.first_cycle or 0
-            cycle_record.write_injections(
-                args.disturbance_dir / cycle_record.injections_file(name),
-                # One applied before the first frame acts from the first cycle.
-                [
-                    {**entry, "cycle": first if entry["cycle"] is None else entry["cycle"]}
-                    for entry in node.injections_applied
-                ],
+            cycle_record.write_process_records(
+                args.disturbance_dir,
+                cycle_record.drives_file(node.slaves),
+                node.cycle_record,
+                node.injections_applied,
+                slaves=node.slaves,
             )
-            node.cycle_record.write(args.disturbance_dir / name, slaves=node.slaves)
     return 0
 
 

@@ -52,6 +52,7 @@ from drive_emulator.drive_bank import DriveBank
 from drive_emulator.layers import current_loop_for, encoder_for
 from hil.referee.referee import referee, write_refereed
 from plant.arm import ArmPlant, JointCommand
+from plant.command import from_wire
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import StateHistory
 from plant.layers import plant_layers, switch_profile
@@ -87,23 +88,21 @@ class LocalBus:
         inputs, commands = self.bank.cycle(
             frame.cycle, frame.outputs, self._positions, self._velocities, 0.0
         )
-        result = step_with_faults(
-            self.arm,
-            self.plant_faults,
-            [
-                JointCommand(c.torque_nm, c.offset_ns * 1e-9, c.brake_engaged)
-                for c in commands.commands
-            ],
+        self._step_plant(
+            frame.cycle,
+            [from_wire(c.torque_nm, c.offset_ns, c.brake_engaged) for c in commands.commands],
         )
+        self._replies = {frame.cycle: {reply.slave: reply for reply in inputs.frames}}
+
+    def _step_plant(self, cycle: int, commands: list[JointCommand]) -> None:
+        """Integrate ``cycle`` under ``commands``: the state the drives latch next, and the
+        truth of cycle + 1."""
+        result = step_with_faults(self.arm, self.plant_faults, commands)
         self._positions = result.motor_positions_rad.tolist()
         self._velocities = result.motor_velocities_rad_s.tolist()
         self.history.record(
-            frame.cycle + 1,
-            result.positions_rad,
-            result.velocities_rad_s,
-            result.applied_torques_nm,
+            cycle + 1, result.positions_rad, result.velocities_rad_s, result.applied_torques_nm
         )
-        self._replies = {frame.cycle: {reply.slave: reply for reply in inputs.frames}}
 
     def receive(self, cycle: int, deadline: float | None) -> dict[int, InputFrame]:
         return self._replies.pop(cycle, {})

@@ -56,9 +56,8 @@ from contract.pacing import Pacing
 from contract.wire import InputFrame, OutputFrame, PlantCommand
 from drive_emulator.drive import Drive
 from hil.local_rig import LocalBus
-from plant.arm import ArmPlant, JointCommand
-from plant.command import HOLD
-from plant.fault_injection import step_with_faults
+from plant.arm import ArmPlant
+from plant.command import HOLD, from_wire, held_over
 
 EXPERIMENT_FILE = "experiment.json"
 """The experiment of a run, in its directory: the resolved options it ran with."""
@@ -345,11 +344,11 @@ class ReplayBus(LocalBus):
                 age * cycle_s,
             )
 
+        d = self.disturbances
         for index, drive in enumerate(self.drives):
             if row is None:
                 run(index, 0, False)
                 continue
-            d = self.disturbances
             if d.watchdog[row, index]:
                 drive.communication_lost()
             age = int(d.state_age[row, index])
@@ -360,30 +359,21 @@ class ReplayBus(LocalBus):
             if age * cycle_s > STALE_STATE_S:
                 fault_on_stale_state([drive], age, age * cycle_s, self._said_stale)
             run(index, age, bool(d.frame_absent[row, index]))
-        joint_commands = []
-        for index, command in enumerate(commands):
-            late = command is None or (row is not None and self.disturbances.late[row, index])
-            if late:
-                last = self._last_commands[index]
-                joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
-            else:
-                joint_commands.append(
-                    JointCommand(command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged)
-                )
+        joint_commands = [
+            held_over(last)
+            if command is None or (row is not None and self.disturbances.late[row, index])
+            else from_wire(command.torque_nm, command.offset_ns, command.brake_engaged)
+            for index, (command, last) in enumerate(zip(commands, self._last_commands, strict=True))
+        ]
         self._last_commands = joint_commands
-        result = step_with_faults(self.arm, self.plant_faults, joint_commands)
-        self._positions = result.motor_positions_rad.tolist()
-        self._velocities = result.motor_velocities_rad_s.tolist()
+        self._step_plant(cycle, joint_commands)
         self._states[cycle + 1] = (self._positions, self._velocities)
         self._states.pop(cycle + 1 - _KEPT_STATES, None)
-        self.history.record(
-            cycle + 1, result.positions_rad, result.velocities_rad_s, result.applied_torques_nm
-        )
         for index in after:
-            run(index, -1, bool(self.disturbances.frame_absent[row, index]))
+            run(index, -1, bool(d.frame_absent[row, index]))
         replies = {}
         for index, reply in enumerate(inputs):
-            if row is None or not self.disturbances.reply_absent[row, index]:
+            if row is None or not d.reply_absent[row, index]:
                 replies[reply.slave] = reply
         self._replies = {cycle: replies}
 

@@ -25,7 +25,6 @@ import json
 import sys
 import threading
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -56,7 +55,7 @@ from contract.wire import MessageType, PlantCommand, PlantCommandBatch, PlantSta
 
 if TYPE_CHECKING:
     from plant.arm import ArmPlant
-from plant.command import HOLD, JointCommand
+from plant.command import HOLD, JointCommand, from_wire, held_over
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
 from plant.layers import plant_layers, switch_profile
@@ -193,8 +192,8 @@ class PlantNode:
                 return
             pending = self._pending.setdefault(cycle, {})
             for command in commands:
-                pending[command.joint - 1] = JointCommand(
-                    command.torque_nm, command.offset_ns * 1e-9, command.brake_engaged
+                pending[command.joint - 1] = from_wire(
+                    command.torque_nm, command.offset_ns, command.brake_engaged
                 )
             self._step_ready_cycles()
 
@@ -216,9 +215,8 @@ class PlantNode:
                     joint_commands.append(HOLD)
                 elif joint in commands:
                     joint_commands.append(commands[joint])
-                else:  # late in realtime: the previous torque goes on from the start
-                    last = self._last[joint]
-                    joint_commands.append(JointCommand(last.torque_nm, 0.0, last.brake_engaged))
+                else:  # late in realtime
+                    joint_commands.append(held_over(self._last[joint]))
                     late[joint] = 1
             self._last = joint_commands
             started = time.perf_counter()
@@ -462,12 +460,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the joints start this far above ambient [K]: friction at that temperature "
         "(default 0, a cold arm)",
     )
-    parser.add_argument(
-        "--disturbance-dir",
-        type=Path,
-        default=None,
-        help="realtime: at exit, write the plant's record of each cycle (late commands, "
-        "how far behind the wall clock) here, for hil replay",
+    cycle_record.add_disturbance_argument(
+        parser, "the plant's", "late commands, how far behind the wall clock, injections"
     )
     parser.add_argument(
         "--home-deg",
@@ -528,9 +522,10 @@ def main(args: argparse.Namespace) -> int:
         close_session(session, "plant")
         arm.close()
         if args.disturbance_dir is not None and node.cycle_record is not None:
-            cycle_record.write_injections(
-                args.disturbance_dir / cycle_record.injections_file(cycle_record.PLANT_FILE),
+            cycle_record.write_process_records(
+                args.disturbance_dir,
+                cycle_record.PLANT_FILE,
+                node.cycle_record,
                 node.injections_applied,
             )
-            node.cycle_record.write(args.disturbance_dir / cycle_record.PLANT_FILE)
     return 0

@@ -643,18 +643,17 @@ class Master:
         for slave, reply in replies.items():
             if reply.working_counter:
                 self.inputs[slave] = reply
-        missing = []
+        missing, absent = [], []
         for index, slave in enumerate(self._slaves()):
             reply = replies.get(slave)
             short = reply is None or reply.working_counter < SLAVE_WORKING_COUNTER
             if short:
                 self.stats.slave_wkc_errors[index] += 1
             missing.append(short)
+            absent.append(reply is None)
         self._reply_missing = missing
         if self.reply_record is not None:
-            self.reply_record.append(
-                self._cycle - 1, [slave not in replies for slave in self._slaves()]
-            )
+            self.reply_record.append(self._cycle - 1, absent)
         if wkc < self._expected_wkc():
             self.stats.wkc_errors += 1
             self.stats.consecutive_failures += 1
