@@ -35,11 +35,27 @@ class Profile:
 
     # ---------------------------------------------------------------- plant
     joint_stiffness_nm_rad: tuple[float, ...] = (0.0,) * 6
-    """Harmonic-drive torsional stiffness per joint [N·m/rad]; 0: rigid."""
+    """Harmonic-drive torsional stiffness per joint [N·m/rad], K₁ of a stiffening curve
+    (below T₁); 0: rigid."""
+    joint_stiffness_k2_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """K₂, the stiffness between T₁ and T₂ [N·m/rad]; 0: one stiffness at every torque."""
+    joint_stiffness_k3_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """K₃, the stiffness above T₂ [N·m/rad]; 0: K₂ goes on."""
+    joint_torque_t1_nm: tuple[float, ...] = (0.0,) * 6
+    """T₁, where K₁ gives way to K₂ [N·m]."""
+    joint_torque_t2_nm: tuple[float, ...] = (0.0,) * 6
+    """T₂, where K₂ gives way to K₃ [N·m]."""
+    gear_hysteresis_loss_rad: tuple[float, ...] = (0.0,) * 6
+    """Width of each reducer's hysteresis loop at zero torque, the catalogues' hysteresis
+    loss [rad]; 0: none."""
+    gear_hysteresis_sharpness: float = 1.5
+    """How sharply those loops turn at a reversal: their Dahl stiffness over K₁ (no
+    catalogue gives it; :mod:`plant.strain_wave_gear`)."""
     joint_damping_nm_s_rad: tuple[float, ...] = (0.0,) * 6
     """Damping across each reducer [N·m·s/rad]."""
     lost_motion_rad: tuple[float, ...] = (0.0,) * 6
-    """Total lost motion (backlash) of each reducer [rad]."""
+    """Total backlash of each reducer, a dead band [rad] (spur and cycloidal gears; a
+    strain-wave gear has none: its lost motion is its hysteresis loop)."""
     motor_inertia_kg_m2: tuple[float | None, ...] = (None,) * 6
     """Rotor inertia through the gear [kg·m² at the joint]; None: the true robot's armature."""
     output_friction_fraction: float = 0.0
@@ -85,6 +101,11 @@ class Profile:
             raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {self.name!r}")
         for key in (
             "joint_stiffness_nm_rad",
+            "joint_stiffness_k2_nm_rad",
+            "joint_stiffness_k3_nm_rad",
+            "joint_torque_t1_nm",
+            "joint_torque_t2_nm",
+            "gear_hysteresis_loss_rad",
             "joint_damping_nm_s_rad",
             "lost_motion_rad",
             "motor_inertia_kg_m2",
@@ -105,14 +126,22 @@ IDEAL = Profile()
 
 REALISTIC = Profile(
     name="realistic",
-    # Harmonic Drive CSF/CSG catalogues: K₂…K₃ of 0.3·10⁴ (size 14) to 4·10⁴ N·m/rad (size
-    # 25); sizes 25, 25, 20, 17, 17, 14 from base to flange. J6's 0.25·10⁴ keeps its mode
-    # (500 Hz against an empty flange) within what the plant's sub-steps integrate.
-    joint_stiffness_nm_rad=(3.0e4, 3.0e4, 1.3e4, 0.6e4, 0.6e4, 0.25e4),
-    # A damping ratio of 0.1 at the home pose (flexspline and grease: 0.05–0.2 measured).
-    joint_damping_nm_s_rad=(13.0, 26.0, 7.0, 1.1, 0.74, 0.16),
-    # Catalogue lost motion ≤ 1 arc-minute (at ±4 % of rated torque); half of it here.
-    lost_motion_rad=(0.5 * ARC_MINUTE_RAD,) * 6,
+    # Strain-wave gears, sizes 25, 25, 20, 17, 17 from the base (J1–J5 at ratios over 50),
+    # as Harmonic Drive's catalogue gives them (CHA series engineering data 1018854
+    # 12/2015, tables 50.1–50.4: the gear sets of the CSG/CSF units): K₁, K₂, K₃ between
+    # T₁ and T₂, and a hysteresis loss under 1 arc-minute, taken as 1′. J6's size 14
+    # (ratio 50: K₁ 3.4·10³ N·m/rad) against an empty flange's 2.5·10⁻⁴ kg·m² rings at
+    # 590 Hz, above the 1 kHz loop's Nyquist frequency, and at 960 Hz at its stiffest,
+    # which four sub-steps of 0.25 ms do not integrate: J6 is rigid here.
+    joint_stiffness_nm_rad=(3.1e4, 3.1e4, 1.6e4, 1.0e4, 1.0e4, 0.0),
+    joint_stiffness_k2_nm_rad=(5.0e4, 5.0e4, 2.5e4, 1.4e4, 1.4e4, 0.0),
+    joint_stiffness_k3_nm_rad=(5.7e4, 5.7e4, 2.9e4, 1.6e4, 1.6e4, 0.0),
+    joint_torque_t1_nm=(14.0, 14.0, 7.0, 3.9, 3.9, 0.0),
+    joint_torque_t2_nm=(48.0, 48.0, 25.0, 12.0, 12.0, 0.0),
+    gear_hysteresis_loss_rad=(ARC_MINUTE_RAD,) * 5 + (0.0,),
+    # A modal damping ratio of 3 % at the home pose (2–4 % measured on an industrial
+    # arm's joints), the hysteresis loops' on top; no backlash.
+    joint_damping_nm_s_rad=(4.1, 8.1, 2.3, 0.42, 0.29, 0.0),
     # J1's identified armature is 0; a 400 W servo's rotor (0.3·10⁻⁴ kg·m²) through 81:1.
     motor_inertia_kg_m2=(0.2, None, None, None, None, None),
     # A crossed-roller output bearing's friction: some 10 % of a joint's (HD catalogues'

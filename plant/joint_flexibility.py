@@ -1,25 +1,29 @@
-"""Harmonic-drive joints: the motor and the link on either side of a torsional spring.
+"""Harmonic-drive joints: the motor and the link on either side of the reducer's twist.
 
 A strain-wave reducer is the softest part of a small arm: the flexspline twists under
 load, so the motor (where the encoder and the holding brake sit) and the link do not
 turn together. Each flexible joint is a two-mass system,
 
-    I_m·θ̈_m = τ_motor − τ_s − τ_f(θ̇_m) − τ_brake,      τ_s = k·dz(θ_m − q) + d·(θ̇_m − q̇),
+    I_m·θ̈_m = τ_motor − τ_s − τ_f(θ̇_m) − τ_brake,
+    τ_s = τ_e(dz(θ_m − q)) + τ_h + d·(θ̇_m − q̇),
 
 with θ_m the motor's angle divided by the gear ratio [rad at the joint], I_m the rotor's
-inertia reflected through the gear (the joint's armature), k the reducer's torsional
-stiffness and d its damping. ``dz`` is the lost motion: a dead band of total width
-``lost_motion_rad`` in which the flexspline carries no torque (and no damping). The link,
-PyBullet's rigid arm without armature, gets τ_s; friction acts on the motor side, where a
-harmonic drive's losses mostly are (wave-generator bearing, tooth meshing).
+inertia reflected through the gear (the joint's armature) and d the damping across the
+reducer. τ_e is the flexspline's elasticity: one stiffness k, or the catalogue's three
+slopes K₁, K₂, K₃ between the torques T₁ and T₂ (:mod:`plant.strain_wave_gear`); τ_h the
+hysteresis of the mesh, a loop of the catalogue's width (the *hysteresis loss*) that a
+strain-wave gear has in place of backlash. ``dz`` is a dead band of total width
+``lost_motion_rad`` in which the reducer carries no torque (and no damping): the backlash
+of spur or cycloidal gears, off in a strain-wave gear. The link, PyBullet's rigid arm
+without armature, gets τ_s; friction acts on the motor side, where a harmonic drive's
+losses mostly are (wave-generator bearing, tooth meshing).
 
-Typical values (Harmonic Drive CSF/CSG catalogues, torsional stiffness K₁…K₃ above the
-lost-motion band): 0.4·10⁴ N·m/rad (size 14) to 4·10⁴ N·m/rad (size 25); lost motion
-under 1 arc-minute. The motor side is integrated here, semi-implicitly, per sub-step;
-the brake holds the motor, a Coulomb torque of at most its holding torque, stick or
-slip decided per sub-step. The spring is explicit on the link side, so a joint whose
-mode rings faster than :data:`MAX_MODE_PHASE_PER_SUBSTEP` radians per sub-step is
-refused (see :meth:`FlexibleJoints.check_integrable`).
+The motor side is integrated here, semi-implicitly, per sub-step; the brake holds the
+motor, a Coulomb torque of at most its holding torque, stick or slip decided per
+sub-step. The spring is explicit on the link side, so a joint whose mode rings faster
+than :data:`MAX_MODE_PHASE_PER_SUBSTEP` radians per sub-step at its stiffest (the
+steepest slope of τ_e) is refused (see
+:meth:`FlexibleJoints.check_integrable`).
 """
 
 from __future__ import annotations
@@ -31,12 +35,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract.errors import ConfigError
+from plant.strain_wave_gear import (
+    DEFAULT_SHARPNESS,
+    elastic_torque,
+    hysteresis_after,
+    hysteresis_torque_for_loss,
+    knees,
+    twist_at_torque,
+)
 
 MAX_STIFFNESS_NM_RAD = 1e6
 """Stiffest reducer accepted [N·m/rad] (a size-65 harmonic drive is about 10⁵)."""
 
 MAX_LOST_MOTION_RAD = math.radians(10.0 / 60.0)
 """Widest lost motion accepted: 10 arc-minutes [rad]."""
+
+MAX_HYSTERESIS_LOSS_RAD = math.radians(10.0 / 60.0)
+"""Widest hysteresis loop accepted at zero torque: 10 arc-minutes [rad]."""
 
 MAX_MODE_PHASE_PER_SUBSTEP = 1.0
 """Largest ω·Δt of a joint's spring mode the explicit coupling integrates stably [rad]
@@ -48,7 +63,8 @@ class JointFlexibility:
     """Per joint: 0 stiffness for a rigid joint (every joint rigid: the ideal arm)."""
 
     stiffness_nm_rad: tuple[float, ...] = (0.0,) * 6
-    """Torsional stiffness of the reducer [N·m/rad]; 0: rigid."""
+    """Torsional stiffness of the reducer [N·m/rad], K₁ of a stiffening curve (below T₁);
+    0: rigid."""
     damping_nm_s_rad: tuple[float, ...] = (0.0,) * 6
     """Damping across the reducer [N·m·s/rad]."""
     lost_motion_rad: tuple[float, ...] = (0.0,) * 6
@@ -61,6 +77,20 @@ class JointFlexibility:
     of the joint's Coulomb friction (the motor side keeps the rest). It holds a link in
     its dead band; PyBullet applies it implicitly (a velocity motor to 0 capped at it),
     which stays stable on the lightest link."""
+    stiffness_k2_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """K₂, the stiffness between T₁ and T₂ [N·m/rad]; 0: one stiffness for every torque."""
+    stiffness_k3_nm_rad: tuple[float, ...] = (0.0,) * 6
+    """K₃, the stiffness above T₂ [N·m/rad]; 0: K₂ goes on above T₂."""
+    torque_t1_nm: tuple[float, ...] = (0.0,) * 6
+    """T₁, where K₁ gives way to K₂ [N·m]."""
+    torque_t2_nm: tuple[float, ...] = (0.0,) * 6
+    """T₂, where K₂ gives way to K₃ [N·m]."""
+    hysteresis_loss_rad: tuple[float, ...] = (0.0,) * 6
+    """The width of the mesh's hysteresis loop at zero torque [rad] (the catalogue's
+    hysteresis loss); 0: no hysteresis."""
+    hysteresis_sharpness: float = DEFAULT_SHARPNESS
+    """The loop's Dahl stiffness σ over K₁: how sharply it turns at a reversal
+    (:mod:`plant.strain_wave_gear`)."""
 
     def __post_init__(self) -> None:
         count = len(self.stiffness_nm_rad)
@@ -69,6 +99,11 @@ class JointFlexibility:
             "lost_motion_rad",
             "motor_inertia_kg_m2",
             "output_friction_nm",
+            "stiffness_k2_nm_rad",
+            "stiffness_k3_nm_rad",
+            "torque_t1_nm",
+            "torque_t2_nm",
+            "hysteresis_loss_rad",
         ):
             if len(getattr(self, name)) != count:
                 raise ConfigError(
@@ -101,6 +136,38 @@ class JointFlexibility:
                 raise ConfigError(
                     f"J{joint + 1}: motor inertia must be in (0, 100] kg·m², got {inertia}"
                 )
+            self._check_curve(joint)
+        if not 0.0 < self.hysteresis_sharpness <= 100.0:
+            raise ConfigError(
+                f"flexibility: hysteresis sharpness must be in (0, 100], got "
+                f"{self.hysteresis_sharpness}"
+            )
+
+    def _check_curve(self, joint: int) -> None:
+        """The stiffening curve and the hysteresis of one joint, if it has them."""
+        where = f"J{joint + 1}"
+        k1 = self.stiffness_nm_rad[joint]
+        k2, k3 = self.stiffness_k2_nm_rad[joint], self.stiffness_k3_nm_rad[joint]
+        t1, t2 = self.torque_t1_nm[joint], self.torque_t2_nm[joint]
+        loss = self.hysteresis_loss_rad[joint]
+        for name, value in (("K2", k2), ("K3", k3)):
+            if not 0.0 <= value <= MAX_STIFFNESS_NM_RAD:
+                raise ConfigError(
+                    f"{where}: {name} must be in [0, {MAX_STIFFNESS_NM_RAD:g}] N·m/rad, got {value}"
+                )
+        if (k2 > 0.0 or loss > 0.0) and k1 == 0.0:
+            raise ConfigError(f"{where}: a stiffening curve or hysteresis needs K1 > 0 (rigid)")
+        if k2 > 0.0 and not 0.0 < t1 <= 1e4:
+            raise ConfigError(f"{where}: K2 needs T1 in (0, 1e4] N·m, got {t1}")
+        if k3 > 0.0 and (k2 == 0.0 or not t1 < t2 <= 1e4):
+            raise ConfigError(
+                f"{where}: K3 needs K2 and T2 in (T1, 1e4] N·m, got K2 {k2}, T1 {t1}, T2 {t2}"
+            )
+        if not 0.0 <= loss <= MAX_HYSTERESIS_LOSS_RAD:
+            raise ConfigError(
+                f"{where}: hysteresis loss must be in [0, 10] arc-minutes, got "
+                f"{math.degrees(loss) * 60:g}'"
+            )
 
     @property
     def flexible(self) -> np.ndarray:
@@ -152,30 +219,102 @@ class FlexibleJoints:
         self._all_flexible = bool(self.mask.all())
         self._half_band = 0.5 * self.lost_motion if self.lost_motion.any() else None
         """Half the dead band [rad]; None when there is none (the arithmetic skips it)."""
+        self._build_curve(config)
         self.positions = np.zeros(len(self.mask))
         """Motor angles divided by the gear ratio [rad at the joint]."""
         self.velocities = np.zeros(len(self.mask))
         """Motor speeds divided by the gear ratio [rad/s at the joint]."""
 
+    def _build_curve(self, config: JointFlexibility) -> None:
+        """The stiffening curves' and hysteresis loops' arrays, per joint. A joint with one
+        stiffness has K₂ = K₃ = k and T₁ = T₂ = 0 (the curve's third piece is then k·φ, to
+        the bit), a rigid one 1s (its torque is masked out)."""
+        k1 = np.where(self.mask, self.stiffness, 1.0)
+        given2 = np.asarray(config.stiffness_k2_nm_rad, dtype=float)
+        given3 = np.asarray(config.stiffness_k3_nm_rad, dtype=float)
+        self._curved = bool((given2 > 0.0).any())
+        """Whether any joint stiffens with its torque (else one k each, the old bits)."""
+        self._k1 = k1
+        curved, steepens = given2 > 0.0, given3 > 0.0
+        self._k2 = np.where(curved, given2, k1)
+        self._k3 = np.where(steepens, given3, self._k2)
+        self._t1 = np.where(curved, config.torque_t1_nm, 0.0)
+        # Without K₃, K₂ goes on: T₂ = T₁ in the twist, its knee never reached.
+        self._t2 = np.where(steepens, config.torque_t2_nm, self._t1)
+        self._knee1, knee2 = knees(self._k1, self._k2, self._t1, self._t2)
+        self._knee2 = np.where(curved & ~steepens, np.inf, knee2)
+        loss = np.asarray(config.hysteresis_loss_rad, dtype=float)
+        self._hysteretic = bool((loss > 0.0).any())
+        """Whether any joint's mesh has a hysteresis loop."""
+        self._hysteresis_limit = np.where(loss > 0.0, hysteresis_torque_for_loss(k1, loss), 1.0)
+        self._hysteresis_stiffness = np.where(loss > 0.0, config.hysteresis_sharpness * k1, 0.0)
+        self.hysteresis_nm = np.zeros(len(self.mask))
+        """The mesh's hysteresis torque τ_h now [N·m] (0 without a loop)."""
+        self._twist = np.zeros(len(self.mask))
+        """The twist τ_h last followed [rad]."""
+        self.stiffest_nm_rad = np.where(
+            self.mask, np.maximum(np.maximum(self._k1, self._k2), self._k3), 0.0
+        )
+        """Each joint's stiffest slope of its elastic curve, what the sub-step must follow
+        [N·m/rad] (0 on rigid joints). A hysteresis loop is stiffer for a moment after a
+        reversal (by up to 2σ), but only over a twist of a fraction of its width and by a
+        torque bounded by ± τ_max: four sub-steps give the realistic gears' swing within
+        3 % of sixteen (tests/plant/test_strain_wave_gear.py)."""
+
     def reset(self, link_positions, link_velocities, static_torques_nm) -> None:
         """Start in static equilibrium: each spring wound up to carry ``static_torques_nm``
-        (gravity at the pose), in contact on that side of its dead band."""
+        (gravity at the pose), in contact on that side of its dead band, its hysteresis
+        loop at rest (τ_h = 0)."""
         torque = np.asarray(static_torques_nm, dtype=float)
-        wind = np.where(self.mask, torque / np.where(self.mask, self.stiffness, 1.0), 0.0)
+        if self._curved:
+            elastic = twist_at_torque(torque, self._k1, self._k2, self._k3, self._t1, self._t2)
+            wind = np.where(self.mask, elastic, 0.0)
+        else:
+            wind = np.where(self.mask, torque / np.where(self.mask, self.stiffness, 1.0), 0.0)
+        self._twist = wind.copy()
+        self.hysteresis_nm = np.zeros(len(self.mask))
         wind += np.where(torque >= 0.0, 0.5, -0.5) * self.lost_motion
         self.positions = np.where(self.mask, np.asarray(link_positions) + wind, link_positions)
         self.velocities = np.array(link_velocities, dtype=float)
 
     def spring_torque(self, link_positions, link_velocities) -> np.ndarray:
-        """τ_s, the torque the reducer passes to each link [N·m] (0 on rigid joints)."""
+        """τ_s, the torque the reducer passes to each link [N·m] (0 on rigid joints).
+
+        With hysteresis, the loop follows the twist since the last call: call it once per
+        sub-step."""
         deflection = self.positions - link_positions
         relative = self.velocities - link_velocities
-        if self._half_band is None:
+        if self._half_band is not None:
+            deflection = deflection - np.minimum(
+                np.maximum(deflection, -self._half_band), self._half_band
+            )
+            relative = relative * (deflection != 0.0)
+        if not (self._curved or self._hysteretic):
             return self.stiffness * deflection + self.damping * relative
-        deflection = deflection - np.minimum(
-            np.maximum(deflection, -self._half_band), self._half_band
-        )
-        return self.stiffness * deflection + self.damping * relative * (deflection != 0.0)
+        if self._curved:
+            elastic = elastic_torque(
+                deflection,
+                self._k1,
+                self._k2,
+                self._k3,
+                self._knee1,
+                self._knee2,
+                self._t1,
+                self._t2,
+            )
+            elastic = np.where(self.mask, elastic, 0.0)
+        else:
+            elastic = self.stiffness * deflection
+        if self._hysteretic:
+            self.hysteresis_nm = hysteresis_after(
+                self.hysteresis_nm,
+                deflection - self._twist,
+                self._hysteresis_limit,
+                self._hysteresis_stiffness,
+            )
+            self._twist = deflection
+            elastic = elastic + self.hysteresis_nm
+        return elastic + self.damping * relative
 
     def advance(
         self,
@@ -209,18 +348,22 @@ class FlexibleJoints:
         self.positions = np.where(self.mask, self.positions, link_positions)
         self.velocities = np.where(self.mask, self.velocities, link_velocities)
 
-    def mode_frequencies_rad_s(self, link_inertia_kg_m2: np.ndarray) -> np.ndarray:
-        """ω = √(k·(1/I_m + 1/I_l)) of each flexible joint against a link inertia [rad/s]."""
+    def mode_frequencies_rad_s(
+        self, link_inertia_kg_m2: np.ndarray, stiffness_nm_rad: np.ndarray | None = None
+    ) -> np.ndarray:
+        """ω = √(k·(1/I_m + 1/I_l)) of each flexible joint against a link inertia [rad/s];
+        k its low-torque stiffness K₁ unless given (e.g. :attr:`stiffest_nm_rad`)."""
         link = np.asarray(link_inertia_kg_m2, dtype=float)
-        return np.sqrt(self.stiffness * (self._inverse_inertia + 1.0 / link))
+        stiffness = self.stiffness if stiffness_nm_rad is None else stiffness_nm_rad
+        return np.sqrt(stiffness * (self._inverse_inertia + 1.0 / link))
 
     def check_integrable(self, link_inertia_kg_m2: np.ndarray, substep_s: float) -> None:
         """Refuse a spring whose mode the sub-step cannot follow (explicit coupling)."""
-        omega = self.mode_frequencies_rad_s(link_inertia_kg_m2)
+        omega = self.mode_frequencies_rad_s(link_inertia_kg_m2, self.stiffest_nm_rad)
         for joint in np.flatnonzero(self.mask & (omega * substep_s > MAX_MODE_PHASE_PER_SUBSTEP)):
             limit_hz = MAX_MODE_PHASE_PER_SUBSTEP / substep_s / (2 * math.pi)
             raise ConfigError(
-                f"J{joint + 1}: a stiffness of {self.stiffness[joint]:g} N·m/rad rings at "
+                f"J{joint + 1}: a stiffness of {self.stiffest_nm_rad[joint]:g} N·m/rad rings at "
                 f"{omega[joint] / (2 * math.pi):.0f} Hz against the link's "
                 f"{link_inertia_kg_m2[joint]:.2e} kg·m² and the motor's "
                 f"{self.inertia[joint]:.2e} kg·m²; sub-steps of {substep_s * 1e3:g} ms follow "

@@ -58,6 +58,12 @@ def plant_layers(
             output_friction_nm=tuple(
                 profile.output_friction_fraction * joint.coulomb_nm for joint in JOINTS
             ),
+            stiffness_k2_nm_rad=profile.joint_stiffness_k2_nm_rad,
+            stiffness_k3_nm_rad=profile.joint_stiffness_k3_nm_rad,
+            torque_t1_nm=profile.joint_torque_t1_nm,
+            torque_t2_nm=profile.joint_torque_t2_nm,
+            hysteresis_loss_rad=profile.gear_hysteresis_loss_rad,
+            hysteresis_sharpness=profile.gear_hysteresis_sharpness,
         ),
         friction_layers=FrictionLayers(
             stribeck_ratio=profile.stribeck_ratio,

@@ -8,7 +8,7 @@ import dataclasses
 import pytest
 
 from contract.errors import ConfigError
-from contract.profile import IDEAL, PROFILE_NAMES, REALISTIC, Profile, profile_named
+from contract.profile import ARC_MINUTE_RAD, IDEAL, PROFILE_NAMES, REALISTIC, Profile, profile_named
 from drive_emulator.layers import current_loop_for, encoder_for
 from plant.layers import plant_layers
 
@@ -32,7 +32,16 @@ def test_the_ideal_profile_turns_every_layer_off() -> None:
 
 def test_the_realistic_profile_turns_every_layer_on_within_its_bounds() -> None:
     layers = plant_layers(REALISTIC)  # each layer checks its own values
-    assert layers.flexibility.flexible.all()
+    flexibility = layers.flexibility
+    # Strain-wave gears on J1–J5 (J6's mode is beyond what the sub-steps follow): stiffening,
+    # with hysteresis and no backlash.
+    assert flexibility.flexible.tolist() == [True] * 5 + [False]
+    for joint in range(5):
+        assert 0 < flexibility.stiffness_nm_rad[joint] < flexibility.stiffness_k2_nm_rad[joint]
+        assert flexibility.stiffness_k2_nm_rad[joint] < flexibility.stiffness_k3_nm_rad[joint]
+        assert 0 < flexibility.torque_t1_nm[joint] < flexibility.torque_t2_nm[joint]
+        assert 0 < flexibility.hysteresis_loss_rad[joint] <= ARC_MINUTE_RAD
+    assert not any(flexibility.lost_motion_rad)
     assert not layers.friction_layers.ideal and layers.friction_layers.thermal
     assert 0.010 <= layers.brake_timing.engage_delay_s <= 0.050
     assert layers.hard_stop_overtravel_rad > 0
