@@ -77,6 +77,9 @@ class Case:
     (idc, ridc, dstc, nsc) or ``package.module:Class``; None: the command's default."""
     gains: str | None = None
     """Gain preset of a built-in law (default, paper, stable); None: the default."""
+    observer_integration: str | None = None
+    """How NSC's observer is integrated over a cycle (``euler``, ``euler:N``, ``rk4``,
+    ``rk4:N``; :mod:`controller.laws.observer_integration` checks it); None: the gains'."""
     profile: str | None = None
     """The arm's and drives' non-idealities (:mod:`contract.profile`): ``ideal`` or
     ``realistic``; None: the command's (``--profile``, else ideal)."""
@@ -139,6 +142,13 @@ class Case:
         if self.gains is not None and self.gains not in GAIN_PRESET_NAMES:
             raise ConfigError(
                 f"gains: expected one of {list(GAIN_PRESET_NAMES)}, got {self.gains!r}"
+            )
+        if self.observer_integration is not None and not (
+            isinstance(self.observer_integration, str) and self.observer_integration.strip()
+        ):
+            raise ConfigError(
+                "observer_integration: expected a scheme such as 'rk4', got "
+                f"{self.observer_integration!r}"
             )
 
     @property

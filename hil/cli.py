@@ -177,7 +177,7 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
     if build:
         prepare(spec, cycle_s)
     else:
-        load_law(spec.law, spec.gains)
+        load_law(spec.law, spec.gains, spec.observer_integration)
 
 
 def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
@@ -333,6 +333,8 @@ def _launch(
         master_args += ["--law", args.law]
     if args.gains is not None:
         master_args += ["--gains", args.gains]
+    if getattr(args, "observer_integration", None) is not None:
+        master_args += ["--observer-integration", args.observer_integration]
     if args.case is not None:
         master_args += ["--case", str(args.case)]
     if args.repeatability is not None:

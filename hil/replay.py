@@ -72,6 +72,7 @@ difference of the error traces at most this share of the run's MRMSE_J."""
 _EXPERIMENT_KEYS = (
     "law",
     "gains",
+    "observer_integration",
     "case",
     "trajectory",
     "repeatability",
@@ -126,6 +127,8 @@ def read_experiment(run: Path) -> argparse.Namespace:
     )
     if not isinstance(values, dict):
         raise ConfigError(f"{path}: expected the run's options (an object), got {values!r:.40}")
+    # Runs from before the observer's integration was a choice ran one Euler step.
+    values.setdefault("observer_integration", None)
     missing = [key for key in _EXPERIMENT_KEYS if key not in values]
     if missing:
         raise ConfigError(f"{path}: lacks {missing}")

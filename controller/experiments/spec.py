@@ -17,6 +17,7 @@ from contract.fault_timeline import TimedFault
 from contract.following_error import DEFAULT_WINDOW, FollowingErrorWindow, resolve_window
 from contract.profile import PROFILE_NAMES
 from controller.laws.law import ControlLaw
+from controller.laws.observer_integration import parse_integration
 from controller.laws.registry import GAIN_PRESETS, load_law
 from controller.model.dynamics_model import DynamicsModel
 from controller.model.model_choice import load_model, model_path
@@ -55,6 +56,10 @@ class ExperimentSpec:
     the default."""
     following_error_time_ms: float | None = None
     """Its time-out [ms]; None: the case's, else the default."""
+    observer_integration: str | None = None
+    """How NSC's observer is integrated over a cycle (``euler``, ``euler:N``, ``rk4``,
+    ``rk4:N``; :mod:`controller.laws.observer_integration`), in place of what its gains
+    say; None: theirs (Euler unless a gain file names another)."""
 
     def __post_init__(self) -> None:
         if self.profile is not None and self.profile not in PROFILE_NAMES:
@@ -77,6 +82,8 @@ class ExperimentSpec:
         if self.duration_s is not None and not 0 < self.duration_s <= 86400:
             raise ConfigError(f"duration must be in (0, 86400] s, got {self.duration_s}")
         resolve_window(self.following_error, self.following_error_time_ms)
+        if self.observer_integration is not None:
+            parse_integration(self.observer_integration)
 
 
 @dataclass(frozen=True)
@@ -103,7 +110,7 @@ class Prepared:
 
 def prepare(spec: ExperimentSpec, cycle_s: float) -> Prepared:
     """Build the law and the trajectory; reject an infeasible reference up front."""
-    law = load_law(spec.law, spec.gains)
+    law = load_law(spec.law, spec.gains, spec.observer_integration)
     extras: dict = {"case": None, "payload_kg": None}
     case_faults: tuple[TimedFault, ...] = ()
     case_window: tuple = (None, None)

@@ -14,6 +14,7 @@
     sigma = -0.1
     k1 = [5.0, 5.0, 5.0, 25.0, 25.0, 20.0]
     k2 = [1.0, 1.0, 1.0, 15.0, 15.0, 15.0]
+    observer_integration = "rk4"   # optional: euler (default), euler:N, rk4, rk4:N
 
 Wherever a gain preset's name is taken (``--gains``, a campaign's ``gains``), a path to
 such a file is taken too: anything that is not a preset's name is read as one.
@@ -21,7 +22,8 @@ such a file is taken too: anything that is not a preset's name is read as one.
 
 from __future__ import annotations
 
-from dataclasses import fields
+import json
+from dataclasses import MISSING, fields
 from pathlib import Path
 
 from contract.errors import ConfigError
@@ -48,13 +50,17 @@ def gains_from_table(law: str, table: object, source: str) -> Gains:
         raise ConfigError(f"{source}: law: expected one of {sorted(GAINS_TYPES)}, got {law!r}")
     gains_type = GAINS_TYPES[law]
     expected = [field.name for field in fields(gains_type)]
+    # A field with a default (NSC's observer_integration) may be left out.
+    required = [field.name for field in fields(gains_type) if field.default is MISSING]
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: gains: expected a table of {expected}, got {table!r}")
     unknown = sorted(set(table) - set(expected))
-    missing = [name for name in expected if name not in table]
+    missing = [name for name in required if name not in table]
+    optional = [name for name in expected if name not in required]
     if unknown or missing:
         raise ConfigError(
-            f"{source}: gains of {law}: expected exactly {expected}"
+            f"{source}: gains of {law}: expected exactly {required}"
+            + (f", and optionally {optional}" if optional else "")
             + (f"; unknown {unknown}" if unknown else "")
             + (f"; missing {missing}" if missing else "")
         )
@@ -81,11 +87,12 @@ def gain_file_text(law: str, gains: Gains, comments: list[str] = ()) -> str:
     lines = [f"# {line}" if line else "#" for line in comments]
     lines += [f'law = "{law}"', "", "[gains]"]
     for name, value in gains.as_dict().items():
-        text = (
-            f"[{', '.join(repr(float(v)) for v in value)}]"
-            if isinstance(value, list)
-            else repr(value)
-        )
+        if isinstance(value, list):
+            text = f"[{', '.join(repr(float(v)) for v in value)}]"
+        elif isinstance(value, str):
+            text = json.dumps(value)  # a TOML basic string
+        else:
+            text = repr(value)
         lines.append(f"{name} = {text}")
     return "\n".join(lines) + "\n"
 

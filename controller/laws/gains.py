@@ -32,7 +32,7 @@ ratio): 5.9·10⁻⁷ rad on joints 1, 2, 3, 5 (1:81), 6.6·10⁻⁷ on joint 4 
 observer is homogeneous of degree σ < 0, so as its error e shrinks it behaves like the
 linear observer with ℓ·|e|^σ in place of ℓ; its effective gain grows without bound and
 explicit Euler at a fixed T must become unstable below some error. With
-:attr:`ObserverCheck.euler_headroom` the factor by which ℓ may grow before Euler makes
+:attr:`ObserverCheck.headroom` the factor by which ℓ may grow before Euler makes
 the linear part unstable, the observer sits in a limit cycle of about headroom^(1/σ)
 rad (inf when the headroom is ≤ 1: the discretised linear part itself diverges). With
 σ = −0.1 the level goes as headroom⁻¹⁰, so a modest change in the gains moves it by
@@ -78,6 +78,13 @@ on joint 6).
 
 The check depends on T: at 2 ms every headroom halves and the stable preset's limit
 cycles grow by 2¹⁰ (it fails); at 0.5 ms the paper's joints 1–2 would pass.
+
+The check judges the integration the gains name (``observer_integration``,
+:mod:`controller.laws.observer_integration`): N Euler steps a cycle multiply every
+headroom by N, RK4's larger region gives 17× Euler's on the paper's joints 1–2 (39.9
+against 2.36). With four Euler steps or RK4 the paper's joints 1–2 pass; joints 3–6
+still fail on Hurwitz, whatever the scheme. Presets resolve with one Euler step, the
+default; a scheme named with them is applied on top.
 """
 
 from __future__ import annotations
@@ -90,6 +97,7 @@ import numpy as np
 
 from contract.arm import JOINT_COUNT, JOINTS
 from contract.errors import ConfigError
+from controller.laws.observer_integration import Integration, parse_integration
 
 PRESETS = ("paper", "stable", "default")
 """Preset names :func:`resolve_preset` understands."""
@@ -115,7 +123,7 @@ def _joint_values(owner: str, field_name: str, values: object) -> tuple[float, .
     return numbers
 
 
-_SCALAR_FIELDS = frozenset({"ell", "sigma"})
+_SCALAR_FIELDS = frozenset({"ell", "sigma", "observer_integration"})
 """Fields that hold one number for all joints; every other field holds one per joint."""
 
 
@@ -128,11 +136,16 @@ def _validate_joint_fields(gains: object) -> None:
             object.__setattr__(gains, field.name, values)
 
 
-def _as_dict(gains: object) -> dict[str, list[float] | float]:
-    """JSON-serialisable form: tuples as lists, scalars as floats."""
-    result: dict[str, list[float] | float] = {}
+def _as_dict(gains: object) -> dict[str, list[float] | float | str]:
+    """JSON-serialisable form: tuples as lists, numbers as floats; a field with a default
+    (the observer's integration) only when it is not that default."""
+    result: dict[str, list[float] | float | str] = {}
     for field in fields(gains):  # type: ignore[arg-type]
         value = getattr(gains, field.name)
+        if isinstance(value, str):
+            if value != field.default:
+                result[field.name] = value
+            continue
         result[field.name] = list(value) if isinstance(value, tuple) else float(value)
     return result
 
@@ -220,9 +233,16 @@ class NscGains:
     """K1 per joint, controller gain on sig^{1+2σ}(ẑ1) [rad^{−2σ}]."""
     k2: tuple[float, ...]
     """K2 per joint, controller gain on sig^{(1+2σ)/(1+σ)}(ẑ2/ℓ) [rad^{−σ/(1+σ)}]."""
+    observer_integration: str = "euler"
+    """How the observer is integrated over a cycle: ``euler`` (one explicit step, the
+    default), ``euler:N`` (N steps), ``rk4`` or ``rk4:N``
+    (:mod:`controller.laws.observer_integration`)."""
 
     def __post_init__(self) -> None:
         _validate_joint_fields(self)
+        object.__setattr__(
+            self, "observer_integration", parse_integration(self.observer_integration).text
+        )
         try:
             ell, sigma = float(self.ell), float(self.sigma)
         except (TypeError, ValueError):
@@ -313,12 +333,14 @@ class ObserverCheck:
     """L1·L2 / L3 per joint: > 1 for a Hurwitz linear part."""
     hurwitz: tuple[bool, ...]
     """L1·L2 > L3 per joint (method.md §6's condition)."""
-    euler_headroom: tuple[float, ...]
-    """Per joint, the largest factor by which ℓ may grow before explicit Euler at
-    :attr:`cycle_s` makes the observer's linear part unstable (0 when it is unstable
-    already). Below 1 the discretised observer diverges even at large errors."""
+    headroom: tuple[float, ...]
+    """Per joint, the largest factor by which ℓ may grow before the observer's integration
+    (:attr:`integration`) at :attr:`cycle_s` makes its linear part unstable (0 when it is
+    unstable already). Below 1 the discretised observer diverges even at large errors."""
+    integration: str
+    """The integration scheme judged, as named (:mod:`controller.laws.observer_integration`)."""
     limit_cycle_scale_rad: tuple[float, ...]
-    """Per joint, euler_headroom^(1/σ): about the error level at which the discretised
+    """Per joint, headroom^(1/σ): about the error level at which the discretised
     non-smooth observer stops converging and chatters [rad] (inf when headroom ≤ 1)."""
     encoder_count_rad: tuple[float, ...]
     """Per joint, one encoder count, 1 / counts_per_rad [rad]."""
@@ -358,8 +380,14 @@ class ObserverCheck:
             relation = "<" if self.limit_cycle_below_count[joint] else "≥"
             limit = f"limit cycle {_sci(cycle)} rad {relation} 1 count {_sci(count)} rad"
         else:
-            headroom = self.euler_headroom[joint]
-            limit = f"Euler diverges (headroom {headroom:.2f} ≤ 1)"
+            headroom = self.headroom[joint]
+            scheme = parse_integration(self.integration)
+            if self.hurwitz[joint] or scheme.method == "euler":
+                limit = f"{scheme.name} diverges (headroom {headroom:.2f} ≤ 1)"
+            else:
+                # RK4 damps poles on the imaginary axis a little: the scheme's, not the
+                # observer's, stability.
+                limit = f"{scheme.name} not judged (a marginal observer is not a stable one)"
         return f"J{joint + 1} {hurwitz} ({ratio}), {limit}"
 
     def summary(self) -> str:
@@ -369,7 +397,9 @@ class ObserverCheck:
             "ok" if self.ok else f"FAILS on joints {', '.join(str(j) for j in self.failing_joints)}"
         )
         return (
-            f"NSC observer check at T = {self.cycle_s * 1e3:g} ms (Hurwitz L1·L2 > L3, and "
+            f"NSC observer check at T = {self.cycle_s * 1e3:g} ms, "
+            f"{parse_integration(self.integration).name} "
+            f"(Hurwitz L1·L2 > L3, and "
             f"limit cycle < 1 encoder count): {verdict}; {joints}"
         )
 
@@ -380,7 +410,8 @@ class ObserverCheck:
             "l3": list(self.l3),
             "margin_ratio": list(self.margin_ratio),
             "hurwitz": list(self.hurwitz),
-            "euler_headroom": list(self.euler_headroom),
+            "headroom": list(self.headroom),
+            "integration": self.integration,
             "limit_cycle_scale_rad": [
                 v if math.isfinite(v) else None for v in self.limit_cycle_scale_rad
             ],
@@ -393,14 +424,12 @@ class ObserverCheck:
         }
 
 
-def _euler_headroom(l1: float, l2: float, l3: float, ell: float, cycle_s: float) -> float:
+def _headroom(
+    l1: float, l2: float, l3: float, ell: float, cycle_s: float, integration: Integration
+) -> float:
     # The poles of the scaled linear part are ℓ·p_i with p_i the roots of
-    # s³ + L1 s² + L2 s + L3; Euler keeps a pole a·p inside the unit circle,
-    # |1 + a p| < 1, exactly when a < −2 Re(p) / |p|². The binding pole sets the factor.
-    poles = np.roots([1.0, l1, l2, l3])
-    if np.any(poles.real >= -1e-12):
-        return 0.0
-    return float(np.min(-2.0 * poles.real / np.abs(poles) ** 2) / (ell * cycle_s))
+    # s³ + L1 s² + L2 s + L3; the binding pole sets the factor.
+    return integration.headroom(np.roots([1.0, l1, l2, l3]), ell, cycle_s)
 
 
 def observer_check(gains: NscGains, cycle_s: float = NOMINAL_CYCLE_S) -> ObserverCheck:
@@ -410,8 +439,9 @@ def observer_check(gains: NscGains, cycle_s: float = NOMINAL_CYCLE_S) -> Observe
     products = tuple(a * b for a, b in zip(gains.l1, gains.l2, strict=True))
     ratios = tuple(p / c for p, c in zip(products, gains.l3, strict=True))
     hurwitz = tuple(p > c for p, c in zip(products, gains.l3, strict=True))
+    integration = parse_integration(gains.observer_integration)
     headroom = tuple(
-        _euler_headroom(a, b, c, gains.ell, cycle_s)
+        _headroom(a, b, c, gains.ell, cycle_s, integration)
         for a, b, c in zip(gains.l1, gains.l2, gains.l3, strict=True)
     )
     limit_cycle = tuple(h ** (1.0 / gains.sigma) if h > 1.0 else math.inf for h in headroom)
@@ -421,7 +451,8 @@ def observer_check(gains: NscGains, cycle_s: float = NOMINAL_CYCLE_S) -> Observe
         l3=gains.l3,
         margin_ratio=ratios,
         hurwitz=hurwitz,
-        euler_headroom=headroom,
+        headroom=headroom,
+        integration=integration.text,
         limit_cycle_scale_rad=limit_cycle,
         encoder_count_rad=ENCODER_COUNT_RAD,
         cycle_s=cycle_s,

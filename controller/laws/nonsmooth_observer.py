@@ -15,10 +15,12 @@ Choices:
   position limits [min, max] of :data:`contract.arm.JOINTS` (the interval itself, since the
   limits of joints 2 and 3 are not symmetric about 0: a symmetric [−N, N] would have to
   pick one end), velocities to [−v_max, v_max] (:func:`clip_symmetric`).
-* **[choice of method.md §6a]** Explicit Euler with the step passed in: at the cycle
-  with measured z1_k the observer moves from its estimate of t_k to that of t_{k+1},
-  using the reference at t_k and the torque that acts over [t_k, t_{k+1}) (on the rig,
-  the previous cycle's command). Before the update, :attr:`NonsmoothObserver.estimate`
+* **[choice of method.md §6a]** Explicit Euler with the step passed in, unless the gains
+  name another scheme (``observer_integration``: Euler in sub-steps, or RK4;
+  :mod:`controller.laws.observer_integration`): at the cycle with measured z1_k the
+  observer moves from its estimate of t_k to that of t_{k+1}, using the reference at
+  t_k and the torque that acts over [t_k, t_{k+1}) (on the rig, the previous cycle's
+  command), all three held over the step. Before the update, :attr:`NonsmoothObserver.estimate`
   is the estimate for t_k (propagated at cycle k − 1); the update returns the one for
   t_{k+1}. Which one a law acts on is the law's choice (:mod:`controller.laws.nsc`).
 * The observer starts (:meth:`NonsmoothObserver.reset`) from what is known: the
@@ -36,6 +38,7 @@ from contract.arm import JOINTS
 from controller.laws.gains import NscGains
 from controller.laws.law import Reference
 from controller.laws.nonsmooth import sigs
+from controller.laws.observer_integration import parse_integration
 
 Drift = Callable[[np.ndarray, np.ndarray], np.ndarray]
 """f(x1, x2) [rad/s²] of method.md §1, e.g.
@@ -62,7 +65,8 @@ class NonsmoothEstimate:
 
 
 class NonsmoothObserver:
-    """ẑ1, ẑ2, ẑ3 of method.md §5 with explicit state, one Euler step per update."""
+    """ẑ1, ẑ2, ẑ3 of method.md §5 with explicit state, one step of the gains' scheme per
+    update."""
 
     def __init__(
         self,
@@ -90,6 +94,8 @@ class NonsmoothObserver:
         self._gain2 = ell**2 * np.asarray(gains.l2)
         self._gain3 = ell**3 * np.asarray(gains.l3)
         self._exponents = (1.0 + sigma, 1.0 + 2.0 * sigma, 1.0 + 3.0 * sigma)
+        self.integration = parse_integration(gains.observer_integration)
+        """How an update integrates the equations over its step."""
         self._z1: np.ndarray | None = None
         self._z2: np.ndarray | None = None
         self._z3: np.ndarray | None = None
@@ -111,17 +117,45 @@ class NonsmoothObserver:
         """⟨x̂1⟩_N [rad] and ⟨x̂2⟩_N [rad/s] against ``reference`` (module docstring)."""
         if self._z1 is None or self._z2 is None:
             raise RuntimeError("NonsmoothObserver used before reset")
+        return self._clipped(self._z1, self._z2, reference)
+
+    def _clipped(
+        self, z1: np.ndarray, z2: np.ndarray, reference: Reference
+    ) -> tuple[np.ndarray, np.ndarray]:
         # np.clip's arithmetic (the larger of the value and the lower bound, then the
         # smaller of that and the upper), without its dispatch: the bounds are fixed.
         position = np.minimum(
-            np.maximum(self._z1 + reference.position_rad, self.position_min_rad),
+            np.maximum(z1 + reference.position_rad, self.position_min_rad),
             self.position_max_rad,
         )
         velocity = np.minimum(
-            np.maximum(self._z2 + reference.velocity_rad_s, self._velocity_min_rad_s),
+            np.maximum(z2 + reference.velocity_rad_s, self._velocity_min_rad_s),
             self.velocity_max_rad_s,
         )
         return position, velocity
+
+    def _rates(
+        self,
+        state: tuple[np.ndarray, np.ndarray, np.ndarray],
+        position_error_rad: np.ndarray,
+        reference: Reference,
+        input_acceleration_rad_s2: np.ndarray,
+        drift: Drift,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ẑ̇1, ẑ̇2, ẑ̇3 at ``state`` with the step's inputs held (module docstring)."""
+        z1, z2, z3 = state
+        innovation = position_error_rad - z1
+        clipped_drift = drift(*self._clipped(z1, z2, reference))
+        sig_m2, sig_m3, sig_m4 = sigs(innovation, self._exponents)
+        z1_rate = z2 + self._gain1 * sig_m2
+        z2_rate = (
+            clipped_drift
+            + input_acceleration_rad_s2
+            + z3
+            - reference.acceleration_rad_s2
+            + self._gain2 * sig_m3
+        )
+        return z1_rate, z2_rate, self._gain3 * sig_m4
 
     def update(
         self,
@@ -131,7 +165,7 @@ class NonsmoothObserver:
         drift: Drift,
         dt_s: float,
     ) -> NonsmoothEstimate:
-        """One explicit-Euler step from t_k to t_k + dt; returns the new state.
+        """One step of :attr:`integration` from t_k to t_k + dt; returns the new state.
 
         ``position_error_rad`` is the measured z1 = x1 − x_r at t_k [rad], ``reference``
         the reference at t_k, ``input_acceleration_rad_s2`` M(x1)⁻¹ τ for the torque that
@@ -139,19 +173,20 @@ class NonsmoothObserver:
         """
         if self._z1 is None or self._z2 is None or self._z3 is None:
             raise RuntimeError("NonsmoothObserver.update called before reset")
-        innovation = position_error_rad - self._z1
-        clipped_drift = drift(*self.clipped_state(reference))
-        sig_m2, sig_m3, sig_m4 = sigs(innovation, self._exponents)
-        z1_rate = self._z2 + self._gain1 * sig_m2
-        z2_rate = (
-            clipped_drift
-            + input_acceleration_rad_s2
-            + self._z3
-            - reference.acceleration_rad_s2
-            + self._gain2 * sig_m3
-        )
-        z3_rate = self._gain3 * sig_m4
-        self._z1 = self._z1 + dt_s * z1_rate
-        self._z2 = self._z2 + dt_s * z2_rate
-        self._z3 = self._z3 + dt_s * z3_rate
+        state = (self._z1, self._z2, self._z3)
+        if self.integration.is_euler:
+            z1_rate, z2_rate, z3_rate = self._rates(
+                state, position_error_rad, reference, input_acceleration_rad_s2, drift
+            )
+            self._z1 = self._z1 + dt_s * z1_rate
+            self._z2 = self._z2 + dt_s * z2_rate
+            self._z3 = self._z3 + dt_s * z3_rate
+        else:
+            self._z1, self._z2, self._z3 = self.integration.step(
+                lambda at: self._rates(
+                    at, position_error_rad, reference, input_acceleration_rad_s2, drift
+                ),
+                state,
+                dt_s,
+            )
         return self.estimate

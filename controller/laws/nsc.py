@@ -42,6 +42,7 @@ Choices:
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -72,10 +73,14 @@ class Nsc(PresetLaw[NscGains]):
         gains: NscGains | None = None,
         preset: str = "default",
         mass_at_reference: bool = False,
+        observer_integration: str | None = None,
     ) -> None:
         """``gains`` or a ``preset`` ("paper", "stable", "default"); ``mass_at_reference``
-        takes M at the reference instead of the measured position."""
+        takes M at the reference instead of the measured position; ``observer_integration``
+        replaces the scheme the gains name (:mod:`~controller.laws.observer_integration`)."""
         super().__init__(gains, preset, NscGains)
+        if observer_integration is not None:
+            self.gains = replace(self.gains, observer_integration=observer_integration)
         self.mass_at_reference = mass_at_reference
         """True: τ = M(x_r)(…); False: τ = M(x1)(…)."""
         self.check = observer_check(self.gains, NOMINAL_CYCLE_S)
@@ -143,6 +148,12 @@ class Nsc(PresetLaw[NscGains]):
         """Where M is taken, the observer, and its check."""
         return {
             "mass_at_reference": self.mass_at_reference,
-            "observer": "non-smooth observer, explicit Euler per cycle, previous command",
+            "observer": "non-smooth observer, "
+            + (
+                "explicit Euler"
+                if self._observer.integration.is_euler
+                else self._observer.integration.text
+            )
+            + " per cycle, previous command",
             "observer_check": self.check.as_dict(),
         }

@@ -30,25 +30,37 @@ def is_module_path(spec: str) -> bool:
     return ":" in spec
 
 
-def load_law(spec: str, preset: str = "default") -> ControlLaw:
+def load_law(
+    spec: str, preset: str = "default", observer_integration: str | None = None
+) -> ControlLaw:
     """A fresh law from a built-in name or ``module:Class``; ``preset`` is a gain
     preset's name or a gain file's path (:mod:`controller.laws.gain_file`), built-in
-    laws only."""
+    laws only; ``observer_integration`` replaces the scheme NSC's gains name (the one
+    law with an observer whose integration matters: RIDC's and DSTC's first-order
+    disturbance observer is exact enough in one Euler step for Ld·T ≪ 1)."""
     from controller.laws.gain_file import is_gain_file, read_gain_file
 
     gain_file = is_gain_file(preset)
+    if observer_integration is not None and spec != "nsc":
+        raise ConfigError(
+            f"law {spec!r}: an observer integration is NSC's choice (its non-smooth "
+            f"observer); got {observer_integration!r}"
+        )
     if not is_module_path(spec):
         laws = builtin_laws()
         if spec not in laws:
             raise ConfigError(
                 f"law must be one of {sorted(laws)} or 'package.module:Class', got {spec!r}"
             )
+        extra = (
+            {} if observer_integration is None else {"observer_integration": observer_integration}
+        )
         if not gain_file:
-            return laws[spec](preset=preset)
+            return laws[spec](preset=preset, **extra)
         law_name, gains = read_gain_file(preset)
         if law_name != spec:
             raise ConfigError(f"gain file {preset} holds {law_name}'s gains; the law is {spec}")
-        return laws[spec](gains=gains)
+        return laws[spec](gains=gains, **extra)
     if gain_file:
         raise ConfigError(
             f"law {spec!r}: a gain file ({preset}) is for the built-in laws; yours takes "

@@ -128,6 +128,13 @@ def add_experiment_arguments(parser: argparse.ArgumentParser) -> None:
         "(TOML, as hil tune writes it)",
     )
     parser.add_argument(
+        "--observer-integration",
+        default=None,
+        metavar="SCHEME",
+        help="how NSC integrates its observer over a cycle: euler (one step, the default), "
+        "euler:N (N steps), rk4 or rk4:N (default: the case's, else the gains')",
+    )
+    parser.add_argument(
         "--case", default=None, help="tracking case 1–4 (I–IV) or a scenario file (TOML)"
     )
     parser.add_argument(
@@ -188,6 +195,8 @@ def experiment_spec(args: argparse.Namespace) -> ExperimentSpec:
         faults=tuple(parse_timed_fault(text) for text in args.faults),
         following_error=args.following_error,
         following_error_time_ms=args.following_error_time_ms,
+        observer_integration=args.observer_integration
+        or (case.observer_integration if case else None),
     )
 
 

@@ -30,6 +30,7 @@ def experiment(**changes) -> argparse.Namespace:
         "faults": [],
         "following_error": None,
         "following_error_time_ms": None,
+        "observer_integration": None,
         "mode": "realtime",
         "seed": 3,
         "cycle_ms": 1.0,

@@ -68,3 +68,23 @@ def test_the_text_names_every_field() -> None:
     text = gain_file_text("ridc", RIDC_PAPER)
     assert "kp = [1000.0, 1000.0, 1000.0, 10000.0, 10000.0, 10000.0]" in text
     assert "ld = [35.0, 35.0, 35.0, 35.0, 35.0, 35.0]" in text
+
+
+def test_a_gain_file_may_name_the_observer_s_integration(tmp_path) -> None:
+    from dataclasses import replace
+
+    from controller.laws.gain_file import read_gain_file, write_gain_file
+    from controller.laws.gains import NSC_STABLE
+
+    path = tmp_path / "nsc.toml"
+    write_gain_file(path, "nsc", replace(NSC_STABLE, observer_integration="rk4"))
+    assert 'observer_integration = "rk4"' in path.read_text()
+    law, gains = read_gain_file(path)
+    assert (law, gains.observer_integration) == ("nsc", "rk4")
+    # Left out, it is Euler; the written file then does not name it.
+    write_gain_file(path, "nsc", NSC_STABLE)
+    assert "observer_integration" not in path.read_text()
+    assert read_gain_file(path)[1] == NSC_STABLE
+    path.write_text(path.read_text() + 'observer_integration = "rk5"\n')
+    with pytest.raises(ConfigError, match=r"nsc.toml: observer integration: expected one of"):
+        read_gain_file(path)

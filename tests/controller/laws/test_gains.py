@@ -67,7 +67,7 @@ def test_paper_nsc_gains_fail_the_check_on_every_joint_for_two_reasons() -> None
     # Joints 1–2 pass method.md's condition, joints 3–6 do not.
     assert check.hurwitz == (True, True, False, False, False, False)
     # Joints 1–2: headroom 2.36, limit cycle 2.36^(1/σ) = 1.9·10⁻⁴ rad, 320 counts.
-    assert check.euler_headroom[:2] == pytest.approx((2.357, 2.357), abs=1e-3)
+    assert check.headroom[:2] == pytest.approx((2.357, 2.357), abs=1e-3)
     assert check.limit_cycle_scale_rad[:2] == pytest.approx((1.891e-4, 1.891e-4), rel=1e-3)
     assert all(
         cycle > 300 * count
@@ -76,7 +76,7 @@ def test_paper_nsc_gains_fail_the_check_on_every_joint_for_two_reasons() -> None
         )
     )
     # Joints 3–6: on the boundary explicit Euler is unstable at any ℓ, no headroom at all.
-    assert check.euler_headroom[2:] == (0.0,) * 4
+    assert check.headroom[2:] == (0.0,) * 4
     assert check.limit_cycle_scale_rad[2:] == (math.inf,) * 4
     assert check.limit_cycle_below_count == (False,) * 6
     assert check.passes == (False,) * 6
@@ -102,7 +102,7 @@ def test_stable_preset_changes_only_l1_and_passes_on_every_joint() -> None:
     assert check.passes == (True,) * 6
     assert check.failing_joints == ()
     np.testing.assert_allclose(check.margin_ratio, [5 / 3, 5 / 3, 1.6, 1.6, 1.6, 1.6])
-    np.testing.assert_allclose(check.euler_headroom, [4.652] * 2 + [4.740] * 4, atol=1e-3)
+    np.testing.assert_allclose(check.headroom, [4.652] * 2 + [4.740] * 4, atol=1e-3)
     np.testing.assert_allclose(
         check.limit_cycle_scale_rad, [2.106e-7] * 2 + [1.745e-7] * 4, rtol=1e-3
     )

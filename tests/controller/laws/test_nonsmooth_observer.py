@@ -197,3 +197,65 @@ def test_reset_repeats_and_uses_the_given_start() -> None:
         assert runs[-1][-1].disturbance_rad_s2[0] != 0.0
     for first, second in zip(runs[0], runs[1], strict=True):
         np.testing.assert_array_equal(first.disturbance_rad_s2, second.disturbance_rad_s2)
+
+
+def _held_double_integrator(gains: NscGains, duration_s: float) -> dict[str, np.ndarray]:
+    """q̈ = u + d with u = 2 sin(2πt) − 400 q − 40 q̇ (known to the observer, held over
+    each cycle): the motion stays small, as the error coordinates of a tracking arm do.
+    The plant in 20 exact steps a cycle."""
+    observer = NonsmoothObserver(gains)
+    zero = np.zeros(6)
+    reference = Reference(zero, zero, zero)
+    q, v = zero.copy(), zero.copy()
+    observer.reset(q, v)
+    errors: dict[str, list[np.ndarray]] = {"position": [], "disturbance": []}
+    for k in range(round(duration_s / CYCLE_S)):
+        u = INPUT_AMPLITUDE * np.sin(2 * np.pi * k * CYCLE_S) - 400.0 * q - 40.0 * v
+        estimate = observer.estimate
+        errors["position"].append(q - estimate.position_error_rad)
+        errors["disturbance"].append(DISTURBANCE - estimate.disturbance_rad_s2)
+        observer.update(q, reference, u, lambda x1, x2: np.zeros(6), CYCLE_S)
+        h, a = CYCLE_S / 20, u + DISTURBANCE
+        for _ in range(20):
+            q, v = q + h * v + 0.5 * h * h * a, v + h * a
+    return {name: np.array(rows) for name, rows in errors.items()}
+
+
+@pytest.fixture(scope="module")
+def held_runs() -> dict[str, dict[str, np.ndarray]]:
+    return {
+        scheme: _held_double_integrator(replace(NSC_PAPER, observer_integration=scheme), 6.0)
+        for scheme in ("euler", "euler:4", "rk4")
+    }
+
+
+@pytest.mark.parametrize("scheme", ["euler:4", "rk4"])
+def test_a_finer_scheme_settles_the_paper_joints_1_2(held_runs, scheme) -> None:
+    """The paper's joints 1–2 chatter at 1.6·10⁻⁴ rad with one Euler step a cycle; four
+    steps or RK4 have the headroom (9.4, 40: the check of the scheme in use passes) and
+    settle 20× lower, at the level the held measurement leaves (measured 7.6·10⁻⁶ and
+    1.0·10⁻⁵ rad: within a step the estimate moves on while y_k stays)."""
+    check = observer_check(replace(NSC_PAPER, observer_integration=scheme))
+    assert check.passes[:2] == (True, True) and check.integration == scheme
+    euler = _rms(held_runs["euler"]["position"], 4.8, 6.0)[:2]
+    finer = _rms(held_runs[scheme]["position"], 4.8, 6.0)[:2]
+    assert np.all(euler > 1e-4) and np.all(finer < euler / 10)
+    assert np.all(_rms(held_runs[scheme]["disturbance"], 4.8, 6.0)[:2] < 0.05)
+
+
+def test_rk4_holds_the_paper_s_marginal_joints_3_to_6_where_euler_diverges(held_runs) -> None:
+    """L1·L2 = L3 puts two poles on the imaginary axis: Euler (even in four steps) grows
+    on them, RK4's region covers a stretch of that axis and damps them a little. The
+    check still fails those joints on Hurwitz: a marginal observer is not a stable one."""
+    late = {scheme: _rms(run["position"], 4.8, 6.0)[2:] for scheme, run in held_runs.items()}
+    assert np.all(late["euler"] > 1.0) and np.all(late["euler:4"] > 1e-2)
+    assert np.all(late["rk4"] < 1e-4)
+    assert observer_check(replace(NSC_PAPER, observer_integration="rk4")).passes[2:] == (False,) * 4
+
+
+def test_one_euler_step_is_the_default_and_the_old_arithmetic() -> None:
+    """``euler`` named or not: the same estimates, bit for bit."""
+    named = _double_integrator(replace(NSC_STABLE, observer_integration="euler"), 0.5)
+    unnamed = _double_integrator(NSC_STABLE, 0.5)
+    for key in named:
+        assert np.array_equal(named[key], unnamed[key])

@@ -51,3 +51,15 @@ def test_a_bad_law_spec_says_what_is_wrong(outside_path, spec, message):
 def test_an_unknown_preset_is_refused():
     with pytest.raises(ConfigError, match="preset"):
         load_law("idc", "fast")
+
+
+def test_only_nsc_takes_an_observer_integration() -> None:
+    from controller.laws.registry import load_law
+
+    assert load_law("nsc", "paper", "rk4").gains.observer_integration == "rk4"
+    assert load_law("nsc", "paper", "rk4").preset == "paper"
+    assert load_law("nsc").gains.observer_integration == "euler"
+    with pytest.raises(ConfigError, match="an observer integration is NSC's choice"):
+        load_law("ridc", "default", "rk4")
+    with pytest.raises(ConfigError, match="expected one of"):
+        load_law("nsc", "default", "trapezoid")
