@@ -24,13 +24,8 @@ from contract.access_control import AccessControl
 from contract.errors import ConfigError
 from contract.keys import Keys
 from contract.pacing import Pacing
-from contract.profile import (
-    DEFAULT_PROFILE,
-    PROFILE_NAMES,
-    Profile,
-    profile_named,
-    with_overrides,
-)
+from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, Profile, with_overrides
+from contract.profile_file import load_profile
 from contract.session import SessionConfig, TlsIdentity, log_refusals, open_session
 from contract.stop_signal import StopSignal, ignore_stop_signals
 
@@ -43,10 +38,10 @@ def add_profile_argument(parser: argparse.ArgumentParser) -> None:
     (:mod:`contract.profile`); read them back with :func:`profile_from_arguments`."""
     parser.add_argument(
         "--profile",
-        choices=PROFILE_NAMES,
         default=DEFAULT_PROFILE,
-        help=f"non-idealities: {' or '.join(PROFILE_NAMES)} (default {DEFAULT_PROFILE}); an "
-        "option of a single layer below overrides the profile's value",
+        metavar="NAME|FILE",
+        help=f"non-idealities: {', '.join(PROFILE_NAMES)} or a profile file (TOML; default "
+        f"{DEFAULT_PROFILE}); an option of a single layer below overrides the profile's value",
     )
     parser.add_argument(
         "--layers",
@@ -58,7 +53,7 @@ def add_profile_argument(parser: argparse.ArgumentParser) -> None:
 
 def profile_from_arguments(args: argparse.Namespace) -> Profile:
     """The profile ``--profile`` names with the values ``--layers`` replaces."""
-    profile = profile_named(args.profile)
+    profile = load_profile(args.profile)
     if not args.layers:
         return profile
     try:

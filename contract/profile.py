@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from pathlib import Path
 
 from contract.errors import ConfigError
 
@@ -31,7 +32,8 @@ class Profile:
     """The values of every non-ideal layer; the defaults are the ideal rig's."""
 
     name: str = "ideal"
-    """What the profile is called (:data:`PROFILE_NAMES`)."""
+    """What the profile is called: one of :data:`PROFILE_NAMES`, or a profile file's
+    (:mod:`contract.profile_file`)."""
 
     # ---------------------------------------------------------------- plant
     joint_stiffness_nm_rad: tuple[float, ...] = (0.0,) * 6
@@ -97,8 +99,8 @@ class Profile:
     """The encoders' own latency before the latch [s]."""
 
     def __post_init__(self) -> None:
-        if self.name not in PROFILE_NAMES:
-            raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {self.name!r}")
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ConfigError(f"profile: expected a name, got {self.name!r}")
         for key in (
             "joint_stiffness_nm_rad",
             "joint_stiffness_k2_nm_rad",
@@ -115,8 +117,23 @@ class Profile:
                 raise ConfigError(f"profile {self.name}: {key} needs 6 values, one per joint")
 
 
-PROFILE_NAMES = ("ideal", "realistic")
-"""The profiles a rig can be started with (``--profile``, a scenario's ``profile`` key)."""
+SHIPPED_DIRECTORY = Path(__file__).parent / "profiles"
+"""Where the profile files shipped with the rig are (``xb4-paper.toml``: its name is
+``xb4-paper``)."""
+
+BUILT_IN_NAMES = ("ideal", "realistic")
+"""The profiles defined here."""
+
+PROFILE_NAMES = BUILT_IN_NAMES + tuple(
+    sorted(path.stem for path in SHIPPED_DIRECTORY.glob("*.toml"))
+)
+"""The profiles every process knows by name (``--profile``, a scenario's ``profile``
+key, the switch between runs): the built-in ones, then the shipped files. Any other
+profile file is given by its path when a rig starts."""
+
+LAUNCH_PROFILE_NUMBER = 255
+"""The drive's profile number (:data:`PROFILE_OBJECT`) for the profile it was started
+with when that is a file of the user's, not one of :data:`PROFILE_NAMES`."""
 
 DEFAULT_PROFILE = "ideal"
 """The profile of a rig that names none: the regression tests' bit-exact one."""
@@ -184,16 +201,28 @@ PROFILES = {profile.name: profile for profile in (IDEAL, REALISTIC)}
 
 PROFILE_OBJECT = 0x2000
 """The emulated drive's manufacturer-specific object (subindex 0, UNSIGNED8) holding its
-profile's number, the index in :data:`PROFILE_NAMES`: the master writes it by SDO to
-switch a running rig's drives (not while a drive's operation is enabled)."""
+profile's number, the index in :data:`PROFILE_NAMES` (or :data:`LAUNCH_PROFILE_NUMBER`):
+the master writes it by SDO to switch a running rig's drives (not while a drive's
+operation is enabled)."""
 
 
 def profile_named(name: str) -> Profile:
-    """The profile called ``name``, or a ConfigError that lists the names."""
-    try:
+    """The profile called ``name`` (built in or shipped), or a ConfigError that lists the
+    names."""
+    if name in PROFILES:
         return PROFILES[name]
-    except (KeyError, TypeError):
-        raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {name!r}") from None
+    if isinstance(name, str) and name in PROFILE_NAMES:
+        from contract.profile_file import read_profile_file
+
+        return read_profile_file(SHIPPED_DIRECTORY / f"{name}.toml")
+    raise ConfigError(f"profile: expected one of {list(PROFILE_NAMES)}, got {name!r}")
+
+
+def profile_number(profile: Profile) -> int:
+    """The number a drive reports for ``profile`` (:data:`PROFILE_OBJECT`)."""
+    if profile.name in PROFILE_NAMES:
+        return PROFILE_NAMES.index(profile.name)
+    return LAUNCH_PROFILE_NUMBER
 
 
 def with_overrides(profile: Profile, overrides: dict) -> Profile:

@@ -129,9 +129,12 @@ class Case:
             raise ConfigError(
                 f"law: expected a law's name or 'package.module:Class', got {self.law!r}"
             )
-        if self.profile is not None and self.profile not in PROFILE_NAMES:
+        if self.profile is not None and not (
+            self.profile in PROFILE_NAMES or Path(self.profile).is_file()
+        ):
             raise ConfigError(
-                f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
+                f"profile: expected one of {list(PROFILE_NAMES)} or a profile file, "
+                f"got {self.profile!r}"
             )
         with_overrides(IDEAL, self.layers)  # names and types; ranges when built
         window_from_values(
@@ -286,6 +289,10 @@ def case_from_table(table: dict[str, Any], source: str, default_name: str) -> Ca
         )
     values = dict(table)
     values.setdefault("name", default_name)
+    profile = values.get("profile")
+    if isinstance(profile, str) and profile not in PROFILE_NAMES and source.endswith(".toml"):
+        # A profile file next to the case: named relative to the case's file.
+        values["profile"] = str((Path(source).parent / profile).resolve())
     if "payload_offset_m" in values:
         offset = values["payload_offset_m"]
         if not isinstance(offset, list):

@@ -36,7 +36,7 @@ from contract.cia402 import PowerState
 from contract.errors import ConfigError
 from contract.ethercat import AlState
 from contract.jitter import JitterModel, NoJitter
-from contract.profile import PROFILE_NAMES, PROFILE_OBJECT, profile_named
+from contract.profile import LAUNCH_PROFILE_NUMBER, PROFILE_NAMES, PROFILE_OBJECT, profile_named
 from contract.wire import (
     InputFrame,
     MailboxRequest,
@@ -120,7 +120,8 @@ class DriveConfig:
     ideal by default."""
     profile_number: int = 0
     """The profile ``current_loop`` and ``encoder`` come from, as 0x2000 reports it (the
-    index in :data:`contract.profile.PROFILE_NAMES`; 0, ideal)."""
+    index in :data:`contract.profile.PROFILE_NAMES`, 0: ideal; or
+    :data:`contract.profile.LAUNCH_PROFILE_NUMBER` for a profile file of the user's)."""
     current_loop: CurrentLoopConfig = field(default_factory=CurrentLoopConfig)
     """The current loop and motor between the torque asked and the joint's (lag, ripple,
     torque-constant error; :mod:`drive_emulator.current_loop`); ideal by default."""
@@ -132,9 +133,13 @@ class DriveConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.slave, int) or not 1 <= self.slave <= JOINT_COUNT:
             raise ConfigError(f"slave must be 1 to {JOINT_COUNT}, got {self.slave!r}")
-        if not 0 <= self.profile_number < len(PROFILE_NAMES):
+        if not (
+            0 <= self.profile_number < len(PROFILE_NAMES)
+            or self.profile_number == LAUNCH_PROFILE_NUMBER
+        ):
             raise ConfigError(
-                f"profile number must be 0..{len(PROFILE_NAMES) - 1}, got {self.profile_number}"
+                f"profile number must be 0..{len(PROFILE_NAMES) - 1} or "
+                f"{LAUNCH_PROFILE_NUMBER}, got {self.profile_number}"
             )
         if not 1e-4 <= self.cycle_s <= 0.1:
             raise ConfigError(f"cycle must be in [0.1, 100] ms, got {self.cycle_s * 1e3} ms")
@@ -197,6 +202,8 @@ class Drive:
         """What the injected faults did to the latest cycle."""
         self.profile_number = config.profile_number
         """Which profile's layers the drive has (:data:`contract.profile.PROFILE_NAMES`)."""
+        self._launch_layers = (config.current_loop, config.encoder)
+        """The layers it was started with: what :data:`LAUNCH_PROFILE_NUMBER` restores."""
         self._make_layers()
         self.pdo_assigned = {2: True, 3: True}
         """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
@@ -441,11 +448,13 @@ class Drive:
         od.add_writable(
             PROFILE_OBJECT,
             0,
-            "Emulation profile (0 ideal, 1 realistic)",
+            "Emulation profile ("
+            + ", ".join(f"{number} {name}" for number, name in enumerate(PROFILE_NAMES))
+            + f", {LAUNCH_PROFILE_NUMBER} as started)",
             u8,
             get=lambda: self.profile_number,
             set=self._set_profile,
-            maximum=len(PROFILE_NAMES) - 1,
+            maximum=LAUNCH_PROFILE_NUMBER,
         )
         return od
 
@@ -498,18 +507,22 @@ class Drive:
         """0x2000: take another profile's current loop and encoder (not in motion)."""
         if self.power.state is PowerState.OPERATION_ENABLED:
             return SdoAbort.DEVICE_STATE
+        if not (number < len(PROFILE_NAMES) or number == LAUNCH_PROFILE_NUMBER):
+            return SdoAbort.VALUE_RANGE
         self.set_layers(number)
         return SdoAbort.OK
 
     def set_layers(self, profile_number: int) -> None:
-        """The current loop and encoder of profile ``PROFILE_NAMES[profile_number]``, from
-        a fresh state (:mod:`drive_emulator.layers`)."""
-        profile = profile_named(PROFILE_NAMES[profile_number])
-        self.config = replace(
-            self.config,
-            current_loop=current_loop_for(profile, self.config.slave),
-            encoder=encoder_for(profile),
-        )
+        """The current loop and encoder of profile ``PROFILE_NAMES[profile_number]`` (or
+        those the drive was started with, :data:`LAUNCH_PROFILE_NUMBER`), from a fresh
+        state (:mod:`drive_emulator.layers`)."""
+        if profile_number == LAUNCH_PROFILE_NUMBER:
+            current_loop, encoder = self._launch_layers
+        else:
+            profile = profile_named(PROFILE_NAMES[profile_number])
+            current_loop = current_loop_for(profile, self.config.slave)
+            encoder = encoder_for(profile)
+        self.config = replace(self.config, current_loop=current_loop, encoder=encoder)
         self.profile_number = profile_number
         self._make_layers()
 

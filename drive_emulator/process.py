@@ -48,7 +48,7 @@ from contract.process import (
     profile_from_arguments,
     request_realtime_priority,
 )
-from contract.profile import PROFILE_NAMES
+from contract.profile import profile_number
 from contract.session import close_session
 from contract.stop_signal import StopSignal
 from contract.wire import (
@@ -528,7 +528,7 @@ def layer_options(args: argparse.Namespace, slave: int) -> dict:
     profile = profile_from_arguments(args)
     latency_us = args.encoder_latency_us
     return {
-        "profile_number": PROFILE_NAMES.index(profile.name),
+        "profile_number": profile_number(profile),
         "current_loop": current_loop_for(
             profile,
             slave,

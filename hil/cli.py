@@ -99,12 +99,14 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
     )
     parser.add_argument(
         "--profile",
-        choices=PROFILE_NAMES,
         default=None,
-        help="the arm's and drives' non-idealities: ideal (none, the bit-exact default) or "
-        "realistic (flexible joints, lost motion, Stribeck and warming friction, brake "
-        "delays, hard stops, current loop, ripple, encoder noise and latency); default: "
-        "the case's, or ideal",
+        metavar="NAME|FILE",
+        help="the arm's and drives' non-idealities: ideal (none, the bit-exact default), "
+        "realistic (strain-wave gears, Stribeck and warming friction, brake delays, hard "
+        "stops, current loop, ripple, encoder noise and latency), "
+        + ", ".join(PROFILE_NAMES[2:])
+        + (" " if PROFILE_NAMES[2:] else "")
+        + "or a profile file (TOML, docs/profiles.md); default: the case's, or ideal",
     )
     parser.add_argument(
         "--layers",
@@ -162,12 +164,15 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
         raise ConfigError(
             f"max consecutive failures must be ≥ 0, got {args.max_consecutive_failures}"
         )
+    from contract.profile_file import is_profile_file
     from contract.scenario import load_case, run_settings
     from controller.laws.gain_file import is_gain_file
 
     if getattr(args, "gains", None) and is_gain_file(args.gains):
         # The master reads it, from wherever it runs; a path from here, then.
         args.gains = str(Path(args.gains).resolve())
+    if getattr(args, "profile", None) and is_profile_file(args.profile):
+        args.profile = str(Path(args.profile).resolve())  # the plant and drives read it
     case = load_case(args.case) if args.case is not None else None
     settings = run_settings(case, args.seed, args.payload_kg, args.profile)
     args.seed, args.payload_kg = settings.seed, settings.payload_kg
@@ -183,10 +188,13 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
     """The profile's values a case's ``[layers]`` and ``--layers`` replace (the latter
     last), as ``args.layer_values``; built once here, so that a bad value fails now."""
-    from contract.arm import JOINT_COUNT
+    import numpy as np
+
+    from contract.arm import HOME_POSE_DEG, JOINT_COUNT
     from contract.process import profile_from_arguments
     from drive_emulator.layers import current_loop_for, encoder_for
-    from plant.layers import plant_layers
+    from plant.layers import check_springs, plant_layers
+    from plant.truth import build_true_robot
 
     given = getattr(args, "layers", None)
     if isinstance(given, str):
@@ -195,7 +203,18 @@ def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
     values = {**case_layers, **(given or {})}
     args.layers = json.dumps(values) if values else None
     profile = profile_from_arguments(args)
-    plant_layers(profile, warm_k=getattr(args, "warm_k", None))
+    layers = plant_layers(profile, warm_k=getattr(args, "warm_k", None))
+    robot = build_true_robot(
+        seed=args.seed or 0,
+        payload_kg=getattr(args, "payload_kg", None) or 0.0,
+        hard_stop_overtravel_rad=layers.hard_stop_overtravel_rad,
+    )
+    cycle_s = getattr(args, "cycle_ms", 1.0) * 1e-3
+    # The plant process's four sub-steps a cycle (plant/process.py's --substeps default).
+    try:
+        check_springs(layers, robot, np.radians(HOME_POSE_DEG), cycle_s / 4)
+    except ConfigError as error:
+        raise ConfigError(f"profile {args.profile} (joint_stiffness_*): {error}") from None
     for slave in range(1, JOINT_COUNT + 1):
         current_loop_for(profile, slave)
     encoder_for(profile)
@@ -1277,9 +1296,10 @@ def _add_shipped_options(parser: argparse.ArgumentParser, model: str | None = No
     )
     parser.add_argument(
         "--profile",
-        choices=PROFILE_NAMES,
         default=None,
-        help="the arm's and drives' non-idealities (default: the case's, or ideal)",
+        metavar="NAME|FILE",
+        help=f"the arm's and drives' non-idealities: {', '.join(PROFILE_NAMES)} or a profile "
+        "file (default: the case's, or ideal)",
     )
     parser.add_argument(
         "--layers",
@@ -1491,9 +1511,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="1,2,3,4",
         help="cases the tuned, the paper's and the default gains are run on (default 1,2,3,4)",
     )
-    tuning.add_argument(
-        "--profile", choices=PROFILE_NAMES, default=None, help="profile of every run"
-    )
+    tuning.add_argument("--profile", default=None, metavar="NAME|FILE", help="profile of every run")
     tuning.add_argument("--model", default=None, help="the controller's model (default nominal)")
     _add_campaign_options(tuning)
     tuning.set_defaults(handler=cmd_tune)

@@ -24,7 +24,7 @@ import pinocchio
 import pybullet
 
 from contract.arm import HOME_POSE_DEG, JOINT_COUNT
-from contract.profile import profile_named
+from contract.profile_file import load_profile
 from controller.model.dynamics_model import DynamicsModel
 from plant.arm import ArmPlant
 from plant.layers import plant_layers
@@ -46,7 +46,7 @@ def work_floor_us(
     """The C calls of one cycle in a bare loop [µs per cycle], the median of ``repeats``:
     ``plant`` (PyBullet and the armature's ABA), ``master`` (the model of computed
     torque) and their ``total``."""
-    chosen = profile_named(profile)
+    chosen = load_profile(profile)
     layers = plant_layers(chosen)
     arm = ArmPlant(
         build_true_robot(hard_stop_overtravel_rad=layers.hard_stop_overtravel_rad),

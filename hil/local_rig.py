@@ -32,7 +32,8 @@ from contract.fault_request import (
 )
 from contract.fault_timeline import TimedFault
 from contract.jitter import JitterModel, NoJitter
-from contract.profile import DEFAULT_PROFILE, PROFILE_NAMES, profile_named, with_overrides
+from contract.profile import DEFAULT_PROFILE, profile_named, profile_number, with_overrides
+from contract.profile_file import load_profile
 from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
 from contract.wire import (
     InputFrame,
@@ -168,7 +169,7 @@ def local_master(
     some of its values, the joints ``warm_k`` above ambient [K]; ``bus_factory`` makes
     the bus from the drives, the arm and the profile's name (a :class:`LocalBus`, or one
     that imposes a realtime run's disturbances, :mod:`hil.replay`)."""
-    chosen = with_overrides(profile_named(profile), layers or {})
+    chosen = with_overrides(load_profile(profile), layers or {})
     drives = [
         Drive(
             DriveConfig(
@@ -176,7 +177,7 @@ def local_master(
                 cycle_s=config.cycle_s,
                 jitter=jitter or NoJitter(),
                 seed=config.seed,
-                profile_number=PROFILE_NAMES.index(chosen.name),
+                profile_number=profile_number(chosen),
                 current_loop=current_loop_for(chosen, slave),
                 encoder=encoder_for(chosen),
             )

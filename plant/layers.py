@@ -84,6 +84,31 @@ def plant_layers(
     )
 
 
+def check_springs(
+    layers: PlantLayers,
+    robot: TrueRobot,
+    positions_rad: np.ndarray,
+    substep_s: float,
+) -> None:
+    """Refuse a reducer whose mode the plant's sub-steps cannot follow at ``positions_rad``
+    (what the plant checks when it resets there), before any process starts: against the
+    link inertias pinocchio gives with the other joints free."""
+    import pinocchio
+
+    from plant.joint_flexibility import FlexibleJoints
+
+    if layers.flexibility.ideal:
+        return
+    model = pinocchio.buildModelFromXML(robot.urdf)
+    data = model.createData()
+    mass = pinocchio.crba(model, data, np.asarray(positions_rad, dtype=float))
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    link_inertia = 1.0 / np.diag(np.linalg.inv(mass))
+    FlexibleJoints(layers.flexibility, robot.rotor_inertia_kg_m2).check_integrable(
+        link_inertia, substep_s
+    )
+
+
 def rigid_equivalent(robot: TrueRobot, layers: PlantLayers) -> TrueRobot:
     """The rigid arm closest to ``robot`` with ``layers``: what a rigid model could at best
     identify. A flexible joint's motor inertia as its armature, friction at the joints'

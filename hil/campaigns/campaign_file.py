@@ -200,7 +200,8 @@ def check_runs(campaign: CampaignFile) -> None:
     typo fails here and not in the thousandth run (ConfigError naming the file)."""
     from contract.fault_timeline import parse_timed_fault
     from contract.jitter import parse_jitter
-    from contract.profile import profile_named, with_overrides
+    from contract.profile import with_overrides
+    from contract.profile_file import load_profile
     from contract.scenario import load_case, run_settings
     from controller.experiments.spec import ExperimentSpec
     from controller.laws.gain_file import gains_from_table
@@ -229,7 +230,7 @@ def check_runs(campaign: CampaignFile) -> None:
             settings = run_settings(
                 cases.get(case), None, payload_kg, profile, {k: v for k, v in layers}
             )
-            with_overrides(profile_named(settings.profile), settings.layers)
+            with_overrides(load_profile(settings.profile), settings.layers)
     except ConfigError as error:
         raise ConfigError(f"{campaign.source}: {error}") from None
 

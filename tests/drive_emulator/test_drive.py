@@ -732,5 +732,29 @@ def test_the_profile_cannot_change_in_motion_or_to_a_profile_that_is_not() -> No
     assert bench.drive.config.current_loop.ideal
     idle = Bench(DriveConfig(slave=2))
     idle.al(AlState.PRE_OP)
-    assert idle.download(PROFILE_OBJECT, 0, b"\x02").abort_code == SdoAbort.VALUE_TOO_HIGH
+    assert idle.download(PROFILE_OBJECT, 0, b"\x64").abort_code == SdoAbort.VALUE_RANGE
     assert idle.upload(PROFILE_OBJECT, 0).data == b"\x00"
+
+
+def test_a_drive_started_with_a_profile_file_reports_it_and_returns_to_it() -> None:
+    """A profile of the user's own has no number every process knows: the drive reports
+    255 ("as started"), may be switched to a named one and back to its own."""
+    from contract.profile import LAUNCH_PROFILE_NUMBER, PROFILE_OBJECT, REALISTIC
+    from drive_emulator.layers import current_loop_for, encoder_for
+
+    own = CurrentLoopConfig(bandwidth_hz=700.0)
+    bench = Bench(
+        DriveConfig(
+            slave=4,
+            profile_number=LAUNCH_PROFILE_NUMBER,
+            current_loop=own,
+            encoder=encoder_for(REALISTIC),
+        )
+    )
+    bench.al(AlState.PRE_OP)
+    assert bench.upload(PROFILE_OBJECT, 0).data == bytes([LAUNCH_PROFILE_NUMBER])
+    assert bench.download(PROFILE_OBJECT, 0, b"\x00").abort_code == 0
+    assert bench.drive.config.current_loop.ideal
+    assert bench.download(PROFILE_OBJECT, 0, bytes([LAUNCH_PROFILE_NUMBER])).abort_code == 0
+    assert bench.drive.config.current_loop == own
+    assert bench.drive.config.current_loop != current_loop_for(REALISTIC, 4)

@@ -45,7 +45,7 @@ def test_a_realistic_run_through_the_processes_gives_the_in_process_bits(rig):
 
 def test_a_profile_that_is_not_or_contradicts_the_case_is_refused(rig, tmp_path):
     assert rig.run("--profile", "rough") == 2
-    assert "invalid choice: 'rough'" in rig.output()
+    assert "rough: no such file (profile: expected one of ['ideal', 'realistic'" in rig.output()
     case = tmp_path / "ideal_case.toml"
     case.write_text(
         'name = "mine"\ncurve = "figure_eight"\npayload_kg = 0.0\nspeed = 1.0\n'
@@ -53,6 +53,39 @@ def test_a_profile_that_is_not_or_contradicts_the_case_is_refused(rig, tmp_path)
     )
     assert rig.run("--case", str(case), "--profile", "realistic") == 2
     assert "sets the profile to ideal; --profile realistic contradicts it" in rig.output()
+    assert_nothing_left(rig)
+
+
+def test_a_profile_file_through_the_processes_gives_the_in_process_bits(rig, tmp_path):
+    """An arm of the user's own: the plant and the drives read the file the command was
+    given; a spring the sub-steps cannot follow is refused before a process starts."""
+    own = tmp_path / "own.toml"
+    own.write_text(
+        'base = "realistic"\n[values]\njoint_damping_nm_s_rad = [8, 16, 4, 0.8, 0.6, 0]\n'
+        "torque_ripple_fraction = 0.01\n"
+    )
+    code = rig.run("--profile", str(own), "--law", "nsc", "--duration", "1", "--seed", "7")
+    assert code == 0, rig.output()
+    local = local_experiment(
+        MasterConfig(duration_s=1.0, seed=7),
+        ExperimentSpec(law="nsc", duration_s=1.0, model="nominal"),
+        profile=str(own),
+    )
+    result = rig.result()
+    assert without_timing(result) == without_timing(local)
+    realistic = local_experiment(
+        MasterConfig(duration_s=1.0, seed=7),
+        ExperimentSpec(law="nsc", duration_s=1.0, model="nominal"),
+        profile="realistic",
+    )
+    assert realistic["mrmse_joint_deg"] != result["mrmse_joint_deg"]
+    stiff = tmp_path / "stiff.toml"
+    stiff.write_text(
+        'base = "realistic"\n[values]\n'
+        "joint_stiffness_k3_nm_rad = [5.7e4, 5.7e4, 2.9e4, 1.6e4, 9.0e4, 0.0]\n"
+    )
+    assert rig.run("--profile", str(stiff)) == 2
+    assert f"profile {stiff} (joint_stiffness_*): J5: a stiffness of 90000" in rig.output()
     assert_nothing_left(rig)
 
 
