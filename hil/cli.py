@@ -188,13 +188,8 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
 def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
     """The profile's values a case's ``[layers]`` and ``--layers`` replace (the latter
     last), as ``args.layer_values``; built once here, so that a bad value fails now."""
-    import numpy as np
-
-    from contract.arm import HOME_POSE_DEG, JOINT_COUNT
     from contract.process import profile_from_arguments
-    from drive_emulator.layers import current_loop_for, encoder_for
-    from plant.layers import check_springs, plant_layers
-    from plant.truth import build_true_robot
+    from hil.profile_check import check_profile
 
     given = getattr(args, "layers", None)
     if isinstance(given, str):
@@ -202,22 +197,14 @@ def _resolve_layers(args: argparse.Namespace, case_layers: dict) -> None:
         given = json.loads(given)
     values = {**case_layers, **(given or {})}
     args.layers = json.dumps(values) if values else None
-    profile = profile_from_arguments(args)
-    layers = plant_layers(profile, warm_k=getattr(args, "warm_k", None))
-    robot = build_true_robot(
+    check_profile(
+        profile_from_arguments(args),
+        f"profile {args.profile}",
         seed=args.seed or 0,
         payload_kg=getattr(args, "payload_kg", None) or 0.0,
-        hard_stop_overtravel_rad=layers.hard_stop_overtravel_rad,
+        cycle_s=getattr(args, "cycle_ms", 1.0) * 1e-3,
+        warm_k=getattr(args, "warm_k", None),
     )
-    cycle_s = getattr(args, "cycle_ms", 1.0) * 1e-3
-    # The plant process's four sub-steps a cycle (plant/process.py's --substeps default).
-    try:
-        check_springs(layers, robot, np.radians(HOME_POSE_DEG), cycle_s / 4)
-    except ConfigError as error:
-        raise ConfigError(f"profile {args.profile} (joint_stiffness_*): {error}") from None
-    for slave in range(1, JOINT_COUNT + 1):
-        current_loop_for(profile, slave)
-    encoder_for(profile)
     args.layer_values = values
 
 
@@ -846,6 +833,62 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
     return _campaign_status(progress, check)
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """``hil calibrate``: a profile file's uncertain values fitted to measured figures with
+    Optuna on the campaign's Dask executor; the calibrated file and a report."""
+    from contract.profile import with_overrides
+    from contract.profile_file import read_profile_file_with_uncertain
+    from hil.campaigns.calibration import first_parameters, read_targets
+    from hil.campaigns.calibration_report import calibration_markdown, write_calibrated_profile
+    from hil.campaigns.calibrator import calibrate, open_calibration_study
+    from hil.campaigns.campaign_runner import RunExecutor, dask_client
+    from hil.campaigns.run_store import RunStore
+    from hil.profile_check import check_profile
+
+    if args.trials < 1:
+        raise ConfigError(f"--trials must be ≥ 1, got {args.trials}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    file = read_profile_file_with_uncertain(args.profile)
+    targets = read_targets(args.targets)
+    for value in file.uncertain:  # both ends of every range must make an arm, before a run
+        for end in (value.low, value.high):
+            changed = with_overrides(file.profile, {value.key: value.value(file.profile, end)})
+            check_profile(changed, f"{file.path}: uncertain.{value.key} at {end:g}")
+    out = args.out or Path(f"calibrate_{file.profile.name}")
+    store = RunStore(out)
+    study_path = args.study or out / "study.journal"
+    study = open_calibration_study(study_path, file, args.sampler_seed)
+    stop = StopSignal()
+    stop.install()
+    with dask_client(args.scheduler, args.workers) as client:
+        slots = sum(client.nthreads().values())
+        runs = len(targets.runs)
+        in_flight = -(-slots // runs) + 1
+        _say(
+            f"hil calibrate: {file.profile.name}, {len(file.uncertain)} value(s), "
+            f"{args.trials} trials of {runs} run(s) each, {in_flight} at a time on {slots} "
+            f"worker thread(s); study {study_path}"
+        )
+        executor = RunExecutor(client, store, False, stop)
+        result = calibrate(study, file, targets, args.trials, executor, in_flight, _say)
+        study.trials_dataframe().to_csv(out / "trials.csv", index=False)
+    if result.stopped or result.best_values is None:
+        _say(
+            "hil calibrate: stopped; the same command goes on from the study"
+            if result.stopped
+            else "hil calibrate: no trial finished"
+        )
+        return 1
+    calibrated = out / "calibrated.toml"
+    write_calibrated_profile(calibrated, file, targets, result, study_path)
+    report = calibration_markdown(file, targets, result, store, first_parameters(file))
+    (out / "report.md").write_text(report)
+    print(report)
+    _say(f"hil calibrate: {calibrated} (hil run --profile {calibrated}); {out / 'report.md'}")
+    return 0
+
+
 def cmd_tune(args: argparse.Namespace) -> int:
     """``hil tune``: the law's gains searched with Optuna on the campaign's Dask executor;
     the best written as a gain file, then set against the paper's on the cases."""
@@ -1465,6 +1508,42 @@ def build_parser() -> argparse.ArgumentParser:
     _add_shipped_options(campaign)
     _add_campaign_options(campaign)
     campaign.set_defaults(handler=cmd_campaign)
+
+    calibration = commands.add_parser(
+        "calibrate",
+        help="fit a profile file's [uncertain] values to measured figures (MRMSE_J, MRMSE_C "
+        "per law and case) with Optuna on Dask; the calibrated profile file and a report",
+    )
+    calibration.add_argument("profile", type=Path, help="the profile file (docs/profiles.md)")
+    calibration.add_argument(
+        "--targets", type=Path, required=True, help="the measured figures (TOML, docs/profiles.md)"
+    )
+    calibration.add_argument("--trials", type=int, default=30, help="trials (default 30)")
+    calibration.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="where the runs, the study, calibrated.toml and report.md go (default calibrate_NAME)",
+    )
+    calibration.add_argument(
+        "--study",
+        type=Path,
+        default=None,
+        help="the study's journal file, resumed if it exists (default OUT/study.journal)",
+    )
+    calibration.add_argument(
+        "--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default 0)"
+    )
+    calibration.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: a LocalCluster)",
+    )
+    calibration.add_argument(
+        "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
+    )
+    calibration.set_defaults(handler=cmd_calibrate)
 
     tuning = commands.add_parser(
         "tune",

@@ -65,9 +65,12 @@ class RunConfig:
     def __post_init__(self) -> None:
         if self.rig not in RIGS:
             raise ConfigError(f"rig: expected one of {list(RIGS)}, got {self.rig!r}")
-        if self.profile is not None and self.profile not in PROFILE_NAMES:
+        if self.profile is not None and not (
+            self.profile in PROFILE_NAMES or Path(self.profile).is_file()
+        ):
             raise ConfigError(
-                f"profile: expected one of {list(PROFILE_NAMES)}, got {self.profile!r}"
+                f"profile: expected one of {list(PROFILE_NAMES)} or a profile file, "
+                f"got {self.profile!r}"
             )
         if self.seed is not None and (
             isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
@@ -95,6 +98,8 @@ class RunConfig:
         settings = {key: value for key, value in self.as_json().items() if key != "extra"}
         if self.model != "nominal":
             settings["model_sha256"] = _file_digest(self.model)
+        if self.profile is not None and self.profile not in PROFILE_NAMES:
+            settings["profile_sha256"] = _file_digest(self.profile)  # the file, not its name
         text = json.dumps({"version": __version__, **settings}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -85,7 +85,7 @@ def test_a_profile_file_through_the_processes_gives_the_in_process_bits(rig, tmp
         "joint_stiffness_k3_nm_rad = [5.7e4, 5.7e4, 2.9e4, 1.6e4, 9.0e4, 0.0]\n"
     )
     assert rig.run("--profile", str(stiff)) == 2
-    assert f"profile {stiff} (joint_stiffness_*): J5: a stiffness of 90000" in rig.output()
+    assert f"profile {stiff}: J5: a stiffness of 90000" in rig.output()
     assert_nothing_left(rig)
 
 
