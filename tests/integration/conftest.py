@@ -88,7 +88,7 @@ class RigRun:
 
     def command(self, verb: str, *arguments: str) -> list[str]:
         words = [sys.executable, "-m", "hil.cli", verb]
-        if verb not in ("reproduce", "campaign", "tune"):
+        if verb not in ("reproduce", "campaign", "tune", "calibrate"):
             # A campaign's runs each take free ports and a prefix of their own.
             words += ["--prefix", self.prefix, "--base-port", str(self.base_port)]
         words += list(arguments)
