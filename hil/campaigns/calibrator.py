@@ -10,7 +10,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import optuna
-from optuna.trial import TrialState
 
 from contract.errors import ConfigError
 from contract.profile_file import ProfileFile
@@ -23,7 +22,7 @@ from hil.campaigns.calibration import (
 )
 from hil.campaigns.campaign_runner import RunExecutor
 from hil.campaigns.run_config import RunConfig
-from hil.campaigns.study_loop import best_trial, open_journal_study, run_trials
+from hil.campaigns.study_loop import open_journal_study, run_trials
 
 
 @dataclass(frozen=True)
@@ -81,13 +80,12 @@ def calibrate(
         f"calibrate {file.profile.name}",
         report,
     )
-    best = best_trial(study)
-    first = study.trials[0] if study.trials else None
+    best = progress.best_parameters
     return CalibrationResult(
-        best_value=None if best is None else best.value,
-        best_number=None if best is None else best.number,
-        best_values=None if best is None else trial_values(file, best.params),
-        first_value=first.value if first and first.state == TrialState.COMPLETE else None,
+        best_value=progress.best_value,
+        best_number=progress.best_number,
+        best_values=None if best is None else trial_values(file, best),
+        first_value=progress.first_value,
         finished=progress.finished,
         stopped=progress.stopped,
     )

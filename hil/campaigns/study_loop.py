@@ -49,6 +49,14 @@ class StudyProgress:
     """Trials refused without a run."""
     stopped: bool
     """Whether a stop cut the study short."""
+    best_value: float | None = None
+    """The best trial's score (None: no trial finished)."""
+    best_number: int | None = None
+    """Its number in the study."""
+    best_parameters: dict | None = None
+    """Its parameters."""
+    first_value: float | None = None
+    """The score of the study's first trial (the caller's starting point)."""
 
 
 def open_journal_study(path, name: str, sampler_seed: int, first: dict | None) -> optuna.Study:
@@ -147,7 +155,17 @@ def run_trials(
         tell_ready()
         refill()
         tell_ready()
-    return StudyProgress(finished, refused, executor.stopped)
+    best = best_trial(study)
+    first = study.trials[0] if study.trials else None
+    return StudyProgress(
+        finished,
+        refused,
+        executor.stopped,
+        best_value=None if best is None else best.value,
+        best_number=None if best is None else best.number,
+        best_parameters=None if best is None else dict(best.params),
+        first_value=first.value if first and first.state == TrialState.COMPLETE else None,
+    )
 
 
 def count_trials(study: optuna.Study, state: TrialState) -> int:

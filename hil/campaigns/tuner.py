@@ -22,7 +22,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import optuna
-from optuna.trial import TrialState
 
 from controller.laws.gains import Gains
 from hil.campaigns.campaign_file import CampaignFile
@@ -35,7 +34,7 @@ from hil.campaigns.gain_search import (
     trial_score,
 )
 from hil.campaigns.run_config import RunConfig, frozen_pairs
-from hil.campaigns.study_loop import best_trial, open_journal_study, run_trials
+from hil.campaigns.study_loop import open_journal_study, run_trials
 
 
 @dataclass(frozen=True)
@@ -105,13 +104,12 @@ def tune(
         f"tune {law}",
         report,
     )
-    best = best_trial(study)
-    first = study.trials[0] if study.trials else None
+    best = progress.best_parameters
     return TuneResult(
-        best_value=None if best is None else best.value,
-        best_number=None if best is None else best.number,
-        best_gains=None if best is None else trial_gains(law, best.params),
-        default_value=first.value if first and first.state == TrialState.COMPLETE else None,
+        best_value=progress.best_value,
+        best_number=progress.best_number,
+        best_gains=None if best is None else trial_gains(law, best),
+        default_value=progress.first_value,
         finished=progress.finished,
         refused=progress.refused,
         stopped=progress.stopped,
