@@ -448,9 +448,9 @@ class Drive:
         od.add_writable(
             PROFILE_OBJECT,
             0,
-            "Emulation profile ("
-            + ", ".join(f"{number} {name}" for number, name in enumerate(PROFILE_NAMES))
-            + f", {LAUNCH_PROFILE_NUMBER} as started)",
+            # SDO information carries 40 characters of a name: the numbers are in 0x2000's
+            # docs (contract.profile.PROFILE_NAMES, LAUNCH_PROFILE_NUMBER).
+            f"Emulation profile ({LAUNCH_PROFILE_NUMBER}: as started)",
             u8,
             get=lambda: self.profile_number,
             set=self._set_profile,

@@ -753,7 +753,7 @@
               </Object>
               <Object>
                 <Index>#x2000</Index>
-                <Name>Emulation profile (0 ideal, 1 realistic, 255 as started)</Name>
+                <Name>Emulation profile (255: as started)</Name>
                 <Type>USINT</Type>
                 <BitSize>8</BitSize>
                 <Flags>
