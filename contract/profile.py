@@ -147,10 +147,12 @@ REALISTIC = Profile(
     # as Harmonic Drive's catalogue gives them (CHA series engineering data 1018854
     # 12/2015, tables 50.1–50.4: the gear sets of the CSG/CSF units): K₁, K₂, K₃ between
     # T₁ and T₂, and a hysteresis loss under 1 arc-minute, taken as 1′. J6's size 14
-    # (ratio 50: K₁ 3.4·10³ N·m/rad) against an empty flange's 2.5·10⁻⁴ kg·m² rings at
-    # 590 Hz, above the 1 kHz loop's Nyquist frequency, and at 960 Hz at its stiffest,
-    # which four sub-steps of 0.25 ms do not integrate: J6 is rigid here.
-    joint_stiffness_nm_rad=(3.1e4, 3.1e4, 1.6e4, 1.0e4, 1.0e4, 0.0),
+    # (ratio 50: K₁ 3.4·10³, K₃ 5.7·10³ N·m/rad) against an empty flange's 2.5·10⁻⁴ kg·m²
+    # would ring at 590–760 Hz, beyond what four sub-steps of 0.25 ms integrate: J6 keeps
+    # one stiffness, 2.5·10³ N·m/rad (503 Hz), without a loop. (A rigid J6 beside the
+    # others' output-bearing friction spoilt the identification of J5 and J6: 19 % and
+    # 77 % validation torque error against 2.7 % and 2.2 %; not understood yet.)
+    joint_stiffness_nm_rad=(3.1e4, 3.1e4, 1.6e4, 1.0e4, 1.0e4, 0.25e4),
     joint_stiffness_k2_nm_rad=(5.0e4, 5.0e4, 2.5e4, 1.4e4, 1.4e4, 0.0),
     joint_stiffness_k3_nm_rad=(5.7e4, 5.7e4, 2.9e4, 1.6e4, 1.6e4, 0.0),
     joint_torque_t1_nm=(14.0, 14.0, 7.0, 3.9, 3.9, 0.0),
@@ -158,7 +160,7 @@ REALISTIC = Profile(
     gear_hysteresis_loss_rad=(ARC_MINUTE_RAD,) * 5 + (0.0,),
     # A modal damping ratio of 3 % at the home pose (2–4 % measured on an industrial
     # arm's joints), the hysteresis loops' on top; no backlash.
-    joint_damping_nm_s_rad=(4.1, 8.1, 2.3, 0.42, 0.29, 0.0),
+    joint_damping_nm_s_rad=(4.1, 8.1, 2.3, 0.42, 0.29, 0.048),
     # J1's identified armature is 0; a 400 W servo's rotor (0.3·10⁻⁴ kg·m²) through 81:1.
     motor_inertia_kg_m2=(0.2, None, None, None, None, None),
     # A crossed-roller output bearing's friction: some 10 % of a joint's (HD catalogues'

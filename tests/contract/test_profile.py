@@ -33,9 +33,10 @@ def test_the_ideal_profile_turns_every_layer_off() -> None:
 def test_the_realistic_profile_turns_every_layer_on_within_its_bounds() -> None:
     layers = plant_layers(REALISTIC)  # each layer checks its own values
     flexibility = layers.flexibility
-    # Strain-wave gears on J1–J5 (J6's mode is beyond what the sub-steps follow): stiffening,
-    # with hysteresis and no backlash.
-    assert flexibility.flexible.tolist() == [True] * 5 + [False]
+    # Strain-wave gears on J1–J5: stiffening, with hysteresis and no backlash; J6 one
+    # stiffness (its catalogue curve rings beyond what the sub-steps follow).
+    assert flexibility.flexible.all()
+    assert flexibility.stiffness_k2_nm_rad[5] == flexibility.hysteresis_loss_rad[5] == 0.0
     for joint in range(5):
         assert 0 < flexibility.stiffness_nm_rad[joint] < flexibility.stiffness_k2_nm_rad[joint]
         assert flexibility.stiffness_k2_nm_rad[joint] < flexibility.stiffness_k3_nm_rad[joint]
