@@ -36,7 +36,7 @@ base = "realistic"
 torque_ripple_fraction = 0.035
 torque_constant_error = [0.051, -0.034, 0.0255, -0.0425, 0.034, -0.017]
 [uncertain]
-torque_ripple_fraction = { low = 0.0, high = 0.04, source = "a few % of rated torque" }
+torque_ripple_fraction = { low = 0.0, high = 0.1, source = "wide, for the test" }
 torque_constant_error = { factor_low = 0.0, factor_high = 1.2, source = "the ±5 % tolerance" }
 """
 TRUTH = {"torque_ripple_fraction": 0.02, "torque_constant_error": 1 / 1.7}
@@ -69,7 +69,7 @@ def test_calibrate_recovers_the_values_of_a_known_profile(rig, tmp_path):
     # start file's terms) moves them, and in different directions.
     tolerances = [v * 1.7 for v in REALISTIC.torque_constant_error]
     ends = (
-        ({"torque_ripple_fraction": 0.0}, {"torque_ripple_fraction": 0.04}),
+        ({"torque_ripple_fraction": 0.0}, {"torque_ripple_fraction": 0.1}),
         (
             {"torque_constant_error": [0.0] * 6},
             {"torque_constant_error": [v * 1.2 for v in tolerances]},
