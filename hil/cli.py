@@ -833,6 +833,22 @@ def cmd_campaign_run(args: argparse.Namespace) -> int:
     return _campaign_status(progress, check)
 
 
+def _check_study_options(args: argparse.Namespace) -> None:
+    """``--trials`` and ``--workers`` of a study (hil tune, hil calibrate)."""
+    if args.trials < 1:
+        raise ConfigError(f"--trials must be ≥ 1, got {args.trials}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+
+
+def _trials_in_flight(client, runs_per_trial: int) -> tuple[int, int]:
+    """The client's worker threads, and how many trials to keep in flight: enough that
+    every worker has a run, and one more, so that a trial's last runs do not leave
+    workers idle."""
+    slots = sum(client.nthreads().values())
+    return slots, -(-slots // runs_per_trial) + 1
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """``hil calibrate``: a profile file's uncertain values fitted to measured figures with
     Optuna on the campaign's Dask executor; the calibrated file and a report."""
@@ -845,10 +861,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from hil.campaigns.run_store import RunStore
     from hil.profile_check import check_profile
 
-    if args.trials < 1:
-        raise ConfigError(f"--trials must be ≥ 1, got {args.trials}")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    _check_study_options(args)
     file = read_profile_file_with_uncertain(args.profile)
     targets = read_targets(args.targets)
     for value in file.uncertain:  # both ends of every range must make an arm, before a run
@@ -862,9 +875,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     with dask_client(args.scheduler, args.workers) as client:
-        slots = sum(client.nthreads().values())
+        slots, in_flight = _trials_in_flight(client, len(targets.runs))
         runs = len(targets.runs)
-        in_flight = -(-slots // runs) + 1
         _say(
             f"hil calibrate: {file.profile.name}, {len(file.uncertain)} value(s), "
             f"{args.trials} trials of {runs} run(s) each, {in_flight} at a time on {slots} "
@@ -900,10 +912,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from hil.campaigns.tuner import open_study, tune
 
     search_space(args.law)
-    if args.trials < 1:
-        raise ConfigError(f"--trials must be ≥ 1, got {args.trials}")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers must be ≥ 1, got {args.workers}")
+    _check_study_options(args)
     cases = [_case_argument(case.strip()) for case in args.report_cases.split(",") if case.strip()]
     table = read_campaign_table(args.mix) if args.mix else {"name": "the case", "rig": "inprocess"}
     base = table.setdefault("base", {})
@@ -925,10 +934,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     stop = StopSignal()
     stop.install()
     with dask_client(args.scheduler, args.workers) as client:
-        slots = sum(client.nthreads().values())
-        # Enough trials that every worker has a run, and one more: a trial's last runs
-        # do not leave workers idle.
-        in_flight = -(-slots // len(mix.runs)) + 1
+        slots, in_flight = _trials_in_flight(client, len(mix.runs))
         _say(
             f"hil tune: {args.law.upper()}, {args.trials} trials of {len(mix.runs)} run(s) "
             f"each, {in_flight} at a time on {slots} worker thread(s); study {study_path}"
@@ -1304,8 +1310,8 @@ def _add_drive_processes_option(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(drive_host=True)
 
 
-def _add_campaign_options(parser: argparse.ArgumentParser) -> None:
-    """Where a campaign's runs go (Dask) and how they are checked."""
+def _add_executor_options(parser: argparse.ArgumentParser) -> None:
+    """Where a campaign's runs go: a Dask scheduler, or a LocalCluster of so many workers."""
     parser.add_argument(
         "--scheduler",
         default=None,
@@ -1315,6 +1321,24 @@ def _add_campaign_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
     )
+
+
+def _add_study_options(parser: argparse.ArgumentParser) -> None:
+    """An Optuna study's journal and sampler seed (hil tune, hil calibrate)."""
+    parser.add_argument(
+        "--study",
+        type=Path,
+        default=None,
+        help="the study's journal file, resumed if it exists (default OUT/study.journal)",
+    )
+    parser.add_argument(
+        "--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default 0)"
+    )
+
+
+def _add_campaign_options(parser: argparse.ArgumentParser) -> None:
+    """Where a campaign's runs go (Dask) and how they are checked."""
+    _add_executor_options(parser)
     parser.add_argument(
         "--rig",
         choices=RIGS,
@@ -1525,24 +1549,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="where the runs, the study, calibrated.toml and report.md go (default calibrate_NAME)",
     )
-    calibration.add_argument(
-        "--study",
-        type=Path,
-        default=None,
-        help="the study's journal file, resumed if it exists (default OUT/study.journal)",
-    )
-    calibration.add_argument(
-        "--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default 0)"
-    )
-    calibration.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a running Dask scheduler (default: a LocalCluster)",
-    )
-    calibration.add_argument(
-        "--workers", type=int, default=None, help="LocalCluster workers (default: one per core)"
-    )
+    _add_study_options(calibration)
+    _add_executor_options(calibration)
     calibration.set_defaults(handler=cmd_calibrate)
 
     tuning = commands.add_parser(
@@ -1576,15 +1584,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="where the runs, the study, gains.toml and report.md go (default tune_LAW)",
     )
-    tuning.add_argument(
-        "--study",
-        type=Path,
-        default=None,
-        help="the study's journal file, resumed if it exists (default OUT/study.journal)",
-    )
-    tuning.add_argument(
-        "--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default 0)"
-    )
+    _add_study_options(tuning)
     tuning.add_argument(
         "--report-cases",
         default="1,2,3,4",
