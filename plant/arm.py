@@ -54,10 +54,10 @@ from plant.friction import (
     FrictionLayers,
     drift_factors,
     friction_torque,
-    layered_friction_torque,
     warmed,
 )
 from plant.joint_flexibility import FlexibleJoints, JointFlexibility
+from plant.layered_substep import LayeredSubstep
 from plant.spring_brake import BrakeTiming, SpringBrakes
 from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload
 
@@ -133,8 +133,8 @@ class ArmPlant:
         self._any_closed = False
         self._hold = np.zeros(JOINT_COUNT)
         self._friction_loss_j = np.zeros(JOINT_COUNT)
-        self._take_layers(flexibility, friction_layers, brake_timing)
         self._gear_ratios = np.array([j.gear_ratio for j in JOINTS])
+        self._take_layers(flexibility, friction_layers, brake_timing)
         self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
         """End of each sub-step in the cycle [s], a column."""
         self._state: tuple[np.ndarray, np.ndarray] | None = None
@@ -165,6 +165,18 @@ class ArmPlant:
         self._layered = self._flexible is not None or not self.friction_layers.ideal
         """Whether a step goes through :meth:`_layered_torques` (the ideal arm does not:
         its arithmetic, and so its bits, stay as they were)."""
+        self._layered_substep = (
+            LayeredSubstep(
+                self._flexible,
+                self.friction_layers,
+                self.brake_torque_nm,
+                self._gear_ratios,
+                self.substep_s,
+                self.friction_smoothing_rad_s,
+            )
+            if self._layered
+            else None
+        )
         self.temperature_rise_k = np.full(JOINT_COUNT, self.friction_layers.initial_rise_k)
         """Each joint's temperature above ambient [K] (moves only with thermal drift on)."""
         # A flexible joint's rotor is on the motor side of its spring, not the link's.
@@ -392,40 +404,11 @@ class ArmPlant:
     def _layered_torques(self, positions, velocities, motor_torque, external, brake):
         """The torques PyBullet gets in one sub-step with the layers on [N·m]: friction
         with its layers (on a flexible joint's motor side), and on a flexible joint the
-        spring's torque in place of the motor's, whose side is advanced here."""
-        flexible = self._flexible
-        if flexible is not None:
-            flexible.follow_rigid(positions, velocities)
-            friction_velocities, motor_angles = flexible.velocities, flexible.positions
-        else:
-            friction_velocities, motor_angles = velocities, positions
-        if self.friction_layers.ideal:
-            friction = friction_torque(
-                friction_velocities,
-                self._coulomb_now,
-                self._viscous_now,
-                self.friction_smoothing_rad_s,
-            )
-        else:
-            friction = layered_friction_torque(
-                friction_velocities,
-                motor_angles * self._gear_ratios,
-                self._coulomb_now,
-                self._viscous_now,
-                self.friction_layers,
-                self.friction_smoothing_rad_s,
-            )
-        if self.friction_layers.thermal:
-            self._friction_loss_j += np.abs(friction * friction_velocities) * self.substep_s
-        pushed = motor_torque if external is None else motor_torque + external
-        if flexible is None:
-            return pushed - friction
-        spring = flexible.spring_torque(positions, velocities)
-        flexible.advance(
-            self.substep_s, motor_torque - spring - friction, brake, self.brake_torque_nm
+        spring's torque in place of the motor's, whose side is advanced here
+        (:mod:`plant.layered_substep`, one compiled call)."""
+        return self._layered_substep(
+            positions, velocities, motor_torque, external, brake, self._friction_loss_j
         )
-        link = spring if external is None else spring + external
-        return link if flexible.mask.all() else np.where(flexible.mask, link, pushed - friction)
 
     def _warm_friction(self) -> None:
         """Friction coefficients at the joints' present temperatures (once a cycle: the
@@ -438,6 +421,8 @@ class ArmPlant:
             coulomb, viscous = drift_factors(self.friction_layers, self.temperature_rise_k)
             self._coulomb_now = self._coulomb_now * coulomb
             self._viscous_now = self._viscous_now * viscous
+        if self._layered_substep is not None:
+            self._layered_substep.set_friction(self._coulomb_now, self._viscous_now)
 
     def encoder_state(self) -> tuple[np.ndarray, np.ndarray]:
         """What the encoders see now: motor angles [rad] and speeds [rad/s], both divided

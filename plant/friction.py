@@ -23,9 +23,11 @@ explicit integrator stable: near rest the Coulomb term acts as a damper of slope
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from contract.errors import ConfigError
 
@@ -124,16 +126,60 @@ def layered_friction_torque(
     """Friction with the Stribeck bump and the ripple at the motor's angle [N·m]:
     (f_c·(1 + a·sin(n·θ_motor)) + (f_s − f_c)·exp(−(q̇/v_s)²))·tanh(q̇/v_ε) + f_v·q̇.
 
-    ``coulomb_nm`` and ``viscous_nm_s_rad`` are at the joint's present temperature."""
+    ``coulomb_nm`` and ``viscous_nm_s_rad`` are at the joint's present temperature; the
+    arrays broadcast. Each joint's value is :func:`layered_friction_at`'s, as the plant's
+    sub-step computes it."""
+    directions = np.tanh(np.asarray(velocity_rad_s, dtype=float) / smoothing_rad_s)
+    arrays = np.broadcast_arrays(
+        np.asarray(velocity_rad_s, dtype=float),
+        directions,
+        np.asarray(motor_angle_rad, dtype=float),
+        np.asarray(coulomb_nm, dtype=float),
+        np.asarray(viscous_nm_s_rad, dtype=float),
+    )
+    values = [
+        layered_friction_at(
+            velocity,
+            direction,
+            angle,
+            coulomb,
+            viscous,
+            layers.ripple_fraction,
+            layers.ripple_periods_per_motor_revolution,
+            layers.stribeck_ratio,
+            layers.stribeck_velocity_rad_s,
+        )
+        for velocity, direction, angle, coulomb, viscous in zip(
+            *(array.ravel() for array in arrays), strict=True
+        )
+    ]
+    return np.array(values, dtype=float).reshape(arrays[0].shape)
+
+
+@njit(cache=True)
+def layered_friction_at(
+    velocity_rad_s: float,
+    direction: float,
+    motor_angle_rad: float,
+    coulomb_nm: float,
+    viscous_nm_s_rad: float,
+    ripple_fraction: float,
+    ripple_periods_per_motor_revolution: float,
+    stribeck_ratio: float,
+    stribeck_velocity_rad_s: float,
+) -> float:
+    """One joint's :func:`layered_friction_torque` [N·m], compiled, with ``direction`` =
+    tanh(q̇/v_ε) given: NumPy's tanh (its own SIMD kernel) rounds otherwise than the C
+    library's, and the plant's bits are NumPy's (:mod:`plant.layered_substep`)."""
     coulomb = coulomb_nm
-    if layers.ripple_fraction:
-        periods = layers.ripple_periods_per_motor_revolution
-        coulomb = coulomb * (1.0 + layers.ripple_fraction * np.sin(periods * motor_angle_rad))
-    if layers.stribeck_ratio != 1.0:
-        bump = (layers.stribeck_ratio - 1.0) * coulomb_nm
-        ratio = velocity_rad_s / layers.stribeck_velocity_rad_s
-        coulomb = coulomb + bump * np.exp(-ratio * ratio)
-    return coulomb * np.tanh(velocity_rad_s / smoothing_rad_s) + viscous_nm_s_rad * velocity_rad_s
+    if ripple_fraction:
+        periods = ripple_periods_per_motor_revolution
+        coulomb = coulomb * (1.0 + ripple_fraction * math.sin(periods * motor_angle_rad))
+    if stribeck_ratio != 1.0:
+        bump = (stribeck_ratio - 1.0) * coulomb_nm
+        ratio = velocity_rad_s / stribeck_velocity_rad_s
+        coulomb = coulomb + bump * math.exp(-ratio * ratio)
+    return coulomb * direction + viscous_nm_s_rad * velocity_rad_s
 
 
 def warmed(

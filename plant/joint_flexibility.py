@@ -18,7 +18,8 @@ of spur or cycloidal gears, off in a strain-wave gear. The link, PyBullet's rigi
 without armature, gets τ_s; friction acts on the motor side, where a harmonic drive's
 losses mostly are (wave-generator bearing, tooth meshing).
 
-The motor side is integrated here, semi-implicitly, per sub-step; the brake holds the
+The motor side is integrated semi-implicitly per sub-step (the speed first, the angle
+with the new speed; :mod:`plant.layered_substep` computes it); the brake holds the
 motor, a Coulomb torque of at most its holding torque, stick or slip decided per
 sub-step. The spring is explicit on the link side, so a joint whose mode rings faster
 than :data:`MAX_MODE_PHASE_PER_SUBSTEP` radians per sub-step at its stiffest (the
@@ -35,10 +36,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from contract.errors import ConfigError
+from plant import layered_substep as substep
 from plant.strain_wave_gear import (
     DEFAULT_SHARPNESS,
-    elastic_torque,
-    hysteresis_after,
     hysteresis_torque_for_loss,
     knees,
     twist_at_torque,
@@ -182,7 +182,7 @@ class JointFlexibility:
 
 def dead_band(deflection_rad: np.ndarray, width_rad: np.ndarray) -> np.ndarray:
     """The deflection the spring feels: 0 inside the band, measured from its edge outside
-    (what :meth:`FlexibleJoints.spring_torque` computes, inline for speed)."""
+    (what the sub-step computes per joint, :mod:`plant.layered_substep`)."""
     half = 0.5 * width_rad
     return deflection_rad - np.minimum(np.maximum(deflection_rad, -half), half)
 
@@ -219,11 +219,26 @@ class FlexibleJoints:
         self._all_flexible = bool(self.mask.all())
         self._half_band = 0.5 * self.lost_motion if self.lost_motion.any() else None
         """Half the dead band [rad]; None when there is none (the arithmetic skips it)."""
+        self.motor_state = np.zeros((4, len(self.mask)))
+        """The motor sides' state, per joint: rows :attr:`positions`, :attr:`velocities`,
+        :attr:`hysteresis_nm` and the twist the hysteresis last followed [rad]; changed in
+        place, by :func:`plant.layered_substep.layered_substep` each sub-step."""
         self._build_curve(config)
-        self.positions = np.zeros(len(self.mask))
+
+    @property
+    def positions(self) -> np.ndarray:
         """Motor angles divided by the gear ratio [rad at the joint]."""
-        self.velocities = np.zeros(len(self.mask))
+        return self.motor_state[0]
+
+    @property
+    def velocities(self) -> np.ndarray:
         """Motor speeds divided by the gear ratio [rad/s at the joint]."""
+        return self.motor_state[1]
+
+    @property
+    def hysteresis_nm(self) -> np.ndarray:
+        """The mesh's hysteresis torque τ_h now [N·m] (0 without a loop)."""
+        return self.motor_state[2]
 
     def _build_curve(self, config: JointFlexibility) -> None:
         """The stiffening curves' and hysteresis loops' arrays, per joint. A joint with one
@@ -248,10 +263,6 @@ class FlexibleJoints:
         """Whether any joint's mesh has a hysteresis loop."""
         self._hysteresis_limit = np.where(loss > 0.0, hysteresis_torque_for_loss(k1, loss), 1.0)
         self._hysteresis_stiffness = np.where(loss > 0.0, config.hysteresis_sharpness * k1, 0.0)
-        self.hysteresis_nm = np.zeros(len(self.mask))
-        """The mesh's hysteresis torque τ_h now [N·m] (0 without a loop)."""
-        self._twist = np.zeros(len(self.mask))
-        """The twist τ_h last followed [rad]."""
         self.stiffest_nm_rad = np.where(
             self.mask, np.maximum(np.maximum(self._k1, self._k2), self._k3), 0.0
         )
@@ -271,82 +282,46 @@ class FlexibleJoints:
             wind = np.where(self.mask, elastic, 0.0)
         else:
             wind = np.where(self.mask, torque / np.where(self.mask, self.stiffness, 1.0), 0.0)
-        self._twist = wind.copy()
-        self.hysteresis_nm = np.zeros(len(self.mask))
+        self.motor_state[3] = wind
+        self.motor_state[2] = 0.0
         wind += np.where(torque >= 0.0, 0.5, -0.5) * self.lost_motion
-        self.positions = np.where(self.mask, np.asarray(link_positions) + wind, link_positions)
-        self.velocities = np.array(link_velocities, dtype=float)
+        self.motor_state[0] = np.where(self.mask, np.asarray(link_positions) + wind, link_positions)
+        self.motor_state[1] = link_velocities
 
-    def spring_torque(self, link_positions, link_velocities) -> np.ndarray:
-        """τ_s, the torque the reducer passes to each link [N·m] (0 on rigid joints).
+    def fill_parameters(self, parameters: np.ndarray) -> None:
+        """Write the reducers' rows of the sub-step's parameters
+        (:func:`plant.layered_substep.layered_substep`)."""
+        parameters[substep.FLEXIBLE] = self.mask
+        parameters[substep.INVERSE_INERTIA] = self._inverse_inertia
+        parameters[substep.K1] = self._k1
+        parameters[substep.K2] = self._k2
+        parameters[substep.K3] = self._k3
+        parameters[substep.KNEE1] = self._knee1
+        parameters[substep.KNEE2] = self._knee2
+        parameters[substep.T1] = self._t1
+        parameters[substep.T2] = self._t2
+        parameters[substep.HYSTERESIS_LIMIT] = self._hysteresis_limit
+        parameters[substep.HYSTERESIS_STIFFNESS] = self._hysteresis_stiffness
+        parameters[substep.DAMPING] = self.damping
+        parameters[substep.HALF_BAND] = 0.5 * self.lost_motion
 
-        With hysteresis, the loop follows the twist since the last call: call it once per
-        sub-step."""
-        deflection = self.positions - link_positions
-        relative = self.velocities - link_velocities
-        if self._half_band is not None:
-            deflection = deflection - np.minimum(
-                np.maximum(deflection, -self._half_band), self._half_band
-            )
-            relative = relative * (deflection != 0.0)
-        if not (self._curved or self._hysteretic):
-            return self.stiffness * deflection + self.damping * relative
-        if self._curved:
-            elastic = elastic_torque(
-                deflection,
-                self._k1,
-                self._k2,
-                self._k3,
-                self._knee1,
-                self._knee2,
-                self._t1,
-                self._t2,
-            )
-            elastic = np.where(self.mask, elastic, 0.0)
-        else:
-            elastic = self.stiffness * deflection
-        if self._hysteretic:
-            self.hysteresis_nm = hysteresis_after(
-                self.hysteresis_nm,
-                deflection - self._twist,
-                self._hysteresis_limit,
-                self._hysteresis_stiffness,
-            )
-            self._twist = deflection
-            elastic = elastic + self.hysteresis_nm
-        return elastic + self.damping * relative
-
-    def advance(
-        self,
-        substep_s: float,
-        net_torque_nm: np.ndarray,
-        braked: np.ndarray,
-        holding_torque_nm: np.ndarray,
-    ) -> None:
-        """One sub-step of the motor sides under ``net_torque_nm`` (motor torque − spring −
-        friction) [N·m], a closed brake holding up to ``holding_torque_nm``.
-
-        Semi-implicit: the speed first, the angle with the new speed. A closed brake
-        sticks when it can stop the motor within the sub-step, else slips at its torque.
-        Rigid joints' values move meaninglessly here (no inertia of their own): they are
-        their links' again at :meth:`follow_rigid`, before anything reads them.
-        """
-        step = substep_s * self._inverse_inertia
-        free = self.velocities + step * net_torque_nm
-        if braked.any():
-            grip = step * holding_torque_nm
-            held = braked & (np.abs(free) <= grip)
-            slipping = braked & ~held
-            free = np.where(held, 0.0, free - slipping * np.sign(free) * grip)
-        self.velocities = free
-        self.positions = self.positions + substep_s * free
+    def switches(self) -> int:
+        """The sub-step's switches for these reducers
+        (:func:`plant.layered_substep.layered_substep`)."""
+        return (
+            substep.ANY_FLEXIBLE
+            | (substep.CURVED if self._curved else 0)
+            | (substep.HYSTERETIC if self._hysteretic else 0)
+            | (substep.BANDED if self._half_band is not None else 0)
+        )
 
     def follow_rigid(self, link_positions, link_velocities) -> None:
         """Rigid joints' motor state is their link's."""
         if self._all_flexible:
             return
-        self.positions = np.where(self.mask, self.positions, link_positions)
-        self.velocities = np.where(self.mask, self.velocities, link_velocities)
+        rigid = ~self.mask
+        self.motor_state[0, rigid] = np.asarray(link_positions)[rigid]
+        self.motor_state[1, rigid] = np.asarray(link_velocities)[rigid]
 
     def mode_frequencies_rad_s(
         self, link_inertia_kg_m2: np.ndarray, stiffness_nm_rad: np.ndarray | None = None

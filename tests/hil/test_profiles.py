@@ -27,6 +27,16 @@ IDEAL_FINGERPRINTS = {
 commit before the first non-ideal layer (x86-64 Linux, the pinned PyBullet and pinocchio):
 the ideal profile must give these bits for ever."""
 
+REALISTIC_FINGERPRINTS = {
+    "nsc on case II": "9f529f56a1ab0046d968901e854343b21927db2fa901521eeff04429c267d995",
+    "dstc, a push and a drive fault": (
+        "9a546e21b1173a42f088e2df8461f3ba446dc8afd9a583b4b17156577ad91e77"
+    ),
+}
+"""The same of the realistic profile, recorded at the commit whose strain-wave gears it
+has (a7e86d6), before its sub-step was compiled: a change of the realistic arm's physics
+records these anew, with the reason; a change of its code's shape keeps them."""
+
 RUNS = {
     "nsc on case II": (
         MasterConfig(duration_s=2.0, seed=11),
@@ -88,6 +98,11 @@ def fingerprint(name: str, profile: str = "ideal", switch_to: str | None = None)
 @pytest.mark.parametrize("name", list(RUNS))
 def test_the_ideal_profile_gives_the_bits_it_always_gave(name) -> None:
     assert fingerprint(name) == IDEAL_FINGERPRINTS[name]
+
+
+@pytest.mark.parametrize("name", list(RUNS))
+def test_the_realistic_profile_gives_its_recorded_bits(name) -> None:
+    assert fingerprint(name, "realistic") == REALISTIC_FINGERPRINTS[name]
 
 
 def test_the_realistic_profile_is_deterministic_and_not_the_ideal() -> None:

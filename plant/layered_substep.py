@@ -1,0 +1,253 @@
+"""One sub-step of the non-ideal joints as one compiled call: friction with its layers,
+the reducers' torque and the motors' side advanced.
+
+The physics is that of :mod:`plant.friction`, :mod:`plant.strain_wave_gear` and
+:mod:`plant.joint_flexibility` (their docstrings say what each term is); this module is
+only its arithmetic, per joint in a loop compiled by numba, because the same arithmetic
+as some forty NumPy operations on six-element arrays cost 25–30 µs a sub-step, almost
+all of it the operations' dispatch. Compiled, a sub-step costs about a microsecond and a
+half (the call's arguments), and gives the same bits: every operation is the one NumPy
+did, in the same order, in IEEE double precision (numba contracts nothing into fused
+multiply-adds without ``fastmath``). The one function NumPy computes otherwise than the C
+library, ``tanh`` (its own SIMD kernel), is left to NumPy: the caller passes
+tanh(q̇/v_ε) in (:func:`smoothed_directions`).
+
+A rigid joint among flexible ones, or every joint of an arm with friction layers but no
+springs, gets its link's torque τ − τ_f; a flexible joint's link gets the reducer's
+torque and its motor side moves.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numba import njit
+
+from plant.friction import FrictionLayers, layered_friction_at
+from plant.strain_wave_gear import elastic_torque, hysteresis_after
+
+if TYPE_CHECKING:
+    from plant.joint_flexibility import FlexibleJoints
+
+# Rows of the per-joint parameters (:attr:`LayeredSubstep.parameters`).
+FLEXIBLE = 0
+INVERSE_INERTIA = 1
+K1 = 2
+K2 = 3
+K3 = 4
+KNEE1 = 5
+KNEE2 = 6
+T1 = 7
+T2 = 8
+HYSTERESIS_LIMIT = 9
+HYSTERESIS_STIFFNESS = 10
+DAMPING = 11
+HALF_BAND = 12
+HOLDING_TORQUE = 13
+GEAR_RATIO = 14
+COULOMB = 15
+VISCOUS = 16
+PARAMETER_ROWS = 17
+
+# Entries of the scalars (LayeredSubstep._constants).
+SUBSTEP_S = 0
+RIPPLE_FRACTION = 1
+RIPPLE_PERIODS = 2
+STRIBECK_RATIO = 3
+STRIBECK_VELOCITY = 4
+
+# Bits of the switches.
+CURVED = 1
+HYSTERETIC = 2
+BANDED = 4
+THERMAL = 8
+ANY_FLEXIBLE = 16
+EXTERNAL = 32
+
+
+@njit(cache=True)
+def layered_substep(
+    link_positions: np.ndarray,
+    link_velocities: np.ndarray,
+    motor_torques: np.ndarray,
+    external_torques: np.ndarray,
+    braked: np.ndarray,
+    directions: np.ndarray,
+    motor_state: np.ndarray,
+    friction_loss_j: np.ndarray,
+    parameters: np.ndarray,
+    constants: np.ndarray,
+    switches: int,
+    link_torques: np.ndarray,
+) -> None:
+    """One sub-step: ``link_torques`` [N·m] (what PyBullet's links get) written, the motor
+    side (``motor_state``'s rows: angles [rad], speeds [rad/s], τ_h [N·m], the twist τ_h
+    last followed [rad]) and the friction losses [J] advanced in place.
+
+    ``directions`` is tanh(q̇_f/v_ε) at the friction's speeds (:func:`smoothed_directions`);
+    ``braked`` which motors' brakes hold; ``external_torques`` a push on the links, read
+    only with the :data:`EXTERNAL` switch. Without :data:`ANY_FLEXIBLE` there is no motor
+    side: friction acts at the links' speeds and ``motor_state`` is not read."""
+    substep_s = constants[SUBSTEP_S]
+    flexible_arm = switches & ANY_FLEXIBLE
+    for joint in range(link_torques.shape[0]):
+        # Friction acts on the motor side: a flexible arm's motors (a rigid joint's motor
+        # state is its link's, FlexibleJoints.follow_rigid), else the links.
+        velocity = motor_state[1, joint] if flexible_arm else link_velocities[joint]
+        position = motor_state[0, joint] if flexible_arm else link_positions[joint]
+        friction = layered_friction_at(
+            velocity,
+            directions[joint],
+            position * parameters[GEAR_RATIO, joint],
+            parameters[COULOMB, joint],
+            parameters[VISCOUS, joint],
+            constants[RIPPLE_FRACTION],
+            constants[RIPPLE_PERIODS],
+            constants[STRIBECK_RATIO],
+            constants[STRIBECK_VELOCITY],
+        )
+        if switches & THERMAL:
+            friction_loss_j[joint] += abs(friction * velocity) * substep_s
+        motor_torque = motor_torques[joint]
+        pushed = motor_torque
+        if switches & EXTERNAL:
+            pushed = motor_torque + external_torques[joint]
+        if not flexible_arm or parameters[FLEXIBLE, joint] == 0.0:
+            link_torques[joint] = pushed - friction
+            continue
+        deflection = motor_state[0, joint] - link_positions[joint]
+        relative = velocity - link_velocities[joint]
+        if switches & BANDED:
+            half = parameters[HALF_BAND, joint]
+            deflection = deflection - min(max(deflection, -half), half)
+            if deflection == 0.0:
+                relative = relative * 0.0
+        k1 = parameters[K1, joint]
+        if switches & CURVED:
+            elastic = elastic_torque(
+                deflection,
+                k1,
+                parameters[K2, joint],
+                parameters[K3, joint],
+                parameters[KNEE1, joint],
+                parameters[KNEE2, joint],
+                parameters[T1, joint],
+                parameters[T2, joint],
+            )
+        else:
+            elastic = k1 * deflection
+        if switches & HYSTERETIC:
+            hysteresis = hysteresis_after(
+                motor_state[2, joint],
+                deflection - motor_state[3, joint],
+                parameters[HYSTERESIS_LIMIT, joint],
+                parameters[HYSTERESIS_STIFFNESS, joint],
+            )
+            motor_state[2, joint] = hysteresis
+            motor_state[3, joint] = deflection
+            elastic = elastic + hysteresis
+        spring = elastic + parameters[DAMPING, joint] * relative
+        step = substep_s * parameters[INVERSE_INERTIA, joint]
+        free = velocity + step * (motor_torque - spring - friction)
+        if braked[joint]:
+            grip = step * parameters[HOLDING_TORQUE, joint]
+            # It sticks when it can stop the motor within the sub-step, else slips.
+            free = 0.0 if abs(free) <= grip else free - math.copysign(1.0, free) * grip
+        motor_state[1, joint] = free
+        motor_state[0, joint] = motor_state[0, joint] + substep_s * free
+        link = spring
+        if switches & EXTERNAL:
+            link = spring + external_torques[joint]
+        link_torques[joint] = link
+
+
+class LayeredSubstep:
+    """:func:`layered_substep` with one arm's parameters: called once per sub-step."""
+
+    def __init__(
+        self,
+        flexible: FlexibleJoints | None,
+        friction_layers: FrictionLayers,
+        brake_torque_nm: np.ndarray,
+        gear_ratios: np.ndarray,
+        substep_s: float,
+        smoothing_rad_s: float,
+    ) -> None:
+        count = len(gear_ratios)
+        self.parameters = np.zeros((PARAMETER_ROWS, count))
+        """Per joint (columns), the rows named above; the friction's rows follow the
+        joints' temperature (:meth:`set_friction`)."""
+        self._switches = 0
+        if flexible is not None:
+            flexible.fill_parameters(self.parameters)
+            self._switches = flexible.switches()
+        if friction_layers.thermal:
+            self._switches |= THERMAL
+        self.parameters[HOLDING_TORQUE] = brake_torque_nm
+        self.parameters[GEAR_RATIO] = gear_ratios
+        self._constants = np.array(
+            [
+                substep_s,
+                friction_layers.ripple_fraction,
+                friction_layers.ripple_periods_per_motor_revolution,
+                friction_layers.stribeck_ratio,
+                friction_layers.stribeck_velocity_rad_s,
+            ]
+        )
+        self._flexible = flexible
+        self._smoothing_rad_s = smoothing_rad_s
+        self._link_torques = np.zeros(count)
+        self._no_external = np.zeros(count)
+        self._no_motor_state = np.zeros((4, count))
+
+    def set_friction(self, coulomb_nm: np.ndarray, viscous_nm_s_rad: np.ndarray) -> None:
+        """The motor sides' Coulomb [N·m] and viscous [N·m·s/rad] friction from now on."""
+        self.parameters[COULOMB] = coulomb_nm
+        self.parameters[VISCOUS] = viscous_nm_s_rad
+
+    def __call__(
+        self,
+        link_positions: np.ndarray,
+        link_velocities: np.ndarray,
+        motor_torques: np.ndarray,
+        external_torques: np.ndarray | None,
+        braked: np.ndarray,
+        friction_loss_j: np.ndarray,
+    ) -> np.ndarray:
+        """The links' torques for this sub-step [N·m] (an array this object reuses: read it
+        before the next call); the motor sides and ``friction_loss_j`` advanced."""
+        flexible = self._flexible
+        if flexible is not None:
+            flexible.follow_rigid(link_positions, link_velocities)
+            directions = smoothed_directions(flexible.velocities, self._smoothing_rad_s)
+            motor_state = flexible.motor_state
+        else:
+            directions = smoothed_directions(link_velocities, self._smoothing_rad_s)
+            motor_state = self._no_motor_state
+        switches = self._switches
+        if external_torques is None:
+            external_torques = self._no_external
+        else:
+            switches |= EXTERNAL
+        layered_substep(
+            link_positions,
+            link_velocities,
+            motor_torques,
+            external_torques,
+            braked,
+            directions,
+            motor_state,
+            friction_loss_j,
+            self.parameters,
+            self._constants,
+            switches,
+            self._link_torques,
+        )
+        return self._link_torques
+
+
+def smoothed_directions(velocities_rad_s: np.ndarray, smoothing_rad_s: float) -> np.ndarray:
+    """tanh(q̇/v_ε), friction's smoothed sign, by NumPy (the ideal arm's bits)."""
+    return np.tanh(velocities_rad_s / smoothing_rad_s)
