@@ -10,14 +10,15 @@ went on). ``hil run`` and ``hil soak`` in realtime have them write it in the run
 ``disturbances/``, and the experiment itself in ``experiment.json``.
 
 The replay runs that experiment in-process (:mod:`hil.local_rig`, the lockstep rig the
-fingerprint tests hold to the processes' bits) over a :class:`ReplayBus`, which imposes
-each recorded disturbance at its cycle, and writes a run directory as ``hil run`` does.
-Everything else that differs between the two modes is drawn the same: the Sync0 jitter
-and the injected faults come from the same seeded streams, the fault timeline acts in the
-same cycles. So the replay is bit-exact against itself, and what it does not reproduce of
-the realtime run is what the records do not hold — :func:`hil.compare.compare_runs` says
-how much that is, in the two measures of ``replay.json``: the MRMSE_J ratio and the RMS
-difference of the joint-error traces as a share of the realtime run's MRMSE_J.
+fingerprint tests hold to the processes' bits) over a
+:class:`~hil.replay_bus.ReplayBus`, which imposes each recorded disturbance at its
+cycle, and writes a run directory as ``hil run`` does. Everything else that differs
+between the two modes is drawn the same: the Sync0 jitter and the injected faults come
+from the same seeded streams, the fault timeline acts in the same cycles. So the replay
+is bit-exact against itself, and what it does not reproduce of the realtime run is what
+the records do not hold — :func:`hil.compare.compare_runs` says how much that is, in the
+two measures of ``replay.json``: the MRMSE_J ratio and the RMS difference of the
+joint-error traces as a share of the realtime run's MRMSE_J.
 
 The processes also record each fault injection they applied and the cycle it acted
 from: the timeline's (which real time may apply a cycle earlier than lockstep, when a
@@ -32,7 +33,6 @@ Not replayed: runs on the EtherCAT segment (its wire has no such record), and ``
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 from dataclasses import dataclass
@@ -42,22 +42,9 @@ import numpy as np
 
 from contract import cycle_record
 from contract.arm import JOINT_COUNT
-from contract.errors import ConfigError, HilError
-from contract.fault_request import (
-    PLANT,
-    FaultRequest,
-    Target,
-    accepted_reply,
-    parse_fault_request,
-    refused_reply,
-)
+from contract.errors import ConfigError
 from contract.json_file import read_json
 from contract.pacing import Pacing
-from contract.wire import InputFrame, OutputFrame, PlantCommand
-from drive_emulator.drive import Drive
-from hil.local_rig import LocalBus
-from plant.arm import ArmPlant
-from plant.command import HOLD, from_wire, held_over
 
 EXPERIMENT_FILE = "experiment.json"
 """The experiment of a run, in its directory: the resolved options it ran with."""
@@ -96,10 +83,6 @@ _EXPERIMENT_KEYS = (
     "drive_host",
 )
 """What of ``hil run``'s resolved options makes the experiment (nothing of where it ran)."""
-
-_KEPT_STATES = 256
-"""Plant states the replay keeps for drives that latched an old one [cycles]; older
-ones are far past the drives' stale-state limit."""
 
 
 def write_experiment(out: Path, args: argparse.Namespace) -> Path:
@@ -272,115 +255,6 @@ def _read(path: Path) -> cycle_record.RecordedCycles:
     return record
 
 
-class ReplayBus(LocalBus):
-    """The in-process bus with a realtime run's disturbances imposed at their cycles.
-
-    At cycle k, in the order the processes would have met them: each drive whose
-    watchdog had fired leaves OP; each drive latches the state its record names (k − age;
-    a state older than the drives' stale limit faults it, as in its process); a frame
-    recorded absent is a Sync0 without a set-point; the plant integrates with the late
-    joints' previous commands (offset 0); a drive that latched the state after k (eight
-    processes, its frame late) runs after the plant; the master gets only the replies
-    that were there at its deadline.
-    """
-
-    def __init__(
-        self, drives: list[Drive], arm: ArmPlant, profile: str, disturbances: Disturbances
-    ) -> None:
-        super().__init__(drives, arm, profile)
-        self.disturbances = disturbances
-        self._states: dict[int, tuple[list[float], list[float]]] = {
-            0: (self._positions, self._velocities)
-        }
-        self._last_commands = [HOLD] * len(drives)
-        self._said_stale: set[int] = set()
-        self._injections = [
-            (entry["cycle"], entry["target"], parse_fault_request(entry["request"]))
-            for entry in disturbances.injections
-        ]
-        """The recorded injections still to apply, the earliest first."""
-
-    def inject(self, target: Target, request: FaultRequest, timeout_s: float) -> dict:
-        """Answer the master's timeline as its process did, without applying: every
-        injection the run's processes applied, the timeline's among them, is applied at
-        the cycle they applied it (:meth:`send`)."""
-        request = parse_fault_request(json.loads(json.dumps(request.to_json())))
-        try:
-            faults = self.plant_faults if target == PLANT else self.drives[int(target) - 1].injected
-            copy.deepcopy(faults).apply(request)  # refused as the process would refuse it
-        except HilError as error:
-            return refused_reply(str(error))
-        return accepted_reply(request, None)
-
-    def _apply_injections(self, cycle: int) -> None:
-        """The recorded injections that acted from ``cycle`` (or before: none is lost)."""
-        while self._injections and self._injections[0][0] <= cycle:
-            _, target, request = self._injections.pop(0)
-            if target == PLANT:
-                self.plant_faults.apply(request)
-            else:
-                self.drives[int(target) - 1].injected.apply(request)
-
-    def sync_plant(self, cycle: int, timeout_s: float, profile: str | None = None) -> None:
-        super().sync_plant(cycle, timeout_s, profile)
-        self._states = {cycle: (self._positions, self._velocities)}
-
-    def send(self, frame: OutputFrame) -> None:
-        from drive_emulator.process import STALE_STATE_S, fault_on_stale_state
-
-        cycle = frame.cycle
-        self._apply_injections(cycle)
-        row = self.disturbances.row(cycle)
-        cycle_s = self.arm.cycle_s
-        inputs: list[InputFrame | None] = [None] * len(self.drives)
-        commands: list[PlantCommand | None] = [None] * len(self.drives)
-        after = []
-
-        def run(index: int, age: int, absent: bool) -> None:
-            drive = self.drives[index]
-            positions, velocities = self._states[cycle - age]
-            inputs[index], commands[index] = drive.cycle_at(
-                cycle,
-                None if absent else frame.outputs[index],
-                positions[index],
-                velocities[index],
-                age * cycle_s,
-            )
-
-        d = self.disturbances
-        for index, drive in enumerate(self.drives):
-            if row is None:
-                run(index, 0, False)
-                continue
-            if d.watchdog[row, index]:
-                drive.communication_lost()
-            age = int(d.state_age[row, index])
-            if age < 0:
-                after.append(index)
-                continue
-            age = min(age, cycle - min(self._states))
-            if age * cycle_s > STALE_STATE_S:
-                fault_on_stale_state([drive], age, age * cycle_s, self._said_stale)
-            run(index, age, bool(d.frame_absent[row, index]))
-        joint_commands = [
-            held_over(last)
-            if command is None or (row is not None and self.disturbances.late[row, index])
-            else from_wire(command.torque_nm, command.offset_ns, command.brake_engaged)
-            for index, (command, last) in enumerate(zip(commands, self._last_commands, strict=True))
-        ]
-        self._last_commands = joint_commands
-        self._step_plant(cycle, joint_commands)
-        self._states[cycle + 1] = (self._positions, self._velocities)
-        self._states.pop(cycle + 1 - _KEPT_STATES, None)
-        for index in after:
-            run(index, -1, bool(d.frame_absent[row, index]))
-        replies = {}
-        for index, reply in enumerate(inputs):
-            if row is None or not d.reply_absent[row, index]:
-                replies[reply.slave] = reply
-        self._replies = {cycle: replies}
-
-
 def replay(run: Path, out: Path) -> dict:
     """Replay ``run`` into ``out``; return what ``replay.json`` says (module docstring)."""
     from hil.compare import compare_runs, comparison_lines, load_run, write_comparison
@@ -391,6 +265,8 @@ def replay(run: Path, out: Path) -> dict:
     if out.resolve() == run.resolve():
         raise ConfigError(f"--out must not be the run's own directory ({run})")
     out.mkdir(parents=True, exist_ok=True)
+    from hil.replay_bus import ReplayBus
+
     result = lockstep_run(
         experiment,
         out=out,
@@ -459,14 +335,15 @@ def _realtime_result(run: Path) -> dict:
 def lockstep_run(
     run_args: argparse.Namespace,
     out: Path | None = None,
-    bus_factory=LocalBus,
+    bus_factory=None,
 ) -> dict:
     """The experiment of ``run_args`` (``hil run``'s resolved options) in lockstep,
-    in-process, over ``bus_factory``'s bus; its result, and with ``out`` its files."""
+    in-process, over ``bus_factory``'s bus (None: the plain in-process bus); its result,
+    and with ``out`` its files."""
     from contract.jitter import parse_jitter
     from controller.master.bus_cycle import MasterConfig
     from controller.master.process import experiment_spec
-    from hil.local_rig import local_experiment
+    from hil.local_rig import LocalBus, local_experiment
 
     failures = run_args.max_consecutive_failures
     return local_experiment(
@@ -484,7 +361,7 @@ def lockstep_run(
         payload_offset_m=tuple(run_args.payload_offset_m),
         out=out,
         warm_k=run_args.warm_k,
-        bus_factory=bus_factory,
+        bus_factory=bus_factory or LocalBus,
     )
 
 

@@ -201,6 +201,23 @@ class LayeredSubstep:
         self._link_torques = np.zeros(count)
         self._no_external = np.zeros(count)
         self._no_motor_state = np.zeros((4, count))
+        # The first call loads the compiled code (numba's cache, some 0.3 s; a first run
+        # compiles it, some seconds): here, not in a process's first cycle.
+        scratch = np.zeros(count)
+        layered_substep(
+            scratch,
+            scratch,
+            scratch,
+            scratch,
+            np.zeros(count, dtype=bool),
+            scratch,
+            np.zeros((4, count)),
+            np.zeros(count),
+            np.zeros((PARAMETER_ROWS, count)),
+            np.zeros_like(self._constants),
+            0,
+            np.zeros(count),
+        )
 
     def set_friction(self, coulomb_nm: np.ndarray, viscous_nm_s_rad: np.ndarray) -> None:
         """The motor sides' Coulomb [N·m] and viscous [N·m·s/rad] friction from now on."""

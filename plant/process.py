@@ -58,7 +58,6 @@ if TYPE_CHECKING:
 from plant.command import HOLD, JointCommand, from_wire, held_over
 from plant.fault_injection import InjectedPlantFaults, step_with_faults
 from plant.history import HistoryUnavailableError, StateHistory, encode_window
-from plant.layers import plant_layers, switch_profile
 
 BEHIND_WARNING_S = 0.02
 """Realtime: the plant says so when it integrates this far behind the wall clock [s]."""
@@ -347,6 +346,8 @@ class PlantNode:
 
     def _switch(self, profile: Profile) -> None:
         """Take ``profile``'s layers (lock held), the arm reset where it stands."""
+        from plant.layers import switch_profile
+
         switch_profile(self.arm, profile)
         print(f"plant: profile {self.profile} → {profile.name}", file=sys.stderr, flush=True)
         self.profile = profile.name
@@ -478,8 +479,10 @@ def _seconds(milliseconds: float | None) -> float | None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the plant until SIGINT or SIGTERM."""
-    # PyBullet prints a banner on import: keep it out of commands that only parse options.
+    # PyBullet prints a banner on import, and the layers load numba (some 0.2 s): both are
+    # kept out of commands that only parse options.
     from plant.arm import ArmPlant
+    from plant.layers import plant_layers
     from plant.truth import build_true_robot
 
     stop = StopSignal()
