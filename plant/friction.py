@@ -156,7 +156,7 @@ def layered_friction_torque(
     return np.array(values, dtype=float).reshape(arrays[0].shape)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def layered_friction_at(
     velocity_rad_s: float,
     direction: float,

@@ -8,7 +8,8 @@ as some forty NumPy operations on six-element arrays cost 25–30 µs a sub-step
 all of it the operations' dispatch. Compiled, a sub-step costs about a microsecond and a
 half (the call's arguments), and gives the same bits: every operation is the one NumPy
 did, in the same order, in IEEE double precision (numba contracts nothing into fused
-multiply-adds without ``fastmath``). The one function NumPy computes otherwise than the C
+multiply-adds without ``fastmath``, and NumPy's error model makes a division by zero an
+infinity, as NumPy does, not an exception). The one function NumPy computes otherwise than the C
 library, ``tanh`` (its own SIMD kernel), is left to NumPy: the caller passes
 tanh(q̇/v_ε) in (:func:`smoothed_directions`).
 
@@ -67,7 +68,7 @@ ANY_FLEXIBLE = 16
 EXTERNAL = 32
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def layered_substep(
     link_positions: np.ndarray,
     link_velocities: np.ndarray,

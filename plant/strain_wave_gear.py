@@ -64,7 +64,7 @@ def twist_at_torque(
     return np.copysign(low / k1_nm_rad + middle / k2_nm_rad + high / k3_nm_rad, torque)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def elastic_torque(
     twist_rad: float,
     k1_nm_rad: float,
@@ -102,7 +102,7 @@ def hysteresis_torque_for_loss(k1_nm_rad: np.ndarray, loss_rad: np.ndarray) -> n
     return 0.5 * np.asarray(k1_nm_rad, dtype=float) * np.asarray(loss_rad, dtype=float)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hysteresis_after(
     hysteresis_nm: float,
     twist_change_rad: float,
