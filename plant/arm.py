@@ -26,8 +26,8 @@ same joint state (positions, velocities, brakes and their hold points), and
 pinocchio's model, which the armature correction uses, is rebuilt from it too.
 
 The non-ideal layers (:mod:`contract.profile`; all off by default, when a step runs the
-ideal arithmetic exactly as before) sit around that core: the brakes' delays
-(:mod:`plant.spring_brake`) on the commands; friction's Stribeck bump, ripple and
+ideal arithmetic, and so the ideal bits, exactly as before) sit around that core: the
+brakes' delays (:mod:`plant.spring_brake`) on the commands; friction's Stribeck bump, ripple and
 thermal drift (:mod:`plant.friction`); and flexible joints
 (:mod:`plant.joint_flexibility`), whose motor side is integrated here beside PyBullet's
 links: a flexible joint's link gets the spring's torque instead of the motor's, its
@@ -53,7 +53,6 @@ from plant.friction import (
     DEFAULT_SMOOTHING_RAD_S,
     FrictionLayers,
     drift_factors,
-    friction_torque,
     warmed,
 )
 from plant.joint_flexibility import FlexibleJoints, JointFlexibility
@@ -162,20 +161,15 @@ class ArmPlant:
         self._flexible: FlexibleJoints | None = None
         if not self.flexibility.ideal:
             self._flexible = FlexibleJoints(self.flexibility, self.robot.rotor_inertia_kg_m2)
-        self._layered = self._flexible is not None or not self.friction_layers.ideal
-        """Whether a step goes through :meth:`_layered_torques` (the ideal arm does not:
-        its arithmetic, and so its bits, stay as they were)."""
-        self._layered_substep = (
-            LayeredSubstep(
-                self._flexible,
-                self.friction_layers,
-                self.brake_torque_nm,
-                self._gear_ratios,
-                self.substep_s,
-                self.friction_smoothing_rad_s,
-            )
-            if self._layered
-            else None
+        # The ideal arm too: without layers the compiled sub-step is the ideal arm's
+        # friction, fc·tanh(q̇/v_ε) + fv·q̇ off the motor torque, in the same operations.
+        self._layered_substep = LayeredSubstep(
+            self._flexible,
+            self.friction_layers,
+            self.brake_torque_nm,
+            self._gear_ratios,
+            self.substep_s,
+            self.friction_smoothing_rad_s,
         )
         self.temperature_rise_k = np.full(JOINT_COUNT, self.friction_layers.initial_rise_k)
         """Each joint's temperature above ambient [K] (moves only with thermal drift on)."""
@@ -356,20 +350,16 @@ class ArmPlant:
             motor_torque, brake = torques[row], brakes[row]
             positions, velocities = self._joint_state_now()
             self._set_brakes(brake, positions, velocities, some_braked[row])
-            if self._layered:
-                net = self._layered_torques(
-                    positions, velocities, motor_torque, external, motor_brakes[row]
-                )
-            else:
-                # A closed brake holds against a push too (up to its torque): only the
-                # motor torque is zeroed under a brake.
-                torque = motor_torque if external is None else motor_torque + external
-                net = torque - friction_torque(
-                    velocities,
-                    self.robot.coulomb_nm,
-                    self.robot.viscous_nm_s_rad,
-                    self.friction_smoothing_rad_s,
-                )
+            # A closed brake holds against a push too (up to its torque): only the motor
+            # torque is zeroed under a brake.
+            net = self._layered_substep(
+                positions,
+                velocities,
+                motor_torque,
+                external,
+                motor_brakes[row],
+                self._friction_loss_j,
+            )
             if self._with_armature and not all_braked[row]:
                 accelerations = (
                     self._free_accelerations(positions, velocities, net, brake)
@@ -401,15 +391,6 @@ class ArmPlant:
             positions.copy(), velocities.copy(), applied, motor_positions, motor_velocities
         )
 
-    def _layered_torques(self, positions, velocities, motor_torque, external, brake):
-        """The torques PyBullet gets in one sub-step with the layers on [N·m]: friction
-        with its layers (on a flexible joint's motor side), and on a flexible joint the
-        spring's torque in place of the motor's, whose side is advanced here
-        (:mod:`plant.layered_substep`, one compiled call)."""
-        return self._layered_substep(
-            positions, velocities, motor_torque, external, brake, self._friction_loss_j
-        )
-
     def _warm_friction(self) -> None:
         """Friction coefficients at the joints' present temperatures (once a cycle: the
         temperature moves in minutes)."""
@@ -421,8 +402,7 @@ class ArmPlant:
             coulomb, viscous = drift_factors(self.friction_layers, self.temperature_rise_k)
             self._coulomb_now = self._coulomb_now * coulomb
             self._viscous_now = self._viscous_now * viscous
-        if self._layered_substep is not None:
-            self._layered_substep.set_friction(self._coulomb_now, self._viscous_now)
+        self._layered_substep.set_friction(self._coulomb_now, self._viscous_now)
 
     def encoder_state(self) -> tuple[np.ndarray, np.ndarray]:
         """What the encoders see now: motor angles [rad] and speeds [rad/s], both divided
