@@ -291,19 +291,23 @@ class FlexibleJoints:
     def fill_parameters(self, parameters: np.ndarray) -> None:
         """Write the reducers' rows of the sub-step's parameters
         (:func:`plant.layered_substep.layered_substep`)."""
-        parameters[substep.FLEXIBLE] = self.mask
-        parameters[substep.INVERSE_INERTIA] = self._inverse_inertia
-        parameters[substep.K1] = self._k1
-        parameters[substep.K2] = self._k2
-        parameters[substep.K3] = self._k3
-        parameters[substep.KNEE1] = self._knee1
-        parameters[substep.KNEE2] = self._knee2
-        parameters[substep.T1] = self._t1
-        parameters[substep.T2] = self._t2
-        parameters[substep.HYSTERESIS_LIMIT] = self._hysteresis_limit
-        parameters[substep.HYSTERESIS_STIFFNESS] = self._hysteresis_stiffness
-        parameters[substep.DAMPING] = self.damping
-        parameters[substep.HALF_BAND] = 0.5 * self.lost_motion
+        rows = {
+            substep.FLEXIBLE: self.mask,
+            substep.INVERSE_INERTIA: self._inverse_inertia,
+            substep.K1: self._k1,
+            substep.K2: self._k2,
+            substep.K3: self._k3,
+            substep.KNEE1: self._knee1,
+            substep.KNEE2: self._knee2,
+            substep.T1: self._t1,
+            substep.T2: self._t2,
+            substep.HYSTERESIS_LIMIT: self._hysteresis_limit,
+            substep.HYSTERESIS_STIFFNESS: self._hysteresis_stiffness,
+            substep.DAMPING: self.damping,
+            substep.HALF_BAND: 0.5 * self.lost_motion,
+        }
+        for row, values in rows.items():
+            parameters[row] = values
 
     def switches(self) -> int:
         """The sub-step's switches for these reducers
