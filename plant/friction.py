@@ -23,13 +23,12 @@ explicit integrator stable: near rest the Coulomb term acts as a damper of slope
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from contract.errors import ConfigError
+from plant.layered_substep import layered_friction_at
 
 DEFAULT_SMOOTHING_RAD_S = 0.02
 """Velocity below which Coulomb friction fades linearly-ish (tanh) [rad/s]."""
@@ -154,32 +153,6 @@ def layered_friction_torque(
         )
     ]
     return np.array(values, dtype=float).reshape(arrays[0].shape)
-
-
-@njit(cache=True, error_model="numpy")
-def layered_friction_at(
-    velocity_rad_s: float,
-    direction: float,
-    motor_angle_rad: float,
-    coulomb_nm: float,
-    viscous_nm_s_rad: float,
-    ripple_fraction: float,
-    ripple_periods_per_motor_revolution: float,
-    stribeck_ratio: float,
-    stribeck_velocity_rad_s: float,
-) -> float:
-    """One joint's :func:`layered_friction_torque` [N·m], compiled, with ``direction`` =
-    tanh(q̇/v_ε) given: NumPy's tanh (its own SIMD kernel) rounds otherwise than the C
-    library's, and the plant's bits are NumPy's (:mod:`plant.layered_substep`)."""
-    coulomb = coulomb_nm
-    if ripple_fraction:
-        periods = ripple_periods_per_motor_revolution
-        coulomb = coulomb * (1.0 + ripple_fraction * math.sin(periods * motor_angle_rad))
-    if stribeck_ratio != 1.0:
-        bump = (stribeck_ratio - 1.0) * coulomb_nm
-        ratio = velocity_rad_s / stribeck_velocity_rad_s
-        coulomb = coulomb + bump * math.exp(-ratio * ratio)
-    return coulomb * direction + viscous_nm_s_rad * velocity_rad_s
 
 
 def warmed(

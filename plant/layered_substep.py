@@ -1,20 +1,28 @@
-"""One sub-step of the non-ideal joints as one compiled call: friction with its layers,
-the reducers' torque and the motors' side advanced.
+"""One sub-step of the arm's joints as one compiled call: friction with its layers, the
+reducers' torque and the motors' side advanced.
 
 The physics is that of :mod:`plant.friction`, :mod:`plant.strain_wave_gear` and
 :mod:`plant.joint_flexibility` (their docstrings say what each term is); this module is
 only its arithmetic, per joint in a loop compiled by numba, because the same arithmetic
 as some forty NumPy operations on six-element arrays cost 25–30 µs a sub-step, almost
-all of it the operations' dispatch. Compiled, a sub-step costs about a microsecond and a
-half (the call's arguments), and gives the same bits: every operation is the one NumPy
-did, in the same order, in IEEE double precision (numba contracts nothing into fused
-multiply-adds without ``fastmath``, and NumPy's error model makes a division by zero an
-infinity, as NumPy does, not an exception). The one function NumPy computes otherwise than the C
-library, ``tanh`` (its own SIMD kernel), is left to NumPy: the caller passes
-tanh(q̇/v_ε) in (:func:`smoothed_directions`).
+all of it the operations' dispatch; compiled, it costs about a microsecond and a half
+(the call's arguments). The scalar functions of those modules that the loop calls
+(:func:`elastic_torque`, :func:`hysteresis_after`, :func:`layered_friction_at`) live here
+too, and are imported there: numba's cache notices an edit only in the file of the
+function it compiled, so a callee in another file could change under a stale kernel.
 
-A rigid joint among flexible ones, or every joint of an arm with friction layers but no
-springs, gets its link's torque τ − τ_f; a flexible joint's link gets the reducer's
+Bits: every operation is the one the NumPy code did, in the same order, in IEEE double
+precision (numba contracts nothing into fused multiply-adds without ``fastmath``, and
+NumPy's error model makes a division by zero an infinity, as NumPy does, not an
+exception). The transcendental functions are the C library's. NumPy's own ``tanh`` (a
+SIMD kernel) rounds otherwise on every processor, so it is left to NumPy: the caller
+passes tanh(q̇/v_ε) in (:func:`smoothed_directions`). NumPy's ``exp`` is the C
+library's except where NumPy takes its AVX-512 kernel: there (and only there, as for the
+ideal arm's bits, docs/benchmark.md) the Stribeck bump's and the hysteresis' last bits
+differ from the NumPy code's; the tests run without it.
+
+A rigid joint among flexible ones, or every joint of an arm without springs (the ideal
+arm too), gets its link's torque τ − τ_f; a flexible joint's link gets the reducer's
 torque and its motor side moves.
 """
 
@@ -26,10 +34,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from plant.friction import FrictionLayers, layered_friction_at
-from plant.strain_wave_gear import elastic_torque, hysteresis_after
-
 if TYPE_CHECKING:
+    from plant.friction import FrictionLayers
     from plant.joint_flexibility import FlexibleJoints
 
 # Rows of the per-joint parameters (:attr:`LayeredSubstep.parameters`).
@@ -66,6 +72,79 @@ BANDED = 4
 THERMAL = 8
 ANY_FLEXIBLE = 16
 EXTERNAL = 32
+
+
+@njit(cache=True, error_model="numpy")
+def elastic_torque(
+    twist_rad: float,
+    k1_nm_rad: float,
+    k2_nm_rad: float,
+    k3_nm_rad: float,
+    knee1_rad: float,
+    knee2_rad: float,
+    t1_nm: float,
+    t2_nm: float,
+) -> float:
+    """The torque the flexspline's elasticity passes at ``twist_rad`` [N·m], one joint: the
+    inverse of :func:`twist_at_torque`, with its knees ``knee1_rad`` = T₁/K₁ and
+    ``knee2_rad`` = knee1 + (T₂ − T₁)/K₂ computed once by the caller (:func:`knees`).
+    Compiled: the sub-step below calls it per joint (:mod:`plant.strain_wave_gear`
+    says what the curve is)."""
+    size = abs(twist_rad)
+    if size <= knee1_rad:
+        torque = k1_nm_rad * size
+    elif size <= knee2_rad:
+        torque = t1_nm + k2_nm_rad * (size - knee1_rad)
+    else:
+        torque = t2_nm + k3_nm_rad * (size - knee2_rad)
+    return math.copysign(torque, twist_rad)
+
+
+@njit(cache=True, error_model="numpy")
+def hysteresis_after(
+    hysteresis_nm: float,
+    twist_change_rad: float,
+    limit_nm: float,
+    stiffness_nm_rad: float,
+) -> float:
+    """τ_h after the twist changed by ``twist_change_rad`` [N·m], one joint: Dahl's
+    equation solved exactly for a change of one sign,
+    τ_h → s·τ_max + (τ_h − s·τ_max)·e^(−σ·|Δφ|/τ_max). ``limit_nm`` must be > 0 (a joint
+    without hysteresis: any value with σ = 0, which leaves τ_h as it is). Compiled."""
+    decay = math.exp(-stiffness_nm_rad * abs(twist_change_rad) / limit_nm)
+    if twist_change_rad > 0.0:
+        target = limit_nm
+    elif twist_change_rad < 0.0:
+        target = -limit_nm
+    else:
+        target = 0.0 * limit_nm
+    return hysteresis_nm * decay + target * (1.0 - decay)
+
+
+@njit(cache=True, error_model="numpy")
+def layered_friction_at(
+    velocity_rad_s: float,
+    direction: float,
+    motor_angle_rad: float,
+    coulomb_nm: float,
+    viscous_nm_s_rad: float,
+    ripple_fraction: float,
+    ripple_periods_per_motor_revolution: float,
+    stribeck_ratio: float,
+    stribeck_velocity_rad_s: float,
+) -> float:
+    """One joint's :func:`layered_friction_torque` [N·m], compiled, with ``direction`` =
+    tanh(q̇/v_ε) given: NumPy's tanh (its own SIMD kernel) rounds otherwise than the C
+    library's, and the plant's bits are NumPy's."""
+    coulomb = coulomb_nm
+    if ripple_fraction:
+        periods = ripple_periods_per_motor_revolution
+        coulomb = coulomb * (1.0 + ripple_fraction * math.sin(periods * motor_angle_rad))
+    if stribeck_ratio != 1.0:
+        bump = (stribeck_ratio - 1.0) * coulomb_nm
+        ratio = velocity_rad_s / stribeck_velocity_rad_s
+        coulomb = coulomb + bump * math.exp(-ratio * ratio)
+    return coulomb * direction + viscous_nm_s_rad * velocity_rad_s
 
 
 @njit(cache=True, error_model="numpy")

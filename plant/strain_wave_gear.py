@@ -37,10 +37,20 @@ loops of 0.5′ to 1′; the rigid arm's 0.051°).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numba import njit
+
+# Compiled, in the module of the plant's compiled sub-step: numba's cache notices an edit
+# only in the file of the function it compiled (plant/layered_substep.py).
+from plant.layered_substep import elastic_torque, hysteresis_after
+
+__all__ = [
+    "DEFAULT_SHARPNESS",
+    "elastic_torque",
+    "hysteresis_after",
+    "hysteresis_torque_for_loss",
+    "knees",
+    "twist_at_torque",
+]
 
 DEFAULT_SHARPNESS = 1.5
 """The Dahl stiffness σ of the mesh's hysteresis as a share of K₁ (module docstring)."""
@@ -64,31 +74,6 @@ def twist_at_torque(
     return np.copysign(low / k1_nm_rad + middle / k2_nm_rad + high / k3_nm_rad, torque)
 
 
-@njit(cache=True, error_model="numpy")
-def elastic_torque(
-    twist_rad: float,
-    k1_nm_rad: float,
-    k2_nm_rad: float,
-    k3_nm_rad: float,
-    knee1_rad: float,
-    knee2_rad: float,
-    t1_nm: float,
-    t2_nm: float,
-) -> float:
-    """The torque the flexspline's elasticity passes at ``twist_rad`` [N·m], one joint: the
-    inverse of :func:`twist_at_torque`, with its knees ``knee1_rad`` = T₁/K₁ and
-    ``knee2_rad`` = knee1 + (T₂ − T₁)/K₂ computed once by the caller (:func:`knees`).
-    Compiled (the plant's sub-step calls it per joint, :mod:`plant.layered_substep`)."""
-    size = abs(twist_rad)
-    if size <= knee1_rad:
-        torque = k1_nm_rad * size
-    elif size <= knee2_rad:
-        torque = t1_nm + k2_nm_rad * (size - knee1_rad)
-    else:
-        torque = t2_nm + k3_nm_rad * (size - knee2_rad)
-    return math.copysign(torque, twist_rad)
-
-
 def knees(
     k1_nm_rad: np.ndarray, k2_nm_rad: np.ndarray, t1_nm: np.ndarray, t2_nm: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -100,24 +85,3 @@ def knees(
 def hysteresis_torque_for_loss(k1_nm_rad: np.ndarray, loss_rad: np.ndarray) -> np.ndarray:
     """τ_max of the loop whose width at zero torque is ``loss_rad`` [N·m]: K₁·h/2."""
     return 0.5 * np.asarray(k1_nm_rad, dtype=float) * np.asarray(loss_rad, dtype=float)
-
-
-@njit(cache=True, error_model="numpy")
-def hysteresis_after(
-    hysteresis_nm: float,
-    twist_change_rad: float,
-    limit_nm: float,
-    stiffness_nm_rad: float,
-) -> float:
-    """τ_h after the twist changed by ``twist_change_rad`` [N·m], one joint: Dahl's
-    equation solved exactly for a change of one sign,
-    τ_h → s·τ_max + (τ_h − s·τ_max)·e^(−σ·|Δφ|/τ_max). ``limit_nm`` must be > 0 (a joint
-    without hysteresis: any value with σ = 0, which leaves τ_h as it is). Compiled."""
-    decay = math.exp(-stiffness_nm_rad * abs(twist_change_rad) / limit_nm)
-    if twist_change_rad > 0.0:
-        target = limit_nm
-    elif twist_change_rad < 0.0:
-        target = -limit_nm
-    else:
-        target = 0.0 * limit_nm
-    return hysteresis_nm * decay + target * (1.0 - decay)
