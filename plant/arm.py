@@ -313,7 +313,9 @@ class ArmPlant:
             commands = self.spring_brakes.apply(commands)
         external = None
         if external_torques_nm is not None:
-            external = np.asarray(external_torques_nm, dtype=float)
+            # Contiguous, as the compiled sub-step was compiled for (another layout would
+            # compile it again, for seconds, in the middle of a run).
+            external = np.ascontiguousarray(external_torques_nm, dtype=float)
             if external.shape != (JOINT_COUNT,) or not np.all(np.isfinite(external)):
                 raise ConfigError(
                     f"step needs {JOINT_COUNT} finite external torques, got {external_torques_nm}"
