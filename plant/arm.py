@@ -314,7 +314,7 @@ class ArmPlant:
         external = None
         if external_torques_nm is not None:
             # Contiguous, as the compiled sub-step was compiled for (another layout would
-            # compile it again, for seconds, in the middle of a run).
+            # compile it again, for half a second, in the middle of a run).
             external = np.ascontiguousarray(external_torques_nm, dtype=float)
             if external.shape != (JOINT_COUNT,) or not np.all(np.isfinite(external)):
                 raise ConfigError(

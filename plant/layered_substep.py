@@ -282,7 +282,7 @@ class LayeredSubstep:
         self._no_external = np.zeros(count)
         self._no_motor_state = np.zeros((4, count))
         # The first call loads the compiled code (numba's cache, some 0.3 s; a first run
-        # compiles it, some seconds): here, not in a process's first cycle.
+        # compiles it, half a second more): here, not in a process's first cycle.
         scratch = np.zeros(count)
         layered_substep(
             scratch,
