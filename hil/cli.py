@@ -1089,7 +1089,7 @@ def cmd_soak(args: argparse.Namespace) -> int:
             f"hil soak:   {role}: {first:.0f} → {last:.0f} MB (max {largest:.0f}), "
             "growth "
             + (
-                "not judged (the run is shorter than its buffers' fill time)"
+                f"not judged ({figures['not_judged']})"
                 if figures["growth_kb_per_min"] is None
                 else f"{figures['growth_kb_per_min']:g} kB/min"
             ),

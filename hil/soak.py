@@ -37,6 +37,16 @@ import numpy as np
 GROWTH_LIMIT_KB_PER_MIN = 1024.0
 """Memory growth over the second half of a soak above which a process leaks [kB/min]."""
 
+ALLOCATION_STEP_KB = 1024.0
+"""A step a process's resident memory takes at once without leaking [kB]: CPython takes
+its small objects' memory in arenas of 1 MiB, and the C allocator grows its heap in steps
+of that order (a module imported late, a buffer's first use)."""
+
+MIN_JUDGED_S = 60.0 * ALLOCATION_STEP_KB / GROWTH_LIMIT_KB_PER_MIN
+"""The shortest stretch a growth is judged over [s]: over less, one allocation step alone
+reads as more than the limit (a 20 s soak judged its last 10 s, where a step of 200 kB
+read as 1.2 MB/min and failed one soak in four)."""
+
 SAMPLE_PERIOD_S = 5.0
 """How often the processes' resident memory is read [s]."""
 
@@ -129,7 +139,8 @@ class ProcessSampler:
     def report(self, settled_after_s: dict[str, float] | None = None) -> dict:
         """Per role: first, last and largest [kB], the growth over the second half of the
         run [kB/min] (a least-squares slope: a run's noise does not look like a leak), or
-        after ``settled_after_s[role]`` if that is later (None: no such stretch), and
+        after ``settled_after_s[role]`` if that is later (None, and ``not_judged`` says why:
+        no stretch of at least :data:`MIN_JUDGED_S`), and
         every sample (seconds, kB), to tell a step from a slope. The second half ends
         where the run was last heard (:attr:`run_heard_until_s`), if known."""
         settled_after_s = settled_after_s or {}
@@ -138,9 +149,18 @@ class ProcessSampler:
             times = np.array([t for t, _ in samples])
             kilobytes = np.array([kb for _, kb in samples], dtype=float)
             end_s = times[-1] if self.run_heard_until_s is None else self.run_heard_until_s
-            judged = (times >= max(end_s / 2, settled_after_s.get(role, 0.0))) & (times <= end_s)
-            growth = None
-            if judged.sum() >= 3 and np.ptp(times[judged]) > 0:
+            start_s = max(end_s / 2, settled_after_s.get(role, 0.0))
+            judged = (times >= start_s) & (times <= end_s)
+            span_s = float(np.ptp(times[judged])) if judged.any() else 0.0
+            growth, not_judged = None, None
+            if start_s > end_s / 2 and (judged.sum() < 3 or span_s < MIN_JUDGED_S):
+                not_judged = "the run is shorter than its buffers' fill time"
+            elif judged.sum() < 3 or span_s < MIN_JUDGED_S:
+                not_judged = (
+                    f"its second half is {span_s:.0f} s, under the {MIN_JUDGED_S:.0f} s it "
+                    "takes a leak to stand out from one allocation step"
+                )
+            else:
                 slope = np.polyfit(times[judged], kilobytes[judged], 1)[0]
                 growth = round(float(slope) * 60.0, 1)
             report[role] = {
@@ -149,6 +169,7 @@ class ProcessSampler:
                 "max_kb": int(kilobytes.max()),
                 "samples": len(samples),
                 "growth_kb_per_min": growth,
+                "not_judged": not_judged,
                 "series_s_kb": [[round(t, 1), kb] for t, kb in samples],
             }
         return report

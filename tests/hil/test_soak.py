@@ -71,6 +71,25 @@ def test_memory_after_the_run_was_last_heard_is_not_the_runs() -> None:
     assert sampler.report()["master"]["growth_kb_per_min"] == 6000.0
 
 
+def test_one_allocation_step_is_not_a_leak_and_a_short_run_cannot_tell() -> None:
+    from hil.soak import GROWTH_LIMIT_KB_PER_MIN, MIN_JUDGED_S, ProcessSampler
+
+    # A 20 s soak's drive host: one step of 200 kB in its last 10 s (1.2 MB/min by slope).
+    sampler = ProcessSampler()
+    sampler.samples["drive1"] = [(0, 61_000), (5, 61_000), (10, 61_000), (15, 61_200), (20, 61_200)]
+    figures = sampler.report()["drive1"]
+    assert figures["growth_kb_per_min"] is None
+    assert "allocation step" in figures["not_judged"] and figures["last_kb"] == 61_200
+    # The same step in a 4-minute run: judged, and well under the limit.
+    sampler.samples["drive1"] = [(t, 61_000 + 200 * (t > 150)) for t in range(0, 245, 5)]
+    growth = sampler.report()["drive1"]["growth_kb_per_min"]
+    assert growth is not None and 0 < growth < GROWTH_LIMIT_KB_PER_MIN / 4
+    # A leak at the limit over the shortest judged stretch still shows.
+    span = int(MIN_JUDGED_S)
+    sampler.samples["drive1"] = [(t, 61_000 + 40 * t) for t in range(0, 2 * span + 5, 5)]
+    assert sampler.report()["drive1"]["growth_kb_per_min"] == 2400.0
+
+
 def test_the_sampler_hears_the_run_from_the_monitor() -> None:
     from hil.soak import ProcessSampler
 

@@ -32,8 +32,13 @@ def test_a_short_soak_keeps_every_cycle_and_its_memory(rig):
     timing = rig.result()["timing"]
     assert timing["replies_taken"] >= 0.99 * 6 * report["result"]["bus_cycles"], timing
     assert timing["reply_delay_cycles"]["p50"] == 1, timing
+    # Sampled, but 20 s is too short to tell a leak from one allocation step (hil/soak.py,
+    # MIN_JUDGED_S; the judgement itself: tests/hil/test_soak.py).
     for role in ("plant", "drive1", "recorder"):
-        assert report["memory"][role]["growth_kb_per_min"] is not None, role
+        figures = report["memory"][role]
+        assert figures["samples"] >= 4 and figures["first_kb"] > 0, (role, figures)
+        assert figures["growth_kb_per_min"] is None, (role, figures)
+        assert "allocation step" in figures["not_judged"], (role, figures)
     # The jitter came and went on slaves 2 and 5, in the middle of the run.
     summary = summarize(rig.out / "soak.mcap")
     injections = [e for e in summary.events if e.kind == "injection"]
