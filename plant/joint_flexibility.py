@@ -219,7 +219,7 @@ class FlexibleJoints:
         self._all_flexible = bool(self.mask.all())
         self._half_band = 0.5 * self.lost_motion if self.lost_motion.any() else None
         """Half the dead band [rad]; None when there is none (the arithmetic skips it)."""
-        self.motor_state = np.zeros((4, len(self.mask)))
+        self.motor_state = np.zeros((substep.MOTOR_STATE_ROWS, len(self.mask)))
         """The motor sides' state, per joint: rows :attr:`positions`, :attr:`velocities`,
         :attr:`hysteresis_nm` and the twist the hysteresis last followed [rad]; changed in
         place, by :func:`plant.layered_substep.layered_substep` each sub-step."""
@@ -228,17 +228,17 @@ class FlexibleJoints:
     @property
     def positions(self) -> np.ndarray:
         """Motor angles divided by the gear ratio [rad at the joint]."""
-        return self.motor_state[0]
+        return self.motor_state[substep.MOTOR_ANGLE]
 
     @property
     def velocities(self) -> np.ndarray:
         """Motor speeds divided by the gear ratio [rad/s at the joint]."""
-        return self.motor_state[1]
+        return self.motor_state[substep.MOTOR_SPEED]
 
     @property
     def hysteresis_nm(self) -> np.ndarray:
         """The mesh's hysteresis torque τ_h now [N·m] (0 without a loop)."""
-        return self.motor_state[2]
+        return self.motor_state[substep.HYSTERESIS]
 
     def _build_curve(self, config: JointFlexibility) -> None:
         """The stiffening curves' and hysteresis loops' arrays, per joint. A joint with one
@@ -282,11 +282,12 @@ class FlexibleJoints:
             wind = np.where(self.mask, elastic, 0.0)
         else:
             wind = np.where(self.mask, torque / np.where(self.mask, self.stiffness, 1.0), 0.0)
-        self.motor_state[3] = wind
-        self.motor_state[2] = 0.0
+        self.motor_state[substep.FOLLOWED_TWIST] = wind
+        self.motor_state[substep.HYSTERESIS] = 0.0
         wind += np.where(torque >= 0.0, 0.5, -0.5) * self.lost_motion
-        self.motor_state[0] = np.where(self.mask, np.asarray(link_positions) + wind, link_positions)
-        self.motor_state[1] = link_velocities
+        linked = np.asarray(link_positions)
+        self.motor_state[substep.MOTOR_ANGLE] = np.where(self.mask, linked + wind, linked)
+        self.motor_state[substep.MOTOR_SPEED] = link_velocities
 
     def fill_parameters(self, parameters: np.ndarray) -> None:
         """Write the reducers' rows of the sub-step's parameters
@@ -324,8 +325,8 @@ class FlexibleJoints:
         if self._all_flexible:
             return
         rigid = ~self.mask
-        self.motor_state[0, rigid] = np.asarray(link_positions)[rigid]
-        self.motor_state[1, rigid] = np.asarray(link_velocities)[rigid]
+        self.motor_state[substep.MOTOR_ANGLE, rigid] = np.asarray(link_positions)[rigid]
+        self.motor_state[substep.MOTOR_SPEED, rigid] = np.asarray(link_velocities)[rigid]
 
     def mode_frequencies_rad_s(
         self, link_inertia_kg_m2: np.ndarray, stiffness_nm_rad: np.ndarray | None = None

@@ -58,6 +58,13 @@ COULOMB = 15
 VISCOUS = 16
 PARAMETER_ROWS = 17
 
+# Rows of the motor sides' state (:attr:`plant.joint_flexibility.FlexibleJoints.motor_state`).
+MOTOR_ANGLE = 0
+MOTOR_SPEED = 1
+HYSTERESIS = 2
+FOLLOWED_TWIST = 3
+MOTOR_STATE_ROWS = 4
+
 # Entries of the scalars (LayeredSubstep._constants).
 SUBSTEP_S = 0
 RIPPLE_FRACTION = 1
@@ -175,8 +182,8 @@ def layered_substep(
     for joint in range(link_torques.shape[0]):
         # Friction acts on the motor side: a flexible arm's motors (a rigid joint's motor
         # state is its link's, FlexibleJoints.follow_rigid), else the links.
-        velocity = motor_state[1, joint] if flexible_arm else link_velocities[joint]
-        position = motor_state[0, joint] if flexible_arm else link_positions[joint]
+        velocity = motor_state[MOTOR_SPEED, joint] if flexible_arm else link_velocities[joint]
+        position = motor_state[MOTOR_ANGLE, joint] if flexible_arm else link_positions[joint]
         friction = layered_friction_at(
             velocity,
             directions[joint],
@@ -197,7 +204,7 @@ def layered_substep(
         if not flexible_arm or parameters[FLEXIBLE, joint] == 0.0:
             link_torques[joint] = pushed - friction
             continue
-        deflection = motor_state[0, joint] - link_positions[joint]
+        deflection = motor_state[MOTOR_ANGLE, joint] - link_positions[joint]
         relative = velocity - link_velocities[joint]
         if switches & BANDED:
             half = parameters[HALF_BAND, joint]
@@ -220,13 +227,13 @@ def layered_substep(
             elastic = k1 * deflection
         if switches & HYSTERETIC:
             hysteresis = hysteresis_after(
-                motor_state[2, joint],
-                deflection - motor_state[3, joint],
+                motor_state[HYSTERESIS, joint],
+                deflection - motor_state[FOLLOWED_TWIST, joint],
                 parameters[HYSTERESIS_LIMIT, joint],
                 parameters[HYSTERESIS_STIFFNESS, joint],
             )
-            motor_state[2, joint] = hysteresis
-            motor_state[3, joint] = deflection
+            motor_state[HYSTERESIS, joint] = hysteresis
+            motor_state[FOLLOWED_TWIST, joint] = deflection
             elastic = elastic + hysteresis
         spring = elastic + parameters[DAMPING, joint] * relative
         step = substep_s * parameters[INVERSE_INERTIA, joint]
@@ -235,8 +242,8 @@ def layered_substep(
             grip = step * parameters[HOLDING_TORQUE, joint]
             # It sticks when it can stop the motor within the sub-step, else slips.
             free = 0.0 if abs(free) <= grip else free - math.copysign(1.0, free) * grip
-        motor_state[1, joint] = free
-        motor_state[0, joint] = motor_state[0, joint] + substep_s * free
+        motor_state[MOTOR_SPEED, joint] = free
+        motor_state[MOTOR_ANGLE, joint] = motor_state[MOTOR_ANGLE, joint] + substep_s * free
         link = spring
         if switches & EXTERNAL:
             link = spring + external_torques[joint]
@@ -280,7 +287,7 @@ class LayeredSubstep:
         self._smoothing_rad_s = smoothing_rad_s
         self._link_torques = np.zeros(count)
         self._no_external = np.zeros(count)
-        self._no_motor_state = np.zeros((4, count))
+        self._no_motor_state = np.zeros((MOTOR_STATE_ROWS, count))
         # The first call loads the compiled code (numba's cache, some 0.3 s; a first run
         # compiles it, half a second more): here, not in a process's first cycle.
         scratch = np.zeros(count)
@@ -291,7 +298,7 @@ class LayeredSubstep:
             scratch,
             np.zeros(count, dtype=bool),
             scratch,
-            np.zeros((4, count)),
+            np.zeros((MOTOR_STATE_ROWS, count)),
             np.zeros(count),
             np.zeros((PARAMETER_ROWS, count)),
             np.zeros_like(self._constants),
