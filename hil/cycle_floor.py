@@ -5,8 +5,9 @@ whatever the Python around them does. Two floors, measured on the machine at han
 (``hil bench`` prints them beside the cycle as it is):
 
 * the *work floor*: one cycle's PyBullet and pinocchio calls in a bare loop, with the
-  arguments the rig passes them and nothing around them: per plant sub-step
-  ``setJointMotorControlArray`` (the torques), ``stepSimulation``, ``getJointStates`` and,
+  arguments the rig passes them and nothing around them: per plant sub-step Bullet's
+  C calls that set the torques, step and read the joints (one compiled call,
+  :meth:`plant.bullet_world.BulletWorld.torque_step_read`, as the plant makes it) and,
   on an arm with rotor inertia, pinocchio's ABA (the armature correction); per cycle the
   master's model calls for computed torque (``crba`` and ``nonLinearEffects``);
 * the *messaging floor*: one zenoh put and one receive per message end, times the
@@ -21,7 +22,6 @@ import time
 
 import numpy as np
 import pinocchio
-import pybullet
 
 from contract.arm import HOME_POSE_DEG, JOINT_COUNT
 from contract.profile_file import load_profile
@@ -56,20 +56,14 @@ def work_floor_us(
     try:
         home = np.radians(HOME_POSE_DEG)
         arm.reset(home)
-        body, joints, client = arm._body, arm._joints, arm._client
+        world, body = arm._world, arm._body
+        joints, dofs = arm._joint_indices, arm._joint_dofs
         model, data = arm._model, arm._data
         with_armature = arm._with_armature
         # The brakes open, as in a run: the links move under the torques below.
-        pybullet.setJointMotorControlArray(
-            body,
-            joints,
-            pybullet.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * JOINT_COUNT,
-            forces=[0.0] * JOINT_COUNT,
-            physicsClientId=client,
-        )
+        world.velocity_motors(body, arm._joints, [0.0] * JOINT_COUNT)
         gravity = pinocchio.computeGeneralizedGravity(model, data, home)
-        forces = gravity.tolist()
+        positions, velocities = np.zeros(JOINT_COUNT), np.zeros(JOINT_COUNT)
         zero = np.zeros(JOINT_COUNT)
         master = DynamicsModel()
 
@@ -77,18 +71,9 @@ def work_floor_us(
             start = time.perf_counter_ns()
             for _ in range(cycles):
                 for _ in range(substeps):
-                    states = pybullet.getJointStates(body, joints, physicsClientId=client)
                     if with_armature:
                         pinocchio.aba(model, data, home, zero, gravity)
-                    pybullet.setJointMotorControlArray(
-                        body,
-                        joints,
-                        pybullet.TORQUE_CONTROL,
-                        forces=forces,
-                        physicsClientId=client,
-                    )
-                    pybullet.stepSimulation(physicsClientId=client)
-            del states
+                    world.torque_step_read(body, dofs, gravity, joints, positions, velocities)
             return (time.perf_counter_ns() - start) / cycles / 1e3
 
         def master_loop() -> float:

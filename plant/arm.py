@@ -48,6 +48,7 @@ import pybullet
 
 from contract.arm import JOINT_COUNT, JOINT_NAMES, JOINTS
 from contract.errors import ConfigError
+from plant.bullet_world import BulletWorld
 from plant.command import JointCommand
 from plant.friction import (
     DEFAULT_SMOOTHING_RAD_S,
@@ -113,11 +114,11 @@ class ArmPlant:
             brake_torque_nm if brake_torque_nm is not None else [j.max_torque_nm for j in JOINTS],
             dtype=float,
         )
-        self._client = pybullet.connect(pybullet.DIRECT)
-        pybullet.setGravity(0, 0, -GRAVITY_M_S2, physicsClientId=self._client)
-        pybullet.setPhysicsEngineParameter(
-            fixedTimeStep=self.substep_s, numSubSteps=0, physicsClientId=self._client
-        )
+        self._world: BulletWorld | None = BulletWorld()
+        self._world.set_gravity(0.0, 0.0, -GRAVITY_M_S2)
+        self._world.set_time_step(self.substep_s, sub_steps=0)
+        self._positions = np.zeros(JOINT_COUNT)
+        self._velocities = np.zeros(JOINT_COUNT)
         self._load_body(robot.urdf)
         self._torques = np.zeros(JOINT_COUNT)
         self._brakes = np.ones(JOINT_COUNT, dtype=bool)
@@ -136,9 +137,10 @@ class ArmPlant:
         self._take_layers(flexibility, friction_layers, brake_timing)
         self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
         """End of each sub-step in the cycle [s], a column."""
-        self._state: tuple[np.ndarray, np.ndarray] | None = None
-        """The joint state as PyBullet last gave it, while nothing has moved the arm since
-        (the end of a cycle is the start of the next: one query saved per cycle)."""
+        self._state_fresh = False
+        """Whether :attr:`_positions` and :attr:`_velocities` are the joint state as
+        PyBullet last gave it and nothing has moved the arm since (the end of a cycle is
+        the start of the next: one query saved per cycle)."""
         self._build_model(robot.urdf)
         self.reset(np.zeros(JOINT_COUNT))
 
@@ -202,13 +204,12 @@ class ArmPlant:
 
     def _reload(self, robot: TrueRobot) -> None:
         """Load ``robot`` in place of the arm, in the same joint state."""
-        client = self._client
         positions, velocities = self.joint_state()
-        pybullet.removeBody(self._body, physicsClientId=client)
+        self._world.remove_body(self._body)
         self._load_body(robot.urdf)
         for joint, q, v in zip(self._joints, positions, velocities, strict=True):
-            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=client)
-        self._state = None
+            self._world.reset_joint(self._body, joint, q, v)
+        self._state_fresh = False
         # A fresh body has PyBullet's default velocity motors on every joint.
         self._command_brake_motors(self._brakes_closed)
         self.robot = robot
@@ -219,29 +220,20 @@ class ArmPlant:
         try:
             with os.fdopen(handle, "w") as file:
                 file.write(urdf)
-            self._body = pybullet.loadURDF(
-                path,
-                useFixedBase=True,
-                flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-                physicsClientId=self._client,
+            self._body = self._world.load_urdf(
+                path, fixed_base=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE
             )
         finally:
             os.unlink(path)
         names = {}
-        for index in range(pybullet.getNumJoints(self._body, physicsClientId=self._client)):
-            info = pybullet.getJointInfo(self._body, index, physicsClientId=self._client)
-            names[info[1].decode()] = index
-            names[info[12].decode()] = index  # child link name → its index
+        for index, (joint_name, link_name) in enumerate(self._world.joint_names(self._body)):
+            names[joint_name] = index
+            names[link_name] = index  # child link name → its index
             # PyBullet damps every link by default; the true robot's losses are its friction.
-            pybullet.changeDynamics(
-                self._body,
-                index,
-                linearDamping=0.0,
-                angularDamping=0.0,
-                jointDamping=0.0,
-                physicsClientId=self._client,
-            )
+            self._world.remove_damping(self._body, index)
         self._joints = [names[name] for name in JOINT_NAMES]
+        self._joint_indices = np.array(self._joints, dtype=np.int32)
+        self._joint_dofs = self._world.velocity_dofs(self._body, self._joints)
         self._payload_link = names[PAYLOAD_LINK]
 
     def _build_model(self, urdf: str) -> None:
@@ -266,8 +258,8 @@ class ArmPlant:
                     f"{spec.name}: start position {q:.4f} rad outside "
                     f"[{spec.position_min_rad:.4f}, {spec.position_max_rad:.4f}]"
                 )
-            pybullet.resetJointState(self._body, joint, q, v, physicsClientId=self._client)
-        self._state = None
+            self._world.reset_joint(self._body, joint, q, v)
+        self._state_fresh = False
         self._torques[:] = 0.0
         self._brakes = np.ones(JOINT_COUNT, dtype=bool)
         self._brakes_commanded = True
@@ -326,7 +318,6 @@ class ArmPlant:
         braking = [c.brake_engaged for c in commands]
         cycle_s = self.cycle_s
         offsets = np.array([min(max(c.offset_s, 0.0), cycle_s) for c in commands])
-        client = self._client
         # Per sub-step (rows) and joint (columns): the share of the sub-step after the
         # joint's switch instant, the mean torque and the brake state it gets (min and
         # max: np.clip's values, without its dispatch).
@@ -346,8 +337,8 @@ class ArmPlant:
             brakes = motor_brakes
             torques = ramped
             some_braked = all_braked = self._no_substep_braked
-        joints = self._joints
-        body = self._body
+        world, body = self._world, self._body
+        joints, dofs = self._joint_indices, self._joint_dofs
         for row in range(self.substeps):
             motor_torque, brake = torques[row], brakes[row]
             positions, velocities = self._joint_state_now()
@@ -369,11 +360,8 @@ class ArmPlant:
                     else pinocchio.aba(self._model, self._data, positions, velocities, net)
                 )
                 net = net - self._armature * accelerations
-            pybullet.setJointMotorControlArray(
-                body, joints, pybullet.TORQUE_CONTROL, forces=net.tolist(), physicsClientId=client
-            )
-            pybullet.stepSimulation(physicsClientId=client)
-            self._state = None
+            # The torques, one step and the new joint state: one compiled call.
+            world.torque_step_read(body, dofs, net, joints, positions, velocities)
         # torques.mean(axis=0)'s own arithmetic (the rows' sum over their count), without
         # its dispatch.
         applied = np.add.reduce(torques, axis=0) / self.substeps
@@ -417,10 +405,14 @@ class ArmPlant:
 
     def _joint_state_now(self) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`joint_state`, from the last query if the arm has not moved since (the
-        arrays are the plant's own: read them, do not change them)."""
-        if self._state is None:
-            self._state = self.joint_state()
-        return self._state
+        arrays are the plant's own, overwritten by the next sub-step: read them, do not
+        change them)."""
+        if not self._state_fresh:
+            self._world.read_joints(
+                self._body, self._joint_indices, self._positions, self._velocities
+            )
+            self._state_fresh = True
+        return self._positions, self._velocities
 
     def _free_accelerations(self, positions, velocities, net, brake) -> np.ndarray:
         """q̈ of the arm with rotors when the braked joints are held (q̈ = 0 there)."""
@@ -459,34 +451,24 @@ class ArmPlant:
 
     def _command_brake_motors(self, brakes: np.ndarray) -> None:
         """Closed brakes: position motors at their hold points; open: no motor at all."""
-        client = self._client
         joints = np.asarray(self._joints)
         if brakes.any():
-            pybullet.setJointMotorControlArray(
+            self._world.position_motors(
                 self._body,
                 joints[brakes].tolist(),
-                pybullet.POSITION_CONTROL,
-                targetPositions=self._hold[brakes].tolist(),
-                targetVelocities=[0.0] * int(brakes.sum()),
-                forces=self.brake_torque_nm[brakes].tolist(),
-                positionGains=[1.0] * int(brakes.sum()),
-                velocityGains=[1.0] * int(brakes.sum()),
-                physicsClientId=client,
+                self._hold[brakes].tolist(),
+                self.brake_torque_nm[brakes].tolist(),
             )
         if (~brakes).any():
-            pybullet.setJointMotorControlArray(
-                self._body,
-                joints[~brakes].tolist(),
-                pybullet.VELOCITY_CONTROL,
-                targetVelocities=[0.0] * int((~brakes).sum()),
-                forces=self._free_link_friction[~brakes].tolist(),
-                physicsClientId=client,
+            self._world.velocity_motors(
+                self._body, joints[~brakes].tolist(), self._free_link_friction[~brakes].tolist()
             )
 
     def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
         """True joint positions [rad] and velocities [rad/s]."""
-        states = pybullet.getJointStates(self._body, self._joints, physicsClientId=self._client)
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        positions, velocities = np.zeros(JOINT_COUNT), np.zeros(JOINT_COUNT)
+        self._world.read_joints(self._body, self._joint_indices, positions, velocities)
+        return positions, velocities
 
     def set_payload(self, mass_kg: float, offset_m: Sequence[float]) -> None:
         """Change the payload at run time: mass [kg], centre of mass in the flange frame [m].
@@ -503,10 +485,10 @@ class ArmPlant:
         self.set_payload(mass_kg, self.robot.payload_offset_m)
 
     def close(self) -> None:
-        """Release the PyBullet client (idempotent)."""
-        if self._client is not None:
-            pybullet.disconnect(physicsClientId=self._client)
-            self._client = None
+        """Release the PyBullet world (idempotent)."""
+        if self._world is not None:
+            self._world.close()
+            self._world = None
 
     def __enter__(self) -> ArmPlant:
         return self
