@@ -57,7 +57,7 @@ from plant.friction import (
     warmed,
 )
 from plant.joint_flexibility import FlexibleJoints, JointFlexibility
-from plant.layered_substep import LayeredSubstep
+from plant.layered_substep import LayeredSubstep, ramped_torques
 from plant.spring_brake import BrakeTiming, SpringBrakes
 from plant.truth import PAYLOAD_LINK, TrueRobot, with_payload
 
@@ -135,14 +135,27 @@ class ArmPlant:
         self._friction_loss_j = np.zeros(JOINT_COUNT)
         self._gear_ratios = np.array([j.gear_ratio for j in JOINTS])
         self._take_layers(flexibility, friction_layers, brake_timing)
-        self._substep_ends = (np.arange(1, substeps + 1) * self.substep_s)[:, None]
-        """End of each sub-step in the cycle [s], a column."""
+        self._substep_ends = np.arange(1, substeps + 1) * self.substep_s
+        """End of each sub-step in the cycle [s]."""
+        self._ramped = np.zeros((substeps, JOINT_COUNT))
+        """Each sub-step's mean torque of each joint [N·m] (this cycle's, rewritten each
+        cycle)."""
         self._state_fresh = False
         """Whether :attr:`_positions` and :attr:`_velocities` are the joint state as
         PyBullet last gave it and nothing has moved the arm since (the end of a cycle is
         the start of the next: one query saved per cycle)."""
         self._build_model(robot.urdf)
         self.reset(np.zeros(JOINT_COUNT))
+        # Load the compiled ramp now, not in the first cycle (it writes only its outputs).
+        ramped_torques(
+            self._torques,
+            self._torques,
+            self._torques,
+            self._substep_ends,
+            self.substep_s,
+            self._ramped,
+            np.empty(JOINT_COUNT),
+        )
 
     def _take_layers(
         self,
@@ -318,12 +331,17 @@ class ArmPlant:
         braking = [c.brake_engaged for c in commands]
         cycle_s = self.cycle_s
         offsets = np.array([min(max(c.offset_s, 0.0), cycle_s) for c in commands])
-        # Per sub-step (rows) and joint (columns): the share of the sub-step after the
-        # joint's switch instant, the mean torque and the brake state it gets (min and
-        # max: np.clip's values, without its dispatch).
-        share = np.minimum(np.maximum((self._substep_ends - offsets) / self.substep_s, 0.0), 1.0)
-        ramped = self._torques + share * (new_torques - self._torques)
+        # Per sub-step (rows) and joint (columns): the mean torque, the switch inside
+        # the cycle weighted by time; and the cycle's mean (one compiled call).
+        ramped, applied = self._ramped, np.empty(JOINT_COUNT)
+        ramped_torques(
+            self._torques, new_torques, offsets, self._substep_ends, self.substep_s, ramped, applied
+        )
         if self._brakes_commanded or any(braking):
+            # The brake state of each sub-step: the new one from its middle on.
+            share = np.minimum(
+                np.maximum((self._substep_ends[:, None] - offsets) / self.substep_s, 0.0), 1.0
+            )
             new_brakes = np.array(braking)
             motor_brakes = np.where(share >= 0.5, new_brakes, self._brakes)
             torques = np.where(motor_brakes, 0.0, ramped)
@@ -332,6 +350,7 @@ class ArmPlant:
             # sub-step (a numpy reduction of six values costs more than the arithmetic).
             some_braked = brakes.any(axis=1).tolist()
             all_braked = brakes.all(axis=1).tolist()
+            applied = np.add.reduce(torques, axis=0) / self.substeps
         else:  # no brake before or now, the common case of a running arm
             new_brakes, motor_brakes = self._no_joint_brakes, self._no_brakes
             brakes = motor_brakes
@@ -339,32 +358,32 @@ class ArmPlant:
             some_braked = all_braked = self._no_substep_braked
         world, body = self._world, self._body
         joints, dofs = self._joint_indices, self._joint_dofs
+        positions, velocities = self._joint_state_now()
         for row in range(self.substeps):
-            motor_torque, brake = torques[row], brakes[row]
-            positions, velocities = self._joint_state_now()
+            brake = brakes[row]
             self._set_brakes(brake, positions, velocities, some_braked[row])
             # A closed brake holds against a push too (up to its torque): only the motor
             # torque is zeroed under a brake.
             net = self._layered_substep(
                 positions,
                 velocities,
-                motor_torque,
+                torques[row],
                 external,
                 motor_brakes[row],
                 self._friction_loss_j,
             )
+            accelerations = None
             if self._with_armature and not all_braked[row]:
                 accelerations = (
                     self._free_accelerations(positions, velocities, net, brake)
                     if some_braked[row]
                     else pinocchio.aba(self._model, self._data, positions, velocities, net)
                 )
-                net = net - self._armature * accelerations
-            # The torques, one step and the new joint state: one compiled call.
-            world.torque_step_read(body, dofs, net, joints, positions, velocities)
-        # torques.mean(axis=0)'s own arithmetic (the rows' sum over their count), without
-        # its dispatch.
-        applied = np.add.reduce(torques, axis=0) / self.substeps
+            # net − Ia·q̈ (the rotors), one step and the new joint state: one compiled
+            # call, the new state in the plant's own arrays.
+            world.torque_step_read(
+                body, dofs, net, joints, positions, velocities, self._armature, accelerations
+            )
         self._torques = new_torques
         self._brakes = new_brakes
         self._brakes_commanded = any(braking)

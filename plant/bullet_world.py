@@ -81,11 +81,27 @@ def _read_joints(handle, body, joints, positions, velocities, sensor) -> int:
 
 
 @njit(cache=True)
-def _torque_step_read(handle, body, dofs, torques, joints, positions, velocities, sensor) -> int:
-    """setJointMotorControlArray(TORQUE_CONTROL), stepSimulation, getJointStates."""
+def _torque_step_read(
+    handle,
+    body,
+    dofs,
+    torques,
+    inertias,
+    accelerations,
+    less_inertia,
+    joints,
+    positions,
+    velocities,
+    sensor,
+) -> int:
+    """setJointMotorControlArray(TORQUE_CONTROL) with each torque less its inertia's
+    share if ``less_inertia`` (τ − I·q̈, in that order), stepSimulation, getJointStates."""
     command = _joint_control(handle, body, pybullet.TORQUE_CONTROL)
     for i in range(dofs.size):
-        _set_force(command, dofs[i], torques[i])
+        torque = torques[i]
+        if less_inertia:
+            torque = torque - inertias[i] * accelerations[i]
+        _set_force(command, dofs[i], torque)
     _submit(handle, command)
     if _status_type(_submit(handle, _init_step(handle))) != STEP_FORWARD_SIMULATION_COMPLETED:
         return 0
@@ -187,7 +203,8 @@ class BulletWorld:
         # Body −1 is none: PyBullet refuses the query, nothing else happens.
         _read_joints(self.handle, -1, joints, values, values, self._sensor)
         # A step would change the world: compiled for the arguments' types, not called.
-        arguments = (self.handle, -1, joints, values, joints, values, values, self._sensor)
+        arguments = (self.handle, -1, joints, values, values, values, True, joints, values)
+        arguments += (values, self._sensor)
         _torque_step_read.compile(tuple(typeof(argument) for argument in arguments))
 
     @property
@@ -320,11 +337,25 @@ class BulletWorld:
         joints: np.ndarray,
         positions: np.ndarray,
         velocities: np.ndarray,
+        inertias_kg_m2: np.ndarray | None = None,
+        accelerations_rad_s2: np.ndarray | None = None,
     ) -> None:
-        """Torques [N·m] on the joints' velocity indices ``dofs``, one step, and the
-        joints' new state into ``positions`` and ``velocities``: one compiled call."""
+        """Torques [N·m] on the joints' velocity indices ``dofs`` (less
+        ``inertias_kg_m2`` · ``accelerations_rad_s2`` if given), one step, and the joints'
+        new state into ``positions`` and ``velocities``: one compiled call."""
+        less_inertia = accelerations_rad_s2 is not None
         if not _torque_step_read(
-            self.handle, body, dofs, torques_nm, joints, positions, velocities, self._sensor
+            self.handle,
+            body,
+            dofs,
+            torques_nm,
+            inertias_kg_m2 if less_inertia else torques_nm,
+            accelerations_rad_s2 if less_inertia else torques_nm,
+            less_inertia,
+            joints,
+            positions,
+            velocities,
+            self._sensor,
         ):
             raise BulletError(f"PyBullet refused a step of body {body}")
 

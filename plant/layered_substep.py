@@ -352,6 +352,38 @@ class LayeredSubstep:
         return self._link_torques
 
 
+@njit(cache=True, error_model="numpy")
+def ramped_torques(
+    previous_nm: np.ndarray,
+    new_nm: np.ndarray,
+    offsets_s: np.ndarray,
+    substep_ends_s: np.ndarray,
+    substep_s: float,
+    ramped_nm: np.ndarray,
+    applied_nm: np.ndarray,
+) -> None:
+    """Each sub-step's (rows of ``ramped_nm``) mean torque of each joint [N·m], the
+    torque switching from ``previous_nm`` to ``new_nm`` at the joint's offset in the
+    cycle [s]: share·new + (1 − share)·previous, written previous + share·(new −
+    previous), where share is the part of the sub-step after the switch, clipped to
+    [0, 1]; ``applied_nm`` their mean over the cycle (rows summed first to last, then
+    divided by their count). NumPy's arithmetic, per element, in its order."""
+    substeps, joints = ramped_nm.shape
+    for joint in range(joints):
+        previous = previous_nm[joint]
+        step = new_nm[joint] - previous
+        total = 0.0
+        for row in range(substeps):
+            share = (substep_ends_s[row] - offsets_s[joint]) / substep_s
+            # np.maximum(·, 0) then np.minimum(·, 1): NaN stays NaN, as there.
+            share = share if (share >= 0.0 or share != share) else 0.0
+            share = share if (share <= 1.0 or share != share) else 1.0
+            torque = previous + share * step
+            ramped_nm[row, joint] = torque
+            total = torque if row == 0 else total + torque
+        applied_nm[joint] = total / substeps
+
+
 def smoothed_directions(velocities_rad_s: np.ndarray, smoothing_rad_s: float) -> np.ndarray:
     """tanh(q̇/v_ε), friction's smoothed sign, by NumPy (the ideal arm's bits)."""
     return np.tanh(velocities_rad_s / smoothing_rad_s)
