@@ -27,6 +27,7 @@ is raised in the power state machine before it steps.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -86,6 +87,13 @@ DEVICE_NAME = "XB4 CST servo drive"
 
 SYNC_MANAGER_TYPES = (1, 2, 3, 4)
 """Object 0x1C00: SM0 mailbox out, SM1 mailbox in, SM2 outputs, SM3 inputs."""
+
+SYNCHRONIZATION_FREE_RUN = 0
+"""0x1C32:01 / 0x1C33:01 (ETG.1020): the drive cycles on its own timer."""
+SYNCHRONIZATION_DC_SYNC0 = 2
+"""0x1C32:01 / 0x1C33:01 (ETG.1020): the drive cycles at the distributed clock's SYNC0."""
+MODES_OF_OPERATION = (0, MODE_CYCLIC_SYNCHRONOUS_TORQUE)
+"""What 0x6060 takes: no mode, or CST (the one mode 0x6502 lists)."""
 
 _INTERNAL_LIMIT_BIT = 1 << 11
 
@@ -183,6 +191,11 @@ class Drive:
         self._cycles_without_frame = 0
         self._controlword = 0
         self._target_torque = 0
+        self._sdo_controlword = 0
+        """0x6040 as written by SDO: in force outside OP (0, no command, unless written)."""
+        self._sdo_target_torque = 0
+        """0x6071 as written by SDO [per mille]: in force outside OP."""
+        self._was_op = False
         self._requested_mode = 0
         self._mode_display = 0
         self._torque_actual = 0
@@ -206,6 +219,15 @@ class Drive:
         """The layers it was started with: what :data:`LAUNCH_PROFILE_NUMBER` restores."""
         self._make_layers()
         self.pdo_assigned = {2: True, 3: True}
+        self.synchronizations_supported: tuple[int, ...] = (SYNCHRONIZATION_DC_SYNC0,)
+        """The synchronisation types a master may choose (0x1C32:01): what the drive's
+        trigger can do (the rig's master emulates SYNC0; an EtherCAT segment runs free
+        too, :mod:`drive_emulator.ethercat.firmware`)."""
+        self.synchronization_chosen: int | None = None
+        """A master's written choice of 0x1C32:01 / 0x1C33:01 (None: none written)."""
+        self.synchronization_source: Callable[[], int] = lambda: SYNCHRONIZATION_DC_SYNC0
+        """What the drive's cycle is synchronised to now, as what triggers it says (the
+        rig's master: its SYNC0 instants; a segment: its ESC's SYNC0 activation)."""
         """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.od = self._build_dictionary()
 
@@ -266,6 +288,9 @@ class Drive:
             if self._cycles_without_frame >= self._watchdog_cycles:
                 self.communication_lost()
                 al_state = al.state
+        if self._was_op and al_state is not AlState.OP:
+            self._leave_op()
+        self._was_op = al_state is AlState.OP
 
         if al_state is AlState.OP:
             latency_s = config.bus_latency_s
@@ -279,8 +304,9 @@ class Drive:
                 self._missed_sync_events = (self._missed_sync_events + 1) & 0xFFFF
             controlword = self._controlword
         else:
-            # Outside OP the outputs are ignored: the drive sees no enabling command.
-            controlword = 0
+            # Outside OP the outputs are not applied: the objects' SDO values are in force,
+            # no command unless a master wrote one (they are cleared on leaving OP).
+            controlword = self._sdo_controlword
 
         sampled_s = age_s + offset_s - config.encoder.latency_s
         counts = position_counts(
@@ -307,7 +333,7 @@ class Drive:
         limited = False
         driving = power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
         if driving:
-            torque = self._target_torque
+            torque = self._target_torque if al_state is AlState.OP else self._sdo_target_torque
             maximum = self._max_torque
             if faults.torque_limit_per_mille is not None:
                 maximum = min(maximum, faults.torque_limit_per_mille)
@@ -346,6 +372,12 @@ class Drive:
             ),
         )
         return inputs, command
+
+    def _leave_op(self) -> None:
+        """Out of OP: no command survives it (the SDO values too go back to none)."""
+        self._was_op = False
+        self._sdo_controlword = 0
+        self._sdo_target_torque = 0
 
     def communication_lost(self) -> None:
         """The watchdog expired or the master vanished: leave OP, torque off, brake on."""
@@ -408,22 +440,59 @@ class Drive:
         od.constant(0x1C00, 0, "Sync manager types: highest subindex", u8, 4)
         for number, kind in enumerate(SYNC_MANAGER_TYPES, start=1):
             od.constant(0x1C00, number, f"SM{number - 1} type", u8, kind)
-        od.constant(0x1C32, 0, "Output sync manager parameter: highest subindex", u8, 0x20)
-        od.constant(0x1C32, 1, "Sync mode (2 = DC Sync0)", u16, 2)
-        od.constant(0x1C32, 2, "Cycle time [ns]", u32, round(self.config.cycle_s * 1e9))
-        od.add_live(0x1C32, 0x0B, "SM event missed counter", u16, lambda: self._missed_sync_events)
-        od.add_live(0x1C32, 0x20, "Sync error", DataType.BOOLEAN, lambda: 0)
+        for index, direction in ((0x1C32, "Output"), (0x1C33, "Input")):
+            od.constant(index, 0, f"{direction} sync manager parameter: highest subindex", u8, 0x20)
+            od.add_writable(
+                index,
+                1,
+                "Sync type (0 free run, 2 DC SYNC0)",
+                u16,
+                get=lambda: self.synchronization_source(),
+                set=self._choose_synchronization,
+            )
+            od.constant(index, 2, "Cycle time [ns]", u32, round(self.config.cycle_s * 1e9))
+            od.add_live(
+                index,
+                0x0B,
+                "SM event missed counter",
+                u16,
+                lambda: self._missed_sync_events,
+            )
+            od.add_live(index, 0x20, "Sync error", DataType.BOOLEAN, lambda: 0)
         od.add_live(0x603F, 0, "Error code", u16, lambda: self.power.error_code)
-        od.add_live(0x6040, 0, "Controlword", u16, lambda: self._controlword)
+        # 0x6040, 0x6060 and 0x6071 are read-write (CiA 402) and mapped in the RxPDO: an
+        # SDO value is in force until the first RxPDO applied in OP, and again outside OP.
+        od.add_writable(
+            0x6040,
+            0,
+            "Controlword",
+            u16,
+            get=lambda: self._controlword if self._was_op else self._sdo_controlword,
+            set=self._write_controlword,
+        )
         od.add_live(0x6041, 0, "Statusword", u16, lambda: self.power.statusword)
         od.constant(0x605A, 0, "Quick stop option code", i16, self.config.quick_stop_option_code)
-        od.add_live(0x6060, 0, "Modes of operation", i8, lambda: self._requested_mode)
+        od.add_writable(
+            0x6060,
+            0,
+            "Modes of operation",
+            i8,
+            get=lambda: self._requested_mode,
+            set=self._write_mode,
+        )
         od.add_live(0x6061, 0, "Modes of operation display", i8, lambda: self._mode_display)
         od.add_live(0x6064, 0, "Position actual value [counts]", i32, lambda: self._counts or 0)
         od.add_live(
             0x606C, 0, "Velocity actual value [counts/s]", i32, lambda: self._velocity_counts_s
         )
-        od.add_live(0x6071, 0, "Target torque [per mille]", i16, lambda: self._target_torque)
+        od.add_writable(
+            0x6071,
+            0,
+            "Target torque [per mille]",
+            i16,
+            get=lambda: self._target_torque if self._was_op else self._sdo_target_torque,
+            set=self._write_target_torque,
+        )
         od.add_writable(
             0x6072,
             0,
@@ -498,6 +567,33 @@ class Drive:
             minimum=pdo.index,
             maximum=pdo.index,
         )
+
+    def _write_controlword(self, value: int) -> SdoAbort:
+        self._sdo_controlword = value
+        if self._was_op:  # until the next RxPDO
+            self._controlword = value
+        return SdoAbort.OK
+
+    def _write_target_torque(self, value: int) -> SdoAbort:
+        self._sdo_target_torque = value
+        if self._was_op:
+            self._target_torque = value
+        return SdoAbort.OK
+
+    def _write_mode(self, value: int) -> SdoAbort:
+        if value not in MODES_OF_OPERATION:
+            return SdoAbort.VALUE_RANGE
+        self._requested_mode = value
+        return SdoAbort.OK
+
+    def _choose_synchronization(self, value: int) -> SdoAbort:
+        """0x1C32:01 / 0x1C33:01 written: in PRE-OP, a type the drive supports."""
+        if self.application_layer.state is not AlState.PRE_OP:
+            return SdoAbort.DEVICE_STATE
+        if value not in self.synchronizations_supported:
+            return SdoAbort.VALUE_RANGE
+        self.synchronization_chosen = value
+        return SdoAbort.OK
 
     def _set_max_torque(self, value: int) -> SdoAbort:
         self._max_torque = value

@@ -346,12 +346,66 @@
                 </SubItem>
                 <SubItem>
                   <SubIdx>1</SubIdx>
-                  <Name>Sync mode (2 = DC Sync0)</Name>
+                  <Name>Sync type (0 free run, 2 DC SYNC0)</Name>
                   <Type>UINT</Type>
                   <BitSize>16</BitSize>
                   <BitOffs>16</BitOffs>
                   <Flags>
+                    <Access>rw</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
+                  <SubIdx>2</SubIdx>
+                  <Name>Cycle time [ns]</Name>
+                  <Type>UDINT</Type>
+                  <BitSize>32</BitSize>
+                  <BitOffs>32</BitOffs>
+                  <Flags>
                     <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
+                  <SubIdx>11</SubIdx>
+                  <Name>SM event missed counter</Name>
+                  <Type>UINT</Type>
+                  <BitSize>16</BitSize>
+                  <BitOffs>64</BitOffs>
+                  <Flags>
+                    <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
+                  <SubIdx>32</SubIdx>
+                  <Name>Sync error</Name>
+                  <Type>BOOL</Type>
+                  <BitSize>8</BitSize>
+                  <BitOffs>80</BitOffs>
+                  <Flags>
+                    <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+              </DataType>
+              <DataType>
+                <Name>DT1C33</Name>
+                <BitSize>88</BitSize>
+                <SubItem>
+                  <SubIdx>0</SubIdx>
+                  <Name>Input sync manager parameter: highest subindex</Name>
+                  <Type>USINT</Type>
+                  <BitSize>8</BitSize>
+                  <BitOffs>0</BitOffs>
+                  <Flags>
+                    <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
+                  <SubIdx>1</SubIdx>
+                  <Name>Sync type (0 free run, 2 DC SYNC0)</Name>
+                  <Type>UINT</Type>
+                  <BitSize>16</BitSize>
+                  <BitOffs>16</BitOffs>
+                  <Flags>
+                    <Access>rw</Access>
                   </Flags>
                 </SubItem>
                 <SubItem>
@@ -729,10 +783,39 @@
                     </Info>
                   </SubItem>
                   <SubItem>
-                    <Name>Sync mode (2 = DC Sync0)</Name>
+                    <Name>Sync type (0 free run, 2 DC SYNC0)</Name>
+                  </SubItem>
+                  <SubItem>
+                    <Name>Cycle time [ns]</Name>
                     <Info>
-                      <DefaultData>0200</DefaultData>
+                      <DefaultData>40420F00</DefaultData>
                     </Info>
+                  </SubItem>
+                  <SubItem>
+                    <Name>SM event missed counter</Name>
+                  </SubItem>
+                  <SubItem>
+                    <Name>Sync error</Name>
+                  </SubItem>
+                </Info>
+                <Flags>
+                  <Access>ro</Access>
+                </Flags>
+              </Object>
+              <Object>
+                <Index>#x1C33</Index>
+                <Name>Input sync manager parameter</Name>
+                <Type>DT1C33</Type>
+                <BitSize>88</BitSize>
+                <Info>
+                  <SubItem>
+                    <Name>Input sync manager parameter: highest subindex</Name>
+                    <Info>
+                      <DefaultData>20</DefaultData>
+                    </Info>
+                  </SubItem>
+                  <SubItem>
+                    <Name>Sync type (0 free run, 2 DC SYNC0)</Name>
                   </SubItem>
                   <SubItem>
                     <Name>Cycle time [ns]</Name>
@@ -776,7 +859,7 @@
                 <Type>UINT</Type>
                 <BitSize>16</BitSize>
                 <Flags>
-                  <Access>ro</Access>
+                  <Access>rw</Access>
                   <PdoMapping>R</PdoMapping>
                 </Flags>
               </Object>
@@ -808,7 +891,7 @@
                 <Type>SINT</Type>
                 <BitSize>8</BitSize>
                 <Flags>
-                  <Access>ro</Access>
+                  <Access>rw</Access>
                   <PdoMapping>R</PdoMapping>
                 </Flags>
               </Object>
@@ -848,7 +931,7 @@
                 <Type>INT</Type>
                 <BitSize>16</BitSize>
                 <Flags>
-                  <Access>ro</Access>
+                  <Access>rw</Access>
                   <PdoMapping>R</PdoMapping>
                 </Flags>
               </Object>

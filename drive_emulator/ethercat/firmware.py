@@ -23,7 +23,12 @@ from contract.ethercat import (
     AlState,
 )
 from contract.wire import InputFrame, PlantCommand, RxPdo
-from drive_emulator.drive import Drive, SyncInput
+from drive_emulator.drive import (
+    SYNCHRONIZATION_DC_SYNC0,
+    SYNCHRONIZATION_FREE_RUN,
+    Drive,
+    SyncInput,
+)
 from drive_emulator.ethercat.mailbox import MailboxServer
 from drive_emulator.ethercat.slave_controller import SlaveController
 from drive_emulator.ethercat.sync_managers import ACTIVATE_ENABLE, MAILBOX_SIZE, SYNC_MANAGERS
@@ -45,7 +50,14 @@ class DriveFirmware:
         self._fresh = False
         self._operational_requested = False
         esc.firmware = self
+        # A segment's drive runs free until a master activates SYNC0 in its ESC.
+        drive.synchronizations_supported = (SYNCHRONIZATION_FREE_RUN, SYNCHRONIZATION_DC_SYNC0)
+        drive.synchronization_source = self._synchronization
         self._gate_process_data()
+
+    def _synchronization(self) -> int:
+        """0x1C32:01's value in force: DC SYNC0 while the ESC's SYNC0 is active."""
+        return SYNCHRONIZATION_FREE_RUN if self.esc.sync0 is None else SYNCHRONIZATION_DC_SYNC0
 
     # ----------------------------------------------------------- ESC callbacks
 
@@ -137,6 +149,10 @@ class DriveFirmware:
             sync0 = self.esc.sync0
             cycle_ns = round(self.drive.config.cycle_s * 1e9)
             if sync0 is not None and sync0[1] != cycle_ns:
+                return AL_STATUS_INVALID_DC_SYNC_CONFIGURATION
+            # A master's written choice of synchronisation must be the one it configured.
+            chosen = self.drive.synchronization_chosen
+            if chosen is not None and chosen != self._synchronization():
                 return AL_STATUS_INVALID_DC_SYNC_CONFIGURATION
         return AL_STATUS_NO_ERROR
 

@@ -1,7 +1,8 @@
 """Register addresses and bits of the EtherCAT slave controller (ESC) this segment emulates.
 
-Addresses and meanings are those of the Beckhoff ET1100 (ESC datasheet, section II); only
-the registers a master uses are listed. All registers are little-endian.
+Addresses and meanings are those of Beckhoff's ESCs (ESC datasheet, section II, common to
+the ET1100 and the ET1200 this segment presents itself as); only the registers a master
+uses are listed. All registers are little-endian.
 """
 
 from __future__ import annotations
@@ -122,5 +123,5 @@ DC_ACTIVATION_SYNC0: Final = 1 << 1
 # --- Memory --------------------------------------------------------------------------------
 REGISTER_SPACE_END: Final = 0x1000
 """First byte after the registers; process data RAM follows."""
-MEMORY_SIZE: Final = 0x3000
-"""Registers and 8 KiB of process data RAM, as an ET1100."""
+MEMORY_SIZE: Final = 0x1400
+"""Registers and 1 KiB of process data RAM, as an ET1200."""

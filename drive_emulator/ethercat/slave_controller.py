@@ -42,12 +42,16 @@ from drive_emulator.ethercat.sync_managers import (
     STATUS_MAILBOX_FULL,
 )
 
-ESC_TYPE: Final = 0x11
-"""Register 0x0000: Beckhoff ET1100."""
+ESC_TYPE: Final = 0x12
+"""Register 0x0000: Beckhoff ET1200, the ESC whose resources these are: 3 FMMUs, 4 sync
+managers, 1 KiB of process data RAM, 64-bit distributed clocks."""
 FMMUS: Final = 3
 SYNC_MANAGER_COUNT: Final = 4
-FEATURES: Final = 0x01FC
-"""Register 0x0008: FMMU bit-wise, DC, 64-bit DC, low jitter EBUS, enhanced link detection."""
+RAM_KIB: Final = 1
+"""Register 0x0006: process data RAM [KiB], at 0x1000 (the sync managers' buffers fit)."""
+FEATURES: Final = 0x000D
+"""Register 0x0008, only what is emulated: bit 0 FMMUs byte-oriented (no bit-wise
+mapping), bit 2 distributed clocks, bit 3 64-bit DC."""
 WATCHDOG_INCREMENT_NS: Final = 40
 """One watchdog divider step [ns] (25 MHz)."""
 DEFAULT_WATCHDOG_DIVIDER: Final = 0x09C2
@@ -110,7 +114,9 @@ class SlaveController:
         self.blocked = 0
         """Accesses refused (mailbox full or empty, sync manager off) without a count."""
         struct.pack_into("<BBH", self.memory, reg.TYPE, ESC_TYPE, 0, 0)
-        struct.pack_into("<BBBB", self.memory, reg.FMMU_COUNT, FMMUS, SYNC_MANAGER_COUNT, 8, 0x0F)
+        struct.pack_into(
+            "<BBBB", self.memory, reg.FMMU_COUNT, FMMUS, SYNC_MANAGER_COUNT, RAM_KIB, 0x0F
+        )
         struct.pack_into("<H", self.memory, reg.FEATURES, FEATURES)
         struct.pack_into(
             "<H", self.memory, reg.DL_STATUS, DL_STATUS_LAST if last else DL_STATUS_THROUGH

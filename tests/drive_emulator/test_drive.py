@@ -758,3 +758,81 @@ def test_a_drive_started_with_a_profile_file_reports_it_and_returns_to_it() -> N
     assert bench.download(PROFILE_OBJECT, 0, bytes([LAUNCH_PROFILE_NUMBER])).abort_code == 0
     assert bench.drive.config.current_loop == own
     assert bench.drive.config.current_loop != current_loop_for(REALISTIC, 4)
+
+
+# ------------------------------------------------- CiA 402 objects written by SDO
+
+
+def i16(value: int) -> bytes:
+    return struct.pack("<h", value)
+
+
+def test_a_mode_written_in_pre_op_is_the_drives_until_the_first_rxpdo() -> None:
+    """A start-up SDO list's 0x6060 = 10 in PRE-OP (IgH, ros2_control, TwinCAT InitCmds)."""
+    bench = Bench(DriveConfig(slave=3))
+    bench.al(AlState.PRE_OP)
+    assert bench.download(0x6060, 0, bytes([CST])).abort_code == 0
+    assert bench.upload(0x6060, 0).data == bytes([CST])
+    bench.cycle(None)
+    assert bench.inputs.mode_display == CST
+    # In OP the RxPDO's mode is in force: the master's PDO says 0 (no mode) and wins.
+    bench.al(AlState.SAFE_OP)
+    bench.send(0, mode=0)
+    bench.al(AlState.OP)
+    bench.send(0, mode=0)
+    assert bench.upload(0x6060, 0).data == bytes([0])
+
+
+@pytest.mark.parametrize("mode", [8, 9, -1, 1])
+def test_only_the_modes_the_drive_has_may_be_written(mode: int) -> None:
+    bench = Bench(DriveConfig(slave=1))
+    bench.al(AlState.PRE_OP)
+    response = bench.download(0x6060, 0, struct.pack("<b", mode))
+    assert response.abort_code == SdoAbort.VALUE_RANGE
+    assert bench.upload(0x6060, 0).data == bytes([0])
+
+
+def test_a_drive_enabled_by_sdo_outside_op_drives_its_sdo_torque() -> None:
+    """CiA 402 by SDO alone: controlword and target torque written in PRE-OP act."""
+    joint = JOINTS[0]
+    bench = Bench(DriveConfig(slave=1))
+    bench.al(AlState.PRE_OP)
+    bench.download(0x6060, 0, bytes([CST]))
+    assert bench.download(0x6071, 0, i16(300)).abort_code == 0
+    bench.cycle(None)
+    word = 0
+    for _ in range(6):
+        word = next_enabling_controlword(bench.inputs.statusword, word)
+        assert bench.download(0x6040, 0, struct.pack("<H", word)).abort_code == 0
+        _, command = bench.cycle(None)
+    assert bench.power_state is PowerState.OPERATION_ENABLED
+    assert bench.inputs.torque_per_mille == 300
+    assert command.torque_nm == pytest.approx(0.3 * joint.motor_rated_torque_nm * joint.gear_ratio)
+
+
+def test_in_op_the_rxpdo_is_in_force_and_leaving_op_clears_every_command() -> None:
+    bench = running(slave=2)
+    bench.download(0x6040, 0, struct.pack("<H", 0x0F))  # in force until the next RxPDO
+    bench.send(0x0F, torque=400)
+    assert bench.upload(0x6071, 0).data == i16(400)
+    assert bench.upload(0x6040, 0).data == struct.pack("<H", 0x0F)
+    assert bench.al(AlState.SAFE_OP).index == AlState.SAFE_OP
+    _, command = bench.cycle(None)
+    # Out of OP: the SDO controlword written in OP does not keep the drive enabled.
+    assert bench.power_state is PowerState.SWITCH_ON_DISABLED
+    assert command.brake_engaged and command.torque_nm == 0.0
+    assert bench.upload(0x6040, 0).data == struct.pack("<H", 0)
+    assert bench.upload(0x6071, 0).data == i16(0)
+
+
+def test_the_rigs_drive_reports_dc_sync0_and_refuses_free_run() -> None:
+    bench = Bench(DriveConfig(slave=4))
+    bench.al(AlState.PRE_OP)
+    for index in (0x1C32, 0x1C33):
+        assert bench.upload(index, 1).data == struct.pack("<H", 2)
+        assert bench.download(index, 1, struct.pack("<H", 0)).abort_code == SdoAbort.VALUE_RANGE
+        assert bench.download(index, 1, struct.pack("<H", 2)).abort_code == 0
+        assert u32(bench.upload(index, 2)) == 1_000_000
+    bench.al(AlState.SAFE_OP)
+    response = bench.download(0x1C32, 1, struct.pack("<H", 2))
+    assert response.abort_code == SdoAbort.DEVICE_STATE

@@ -53,6 +53,28 @@ class Master:
             "expected_wkc": self.master.expected_wkc,
         }
 
+    def init_with_startup(self, request) -> dict:
+        """Bring-up as a start-up SDO list does it (IgH, ros2_control, TwinCAT's
+        InitCmds): the clocks first, then in PRE-OP (SOEM's PO2SO hook) each slave's
+        ``startup`` writes ([index, subindex, hex]) and its SYNC0, then the mapping and
+        SAFE-OP; the state reached and each slave's AL status code."""
+        count = self.master.config_init()
+        clocks = bool(self.master.config_dc())
+        writes = [
+            (index, subindex, bytes.fromhex(data)) for index, subindex, data in request["startup"]
+        ]
+
+        def start_up(slave) -> None:
+            for index, subindex, data in writes:
+                slave.sdo_write(index, subindex, data)
+            slave.dc_sync(True, self.cycle_ns)
+
+        for slave in self.master.slaves:
+            slave.setup_func = start_up
+        self.master.config_map()
+        state = self.master.state_check(pysoem.SAFEOP_STATE, 2_000_000)
+        return {"count": count, "dc": clocks, "state": state, **self.states(None)}
+
     def sdo_read(self, request) -> dict:
         slave = self.master.slaves[request["slave"] - 1]
         try:
@@ -140,6 +162,7 @@ def main() -> int:
     master = Master(sys.argv[1], int(sys.argv[2]))
     handlers = {
         "init": master.init,
+        "init_with_startup": master.init_with_startup,
         "sdo_read": master.sdo_read,
         "sdo_read_many": master.sdo_read_many,
         "sdo_write": master.sdo_write,

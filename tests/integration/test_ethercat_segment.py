@@ -424,3 +424,56 @@ def _send(cable: VethCable, frames: list[str]) -> list[str | None]:
     )
     assert completed.returncode == 0, completed.stderr
     return json.loads(completed.stdout)
+
+
+START_UP_DC = [
+    [0x6060, 0, "0a"],  # modes of operation: CST
+    [0x6040, 0, "0000"],  # controlword: no command yet (read-write, CiA 402)
+    [0x6071, 0, "0000"],  # target torque: none yet
+    [0x1C32, 1, "0200"],  # outputs synchronous with DC SYNC0
+    [0x1C33, 1, "0200"],  # inputs too
+]
+
+
+def test_a_start_up_sdo_list_configures_the_drives_for_op(bench):
+    """Modes of operation and the synchronisation written by SDO in PRE-OP, as the
+    start-up lists of IgH-based masters and TwinCAT's InitCmds do, then OP and torque."""
+    cable, _rig = bench
+    master = SoemMaster(cable)
+    try:
+        started = master.ask("init_with_startup", startup=START_UP_DC)
+        assert started["state"] == 4, started  # SAFE-OP
+        reads = [
+            [slave, index, subindex] for slave in range(1, 7) for index, subindex, _ in START_UP_DC
+        ]
+        values = [r["data"] for r in master.ask("sdo_read_many", reads=reads)["results"]]
+        assert values == [data for _ in range(6) for *_, data in START_UP_DC]
+        assert master.ask("op")["al"] == [8] * 6
+        for controlword in (0x0006, 0x0007, 0x000F):
+            master.ask("outputs", controlword=controlword, torques=[0] * 6)
+            time.sleep(0.1)
+        enabled = _wait_inputs(
+            master,
+            lambda i: all(s & STATE_MASK == OPERATION_ENABLED for s in i["statusword"]),
+            "Operation enabled",
+        )
+        assert enabled["mode_display"] == [10] * 6
+        master.ask("outputs", controlword=0x000F, torques=[0, 0, 0, 0, 0, 40])
+        pushed = _wait_inputs(master, lambda i: i["torque"][5] == 40, "joint 6's torque")
+        assert pushed["torque"][:5] == [0] * 5
+    finally:
+        master.close()
+
+
+def test_a_free_run_chosen_beside_an_active_sync0_is_refused_in_pre_op(bench):
+    """The drive honours a written synchronisation: free run with SYNC0 activated is an
+    invalid configuration (AL status code 0x0030), not a silent DC drive."""
+    cable, _rig = bench
+    master = SoemMaster(cable)
+    try:
+        started = master.ask("init_with_startup", startup=[[0x1C32, 1, "0000"]])
+        assert started["state"] != 4
+        assert started["al"] == [0x12] * 6  # PRE-OP with the error flag
+        assert started["al_status_code"] == [0x0030] * 6
+    finally:
+        master.close()

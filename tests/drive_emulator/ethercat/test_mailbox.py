@@ -555,7 +555,7 @@ def test_entry_descriptions_give_type_length_access_and_name(drive_and_server) -
     opcode, _, data = information_reply(server.handle(information(5, b"\x71\x60\x00\x07")))
     index, subindex, _info, data_type, bits, access = struct.unpack_from("<HBBHHH", data)
     assert (opcode, index, subindex, data_type, bits) == (6, 0x6071, 0, 0x0003, 16)
-    assert access == 0x0007 | 0x0040  # read in every state, RxPDO-mappable
+    assert access == 0x0007 | 0x0038 | 0x0040  # read and written in every state, RxPDO-mappable
     assert data[10:].decode() == "Target torque [per mille]"
     _, _, data = information_reply(server.handle(information(5, b"\x72\x60\x00\x07")))
     assert struct.unpack_from("<HBBHHH", data)[5] == 0x0007 | 0x0038  # 0x6072 is writable

@@ -34,15 +34,19 @@ from tests.drive_emulator.ethercat.master import (
     STATIONS,
     FakeClock,
     activate_sync0,
+    al_status,
     assign_stations,
     broadcast_write,
+    download_request,
     exchange,
     fmmu_bytes,
     mailbox_exchange,
     make_segment,
+    map_process_data,
     one,
     program_mailboxes,
     read,
+    request_state,
     system_time,
     upload_request,
     write,
@@ -608,3 +612,73 @@ def test_without_faults_on_the_wire_the_segment_cuts_nothing(clock) -> None:
     segment.tick(0, REST)
     frame = process_data_frame(segment, [bytes(RECEIVE_PDO.byte_length)] * 6)
     assert segment.handle(frame) is not None
+
+
+# ------------------------------------------- synchronisation: in force and chosen
+
+
+def sdo_write(segment, station: int, index: int, subindex: int, data: bytes) -> int:
+    """An expedited download: 0 when taken, else the abort code."""
+    reply = mailbox_exchange(segment, station, download_request(index, subindex, data))
+    assert reply is not None
+    return 0 if reply.service == 3 and reply.command == 0x60 else reply.abort_code
+
+
+def to_pre_op_with_process_data(segment) -> None:
+    assign_stations(segment)
+    program_mailboxes(segment)
+    request_state(segment, AlState.PRE_OP)
+    map_process_data(segment)
+
+
+def test_the_sync_type_in_force_follows_the_escs_sync0(clock, segment) -> None:
+    to_pre_op_with_process_data(segment)
+    for index in (0x1C32, 0x1C33):
+        assert sdo_read(segment, STATIONS[0], index, 1, 2) == 0  # free run
+    activate_sync0(segment, STATIONS[0], system_time(segment, STATIONS[0]), MILLISECOND)
+    for index in (0x1C32, 0x1C33):
+        assert sdo_read(segment, STATIONS[0], index, 1, 2) == 2  # DC SYNC0
+        assert sdo_read(segment, STATIONS[1], index, 1, 2) == 0  # its own ESC runs free
+
+
+@pytest.mark.parametrize("chosen, sync0", [(2, False), (0, True)])
+def test_a_chosen_sync_type_the_master_did_not_configure_refuses_safe_op(
+    clock, segment, chosen, sync0
+) -> None:
+    to_pre_op_with_process_data(segment)
+    station = STATIONS[2]
+    assert sdo_write(segment, station, 0x1C32, 1, struct.pack("<H", chosen)) == 0
+    if sync0:
+        activate_sync0(segment, station, system_time(segment, station), MILLISECOND)
+    request_state(segment, AlState.SAFE_OP)
+    status, code = al_status(segment, station)
+    assert status == AlState.PRE_OP | 0x10 and code == 0x0030  # invalid DC SYNC configuration
+    assert al_status(segment, STATIONS[0]) == (AlState.SAFE_OP, 0)
+
+
+@pytest.mark.parametrize("chosen, sync0", [(2, True), (0, False)])
+def test_a_chosen_sync_type_the_master_configured_reaches_safe_op(
+    clock, segment, chosen, sync0
+) -> None:
+    to_pre_op_with_process_data(segment)
+    station = STATIONS[2]
+    assert sdo_write(segment, station, 0x1C33, 1, struct.pack("<H", chosen)) == 0
+    if sync0:
+        activate_sync0(segment, station, system_time(segment, station), MILLISECOND)
+    request_state(segment, AlState.SAFE_OP)
+    assert al_status(segment, station) == (AlState.SAFE_OP, 0)
+    assert sdo_read(segment, station, 0x1C32, 1, 2) == chosen
+
+
+def test_an_unsupported_sync_type_is_refused(segment) -> None:
+    to_pre_op_with_process_data(segment)
+    assert sdo_write(segment, STATIONS[0], 0x1C32, 1, struct.pack("<H", 1)) == 0x06090030
+
+
+def test_the_esc_is_an_et1200_with_what_it_emulates(segment) -> None:
+    kind, _revision, _build = struct.unpack("<BBH", read(segment, STATIONS[0], reg.TYPE, 4)[0])
+    fmmus, sync_managers, ram_kib, _ports = read(segment, STATIONS[0], reg.FMMU_COUNT, 4)[0]
+    assert (kind, fmmus, sync_managers, ram_kib) == (0x12, 3, 4, 1)
+    assert all(sm.start + 3 * sm.length <= 0x1000 + 1024 for sm in SYNC_MANAGERS)
+    features = u16(read(segment, STATIONS[0], reg.FEATURES, 2)[0])
+    assert features == 0b1101  # byte-oriented FMMUs (no bit-wise mapping), DC, 64-bit DC

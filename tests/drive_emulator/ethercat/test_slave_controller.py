@@ -91,7 +91,7 @@ def test_broadcast_read_of_the_esc_type_counts_every_slave(clock) -> None:
     segment = make_segment(clock)
     data, working_counter = one(segment, Command.BRD, 0, reg.TYPE, bytes(2))
     assert working_counter == 6
-    assert data == b"\x11\x00"  # ET1100
+    assert data == b"\x12\x00"  # ET1200
 
 
 def test_broadcast_increments_the_position_at_every_slave(clock) -> None:
@@ -210,7 +210,7 @@ def test_writes_to_read_only_registers_change_nothing(segment) -> None:
     broadcast_write(segment, reg.TYPE, b"\xff\xff")
     broadcast_write(segment, reg.AL_STATUS, b"\x08\x00")
     broadcast_write(segment, reg.DL_STATUS, b"\x00\x00")
-    assert one(segment, Command.BRD, 0, reg.TYPE, bytes(2))[0] == b"\x11\x00"
+    assert one(segment, Command.BRD, 0, reg.TYPE, bytes(2))[0] == b"\x12\x00"
     assert al_status(segment, STATIONS[0]) == (AlState.INIT, 0)
     assert u16(read(segment, STATIONS[0], reg.DL_STATUS, 2)[0]) != 0
 
