@@ -125,7 +125,15 @@ class ZenohBus:
             return
         slot = self._inputs.setdefault(cycle, {})
         for inputs in frames:
-            slot.setdefault(inputs.slave, inputs)
+            held = slot.setdefault(inputs.slave, inputs)
+            # A repeat is a drive answering a resent frame (the same bytes); another frame
+            # for a slot already held can only be a fault or a forgery: the first stands.
+            if held is not inputs and held != inputs:
+                self.dropped.drop(
+                    "second input frame",
+                    f"slave {inputs.slave}, cycle {cycle}, on {sample.key_expr}: another "
+                    "frame than the one taken (the first is kept)",
+                )
 
     def reply_statistics(self) -> ReplyStatistics:
         return ReplyStatistics(
