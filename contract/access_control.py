@@ -14,7 +14,13 @@ else); what any process sends, it may send to every peer. Writing is by role:
 
 - the master alone puts frames on ``ecat/out``, its telemetry, events and status, and
   asks the slaves' mailboxes and the plant's control;
-- the drives alone put their inputs and the plant's commands and answer as slaves;
+- a drive speaks for its own slaves only: it puts their inputs and their joints' plant
+  commands, answers their mailboxes and declares their liveliness, and no other drive
+  may (a drive process is ``drive{N}``, a drive host ``drives{A}-{B}`` for slaves A..B,
+  :func:`drive_identity`; its batches are keyed by that run, so the run itself is
+  checked by zenoh and the batch's contents by its receiver);
+- the EtherCAT segment (``segment``) speaks for the six drives behind it and publishes
+  their telemetry (no master of the rig runs beside it);
 - the plant alone puts its state and answers for the plant;
 - the operator (the ``hil`` command, a dashboard with controls) alone commands the
   master and injects faults; it reads the slaves and the plant through their
@@ -31,9 +37,11 @@ that has no role here.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from contract.arm import JOINT_COUNT
+from contract.errors import ConfigError
 from contract.keys import Keys
 
 OPERATOR_IDENTITY = "operator"
@@ -43,18 +51,50 @@ dashboard with controls."""
 OBSERVER_IDENTITY = "observer"
 """The identity of a client that only watches (a read-only dashboard)."""
 
-ROLE_OF_IDENTITY: dict[str, str] = {
-    "master": "master",
-    "plant": "plant",
-    **{f"drive{slave}": "drives" for slave in range(1, JOINT_COUNT + 1)},
-    OPERATOR_IDENTITY: "operator",
-    OBSERVER_IDENTITY: "observer",
-    "recorder": "recorder",
-    "router": "router",
-}
-"""Each identity (a certificate's common name) of a rig and its role."""
+SLAVES = range(1, JOINT_COUNT + 1)
 
-ROLES = tuple(dict.fromkeys(ROLE_OF_IDENTITY.values()))
+SEGMENT_IDENTITY = "segment"
+"""The identity of the EtherCAT segment (``hil up --ethercat``): the six drives on a wire."""
+
+
+def drive_identity(slaves: Iterable[int]) -> str:
+    """The identity of the drive process serving ``slaves``: ``drive{N}`` for one slave,
+    ``drives{A}-{B}`` for a drive host serving the run A..B (a secure drive host serves
+    consecutive slaves: its identity and its batches' keys name them)."""
+    run = sorted(slaves)
+    if not run or run != list(range(run[0], run[-1] + 1)) or not set(run) <= set(SLAVES):
+        raise ConfigError(
+            f"a drive process serves a run of consecutive slaves among 1..{JOINT_COUNT}, got {run}"
+        )
+    return f"drive{run[0]}" if len(run) == 1 else f"drives{run[0]}-{run[-1]}"
+
+
+DRIVE_RUNS = tuple(range(a, b + 1) for a in SLAVES for b in SLAVES if a <= b)
+"""Every run of consecutive slaves a drive process may serve (a table that does not
+depend on the deployment: every process builds the same one)."""
+
+DRIVE_HOST_IDENTITY = drive_identity(SLAVES)
+"""The identity of the drive host that serves all six slaves (``--drive-host``)."""
+
+
+def _slave_roles(run: range) -> tuple[str, ...]:
+    """A drive process's roles: each of its slaves, and its batches."""
+    return (*(f"slave{n}" for n in run), f"batches{run[0]}-{run[-1]}")
+
+
+ROLES_OF_IDENTITY: dict[str, tuple[str, ...]] = {
+    "master": ("master",),
+    "plant": ("plant",),
+    **{drive_identity(run): _slave_roles(run) for run in DRIVE_RUNS},
+    SEGMENT_IDENTITY: (*_slave_roles(SLAVES), "segment"),
+    OPERATOR_IDENTITY: ("operator",),
+    OBSERVER_IDENTITY: ("observer",),
+    "recorder": ("recorder",),
+    "router": ("router",),
+}
+"""Each identity (a certificate's common name) of a rig and its roles."""
+
+ROLES = tuple(dict.fromkeys(role for roles in ROLES_OF_IDENTITY.values() for role in roles))
 """Every role of the table."""
 
 READ = ("declare_subscriber", "declare_liveliness_subscriber", "liveliness_query")
@@ -122,19 +162,43 @@ GRANTS: tuple[Grant, ...] = (
     ),
     Grant("master", SERVE, ("master/cmd",), "its run control"),
     Grant("master", ("liveliness_token",), ("master/alive",), "its liveliness"),
+    *(
+        grant
+        for n in SLAVES
+        for grant in (
+            Grant(
+                f"slave{n}",
+                ("put",),
+                (f"ecat/in/{n}", f"plant/cmd/{n}", f"faults/slave/{n}"),
+                f"slave {n}'s inputs, joint {n}'s plant command, its active faults",
+            ),
+            Grant(
+                f"slave{n}",
+                SERVE,
+                (f"ecat/sdo/{n}", f"ecat/sdo/{n}/read", f"inject/slave/{n}"),
+                f"slave {n}'s mailbox and fault injection",
+            ),
+            Grant(
+                f"slave{n}", ("liveliness_token",), (f"ecat/alive/{n}",), f"slave {n}'s liveliness"
+            ),
+        )
+    ),
+    *(
+        Grant(
+            f"batches{run[0]}-{run[-1]}",
+            ("put",),
+            (f"ecat/inputs/{run[0]}-{run[-1]}", f"plant/cmds/{run[0]}-{run[-1]}"),
+            f"the batched inputs and plant commands of slaves {run[0]}..{run[-1]}",
+        )
+        for run in DRIVE_RUNS
+    ),
     Grant(
-        "drives",
+        "segment",
         ("put",),
-        ("ecat/in/*", "ecat/inputs/*", "plant/cmd/*", "plant/cmds/*", "faults/slave/*"),
-        "each slave's inputs and plant command, its active faults",
+        ("telemetry/slaves",),
+        "the drives' states, for displays (no master of the rig runs beside it)",
     ),
-    Grant(
-        "drives",
-        SERVE,
-        ("ecat/sdo/*", "ecat/sdo/*/read", "inject/slave/*"),
-        "each slave's mailbox and fault injection",
-    ),
-    Grant("drives", ("liveliness_token",), ("ecat/alive/*",), "each slave's liveliness"),
+    Grant("segment", ("query",), ("plant/status",), "the plant's cycle, to start from it"),
     Grant("plant", ("put",), ("plant/state", "faults/plant"), "its state, its active faults"),
     Grant(
         "plant",
@@ -176,34 +240,41 @@ class AccessControl:
 
     def to_zenoh(self) -> dict:
         """The ``access_control`` settings: default deny; a rule per grant, one to read
-        and one to send anything to a peer of the rig; a subject per role."""
+        and one to send anything to a peer of the rig; a subject and a policy per
+        identity."""
         rules = [
             _rule("read", READ, ("ingress",), [self.key("**")]),
             _rule("send to the rig", MESSAGES, ("egress",), [self.key("**")]),
         ]
-        policies: dict[str, list[str]] = {role: ["read", "send to the rig"] for role in ROLES}
+        rule_ids: dict[str, list[str]] = {role: [] for role in ROLES}
         for number, grant in enumerate(GRANTS):
             rule_id = f"{grant.role} {number}"
             rules.append(
                 _rule(rule_id, grant.messages, ("ingress",), [self.key(k) for k in grant.keys])
             )
-            policies[grant.role].append(rule_id)
+            rule_ids[grant.role].append(rule_id)
+        # A subject and a policy per identity: its roles' rules, beside reading and sending.
         subjects = [
+            {"id": identity, "cert_common_names": [identity]} for identity in ROLES_OF_IDENTITY
+        ]
+        policies = [
             {
-                "id": role,
-                "cert_common_names": [i for i, r in ROLE_OF_IDENTITY.items() if r == role],
+                "id": identity,
+                "rules": [
+                    "read",
+                    "send to the rig",
+                    *(r for role in roles for r in rule_ids[role]),
+                ],
+                "subjects": [identity],
             }
-            for role in ROLES
+            for identity, roles in ROLES_OF_IDENTITY.items()
         ]
         return {
             "enabled": True,
             "default_permission": "deny",
             "rules": rules,
             "subjects": subjects,
-            "policies": [
-                {"id": role, "rules": rule_ids, "subjects": [role]}
-                for role, rule_ids in policies.items()
-            ],
+            "policies": policies,
         }
 
 
@@ -224,11 +295,11 @@ def may_send(identity: str, message: str, key: str, prefix: str = "hil") -> bool
     import contract.session  # noqa: F401, I001
     from zenoh import KeyExpr
 
-    role = ROLE_OF_IDENTITY.get(identity)
-    if role is None:
+    roles = ROLES_OF_IDENTITY.get(identity)
+    if roles is None:
         return False
     table = AccessControl(prefix)
-    grants = [Grant(role, READ, ("**",), "read"), *(g for g in GRANTS if g.role == role)]
+    grants = [Grant(roles[0], READ, ("**",), "read"), *(g for g in GRANTS if g.role in roles)]
     return any(
         message in grant.messages and KeyExpr(table.key(k)).includes(KeyExpr(key))
         for grant in grants

@@ -44,7 +44,7 @@ class Keys:
 
     @property
     def input_batches(self) -> str:
-        """Drive hosts' batched input frames, keyed by their first slave."""
+        """Drive hosts' batched input frames, keyed by their run of slaves."""
         return f"{self.prefix}/ecat/inputs/*"
 
     @property
@@ -59,18 +59,20 @@ class Keys:
         number makes; only the master's session sees it, :mod:`contract.inbox`)."""
         return f"{self.prefix}/ecat/in/wake"
 
-    def input_batch(self, first_slave: int) -> str:
-        """A drive host's :class:`~contract.wire.InputBatch` each cycle."""
-        return f"{self.prefix}/ecat/inputs/{first_slave}"
+    def input_batch(self, first_slave: int, last_slave: int) -> str:
+        """A drive host's :class:`~contract.wire.InputBatch` each cycle, keyed by the run
+        of slaves it serves (``first-last``: what the access control grants it)."""
+        return f"{self.prefix}/ecat/inputs/{first_slave}-{last_slave}"
 
     @property
     def plant_command_batches(self) -> str:
-        """Drive hosts' batched plant commands, keyed by their first joint."""
+        """Drive hosts' batched plant commands, keyed by their run of joints."""
         return f"{self.prefix}/plant/cmds/*"
 
-    def plant_command_batch(self, first_joint: int) -> str:
-        """A drive host's :class:`~contract.wire.PlantCommandBatch` each cycle."""
-        return f"{self.prefix}/plant/cmds/{first_joint}"
+    def plant_command_batch(self, first_joint: int, last_joint: int) -> str:
+        """A drive host's :class:`~contract.wire.PlantCommandBatch` each cycle, keyed by
+        its run of joints (``first-last``)."""
+        return f"{self.prefix}/plant/cmds/{first_joint}-{last_joint}"
 
     def mailbox(self, slave: int) -> str:
         """Queryable of a slave: SDO and application-layer requests (the master's)."""
@@ -209,3 +211,13 @@ class Keys:
 def trailing_number(key: str) -> int:
     """The number in a key's last chunk (a slave or joint), or raise ValueError."""
     return int(key.rsplit("/", 1)[1])
+
+
+def trailing_run(key: str) -> range:
+    """The run ``first-last`` in a key's last chunk (a batch's slaves or joints), or raise
+    ValueError."""
+    first, dash, last = key.rsplit("/", 1)[1].partition("-")
+    run = range(int(first), int(last) + 1) if dash else range(0)
+    if not run:
+        raise ValueError(f"expected a run first-last at the end of {key!r}")
+    return run

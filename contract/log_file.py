@@ -116,13 +116,16 @@ class TopicKind:
 
 
 _NUMBER = r"[0-9]+"
+_RUN = r"[0-9]+(?:-[0-9]+)?"
+"""A batch's run of slaves, ``first-last`` (a recording made before 2026-12-24 names its
+first slave only)."""
 
 TOPIC_KINDS: tuple[TopicKind, ...] = (
     TopicKind(re.compile(r"ecat/out"), OutputFrame, True),
     TopicKind(re.compile(rf"ecat/in/{_NUMBER}"), InputFrame, True),
-    TopicKind(re.compile(rf"ecat/inputs/{_NUMBER}"), InputBatch, True),
+    TopicKind(re.compile(rf"ecat/inputs/{_RUN}"), InputBatch, True),
     TopicKind(re.compile(rf"plant/cmd/{_NUMBER}"), PlantCommand, True),
-    TopicKind(re.compile(rf"plant/cmds/{_NUMBER}"), PlantCommandBatch, True),
+    TopicKind(re.compile(rf"plant/cmds/{_RUN}"), PlantCommandBatch, True),
     TopicKind(re.compile(r"plant/state"), PlantState, True),
     # Telemetry is decimated (one message every few cycles): no gaps to look for.
     TopicKind(re.compile(r"telemetry/master"), Telemetry, False),

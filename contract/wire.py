@@ -466,7 +466,7 @@ def _batch_count(payload: bytes, kind: MessageType, body_size: int, entries: str
 
 @dataclass(frozen=True)
 class InputBatch:
-    """A drive host's TxPDOs for one cycle, on ``{prefix}/ecat/inputs/{first slave}``.
+    """A drive host's TxPDOs for one cycle, on ``{prefix}/ecat/inputs/{first}-{last}``.
 
     Body: count u8, 3 pad, then count × the :class:`InputFrame` body (28 bytes each).
     One message instead of one per slave: every message received costs a Python process
@@ -506,7 +506,7 @@ class InputBatch:
 
 @dataclass(frozen=True)
 class PlantCommandBatch:
-    """A drive host's joint commands for one cycle, on ``{prefix}/plant/cmds/{first joint}``.
+    """A drive host's joint commands for one cycle, on ``{prefix}/plant/cmds/{first}-{last}``.
 
     Body: count u8, 3 pad, then count × the :class:`PlantCommand` body (16 bytes each).
     """

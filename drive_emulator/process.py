@@ -29,6 +29,7 @@ from pathlib import Path
 import zenoh
 
 from contract import cycle_record
+from contract.access_control import drive_identity
 from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError, HilError, WireError
 from contract.ethercat import AlState
@@ -136,10 +137,14 @@ class DriveNode:
         self._watchdog_fired = False
         if batch:
             self._input_publishers = [
-                session.declare_publisher(keys.input_batch(self.slaves[0]), express=True)
+                session.declare_publisher(
+                    keys.input_batch(self.slaves[0], self.slaves[-1]), express=True
+                )
             ]
             self._plant_publishers = [
-                session.declare_publisher(keys.plant_command_batch(self.slaves[0]), express=True)
+                session.declare_publisher(
+                    keys.plant_command_batch(self.slaves[0], self.slaves[-1]), express=True
+                )
             ]
         else:
             self._input_publishers = [
@@ -607,9 +612,14 @@ def main(args: argparse.Namespace) -> int:
         ]
         if len(set(args.slave)) != len(args.slave):
             raise ConfigError(f"each slave once, got {args.slave}")
+        # A batch's key names the run of slaves it carries; a secure process's identity
+        # names the slaves it may speak for (both a ConfigError if they are not a run).
+        identity = drive_identity(args.slave) if args.batch or args.tls else "drive"
+        if args.batch and args.slave != sorted(args.slave):
+            raise ConfigError(f"--batch: the slaves in order, got {args.slave}")
         if Pacing(args.mode) is Pacing.REALTIME:
             request_realtime_priority("drive host" if len(args.slave) > 1 else "drive")
-        session, keys = open_rig_session(args, f"drive{min(args.slave)}")
+        session, keys = open_rig_session(args, identity)
     except HilError as error:
         print(f"drive: {error}", file=sys.stderr)
         return 2

@@ -5,10 +5,12 @@ authentication: it presents ``DIR/{identity}.pem`` (signed by ``DIR/ca.pem``) an
 accepts only peers whose certificates the same CA signed. So a machine on the network
 without a certificate of this CA cannot connect to any process, let alone publish a
 set-point, answer as a drive or send the master a command. The identity is the
-certificate's common name: ``master``, ``plant``, ``drive1`` … ``drive6`` (a drive host
-is ``drive1``), ``recorder``, ``router``, ``operator`` (the ``hil`` command's own sessions
-and a dashboard with controls) and ``observer`` (a read-only dashboard); what each may do
-is :mod:`contract.access_control`'s table.
+certificate's common name: ``master``, ``plant``, ``drive1`` … ``drive6`` (each speaks
+for its own slave only), ``drives1-6`` (the drive host), ``segment`` (the EtherCAT
+segment), ``recorder``, ``router``, ``operator`` (the ``hil`` command's own sessions and a
+dashboard with controls) and ``observer`` (a read-only dashboard); what each may do is
+:mod:`contract.access_control`'s table. A drive host for another run of slaves (say
+``drives1-3``) is in the table too; ``write_identity`` makes its certificate.
 
 Keys are ECDSA P-256, made with the ``cryptography`` package. The directory is made
 readable by its owner only and each private key file mode 0600; the CA's private key
@@ -32,12 +34,34 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-from contract.access_control import ROLE_OF_IDENTITY
+from contract.access_control import (
+    DRIVE_HOST_IDENTITY,
+    OBSERVER_IDENTITY,
+    OPERATOR_IDENTITY,
+    SEGMENT_IDENTITY,
+    drive_identity,
+)
+from contract.arm import JOINT_COUNT
 from contract.errors import ConfigError
 from contract.session import TLS_CA_FILE
 
-IDENTITIES = tuple(ROLE_OF_IDENTITY)
-"""Every identity ``hil certs`` makes, one certificate each."""
+IDENTITIES = (
+    "master",
+    "plant",
+    *(drive_identity([slave]) for slave in range(1, JOINT_COUNT + 1)),
+    DRIVE_HOST_IDENTITY,
+    SEGMENT_IDENTITY,
+    "recorder",
+    "router",
+    OPERATOR_IDENTITY,
+    OBSERVER_IDENTITY,
+)
+"""Every identity ``hil certs`` makes, one certificate each: the processes the rig's
+layouts start."""
+
+PLACE_OF_IDENTITY = {DRIVE_HOST_IDENTITY: "drive1", SEGMENT_IDENTITY: "drive1"}
+"""Where a deployment places an identity that is not a place's own name: the drive host
+and the segment run in drive 1's place (its host, its port)."""
 
 CA_KEY_FILE = "ca.key"
 """The CA's private key, in the directory with the certificates."""

@@ -403,10 +403,10 @@ def _check_ethercat(args: argparse.Namespace) -> None:
     """``hil up --ethercat``: the interface must open here, and the rest must fit."""
     from drive_emulator.ethercat.link import EthernetLink
 
-    if args.deployment or args.drive_host or args.tls:
+    if args.deployment or args.drive_host:
         raise ConfigError(
-            "--ethercat starts the plant, the segment and the dashboard on this machine, over "
-            "plain TCP on loopback: it takes neither --deployment, --drive-host nor --tls"
+            "--ethercat starts the plant, the segment and the dashboard on this machine, on "
+            "loopback (over TLS with --tls): it takes neither --deployment nor --drive-host"
         )
     EthernetLink(args.ethercat).close()  # raises ConfigError with the reason
     args.mode = Pacing.REALTIME.value
@@ -1192,13 +1192,13 @@ def cmd_master_request(args: argparse.Namespace) -> int:
 
 
 def cmd_certs(args: argparse.Namespace) -> int:
-    from hil.certificates import IDENTITIES, make_certificates
+    from hil.certificates import IDENTITIES, PLACE_OF_IDENTITY, make_certificates
 
     deployment = _deployment(args)
     addresses = {}
     if deployment is not None:
         for identity in IDENTITIES:
-            host = deployment.host_of(identity)
+            host = deployment.host_of(PLACE_OF_IDENTITY.get(identity, identity))
             if host is not None:
                 addresses[identity] = [host.address]
     written = make_certificates(args.out, addresses, days=args.days, replace=args.replace)

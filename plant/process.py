@@ -36,7 +36,7 @@ from contract.errors import ConfigError, FaultRequestError, HilError, WireError
 from contract.fault_request import PLANT, FaultRequest
 from contract.inbox import Inbox
 from contract.injection_service import InjectionService
-from contract.keys import Keys, trailing_number
+from contract.keys import Keys, trailing_number, trailing_run
 from contract.pacing import Pacing
 from contract.process import (
     DropCounter,
@@ -172,8 +172,10 @@ class PlantNode:
     def _on_command_batch(self, key: str, payload: bytes) -> None:
         try:
             batch = PlantCommandBatch.decode(payload)
-            if trailing_number(key) != batch.commands[0].joint:
-                raise WireError(f"batch from joint {batch.commands[0].joint} on {key}")
+            # The key's run is what the access control checked: the batch must be it.
+            joints = [command.joint for command in batch.commands]
+            if joints != list(trailing_run(key)):
+                raise WireError(f"batch of joints {joints} on {key}")
             for command in batch.commands:
                 _check_joint(command.joint)
         except (WireError, ValueError) as error:

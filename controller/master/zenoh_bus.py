@@ -12,7 +12,7 @@ from contract.errors import BringUpError, RigTimeoutError, WireError
 from contract.fault_request import FaultRequest, Target, target_key
 from contract.inbox import Inbox
 from contract.json_request import json_request
-from contract.keys import Keys, trailing_number
+from contract.keys import Keys, trailing_number, trailing_run
 from contract.process import DropCounter, PeerWatch
 from contract.wire import (
     InputBatch,
@@ -108,8 +108,11 @@ class ZenohBus:
         what = "input batch" if batched else "input frame"
         try:
             frames = InputBatch.decode(payload).frames if batched else (InputFrame.decode(payload),)
-            if trailing_number(str(sample.key_expr)) != frames[0].slave:
-                raise WireError(f"{what} of slave {frames[0].slave} on {sample.key_expr}")
+            key = str(sample.key_expr)
+            # The key is what the access control checked: a frame's slave, a batch's run.
+            slaves = [inputs.slave for inputs in frames]
+            if slaves != list(trailing_run(key) if batched else (trailing_number(key),)):
+                raise WireError(f"{what} of slaves {slaves} on {key}")
             for inputs in frames:
                 self._check_slave(inputs.slave)
         except (WireError, ValueError) as error:

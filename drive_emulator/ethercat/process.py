@@ -27,6 +27,7 @@ from collections import deque
 
 import zenoh
 
+from contract.access_control import SEGMENT_IDENTITY
 from contract.arm import JOINT_COUNT
 from contract.errors import HilError, RigTimeoutError, WireError
 from contract.inbox import Inbox
@@ -98,7 +99,9 @@ class SegmentNode:
         self._state: PlantState | None = None
         self._plant_lost = False
         self._said_stale: set[int] = set()
-        self._publisher = session.declare_publisher(keys.plant_command_batch(1), express=True)
+        self._publisher = session.declare_publisher(
+            keys.plant_command_batch(1, JOINT_COUNT), express=True
+        )
         # What the drives report, for displays: no master of ours publishes it here.
         self._slave_publisher = session.declare_publisher(keys.slave_telemetry)
         self._telemetry_every = max(1, round(SLAVE_TELEMETRY_PERIOD_S / segment.cycle_ns * 1e9))
@@ -300,7 +303,7 @@ def main(args: argparse.Namespace) -> int:
         return 2
     request_realtime_priority("drive")
     try:
-        session, keys = open_rig_session(args, "drive1")
+        session, keys = open_rig_session(args, SEGMENT_IDENTITY)
     except HilError as error:
         link.close()
         print(f"segment: {error}", file=sys.stderr)

@@ -70,8 +70,8 @@ def main() -> int:
     targets += [(keys.input_frame(s), MessageType.INPUT_FRAME) for s in range(1, 7)]
     targets += [(keys.plant_command(j), MessageType.PLANT_COMMAND) for j in range(1, 7)]
     targets += [(keys.telemetry, MessageType.TELEMETRY)]
-    targets += [(keys.input_batch(1), MessageType.INPUT_BATCH)]
-    targets += [(keys.plant_command_batch(1), MessageType.PLANT_COMMAND_BATCH)]
+    targets += [(keys.input_batch(1, 6), MessageType.INPUT_BATCH)]
+    targets += [(keys.plant_command_batch(1, 6), MessageType.PLANT_COMMAND_BATCH)]
     # Out of range: a plant command whose torque is not a number.
     nan_command = HEADER.pack(MAGIC, WIRE_VERSION, MessageType.PLANT_COMMAND, 5) + struct.pack(
         "<BBxxid", 1, 0, 0, float("nan")

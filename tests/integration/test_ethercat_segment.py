@@ -477,3 +477,40 @@ def test_a_free_run_chosen_beside_an_active_sync0_is_refused_in_pre_op(bench):
         assert started["al_status_code"] == [0x0030] * 6
     finally:
         master.close()
+
+
+def test_a_secure_segment_runs_with_its_own_identity(tmp_path):
+    """``hil up --ethercat --tls``: the segment is ``segment``, speaks for the six drives
+    and publishes their telemetry; a SOEM master on the wire takes them to OP."""
+    reason = _skip_reason()
+    if reason:
+        pytest.skip(reason)
+    from hil.certificates import make_certificates
+
+    make_certificates(tmp_path / "tls")
+    cable = VethCable()
+    rig = RigRun(tmp_path / "rig")
+    tls = ("--tls", str(tmp_path / "tls"))
+    master = None
+    try:
+        cable.create()
+        rig.start(
+            *("up", "--ethercat", cable.segment_end, "--cycle-ms", str(CYCLE_MS)),
+            *("--no-dashboard", *tls),
+        )
+        report = rig.wait_for(
+            lambda: (r := rig.status(*tls)) and len(r.get("processes", [])) == 7 and r,
+            60,
+            "the plant and six slaves, over TLS",
+        )
+        assert len(report["slaves"]) == 6
+        master = SoemMaster(cable)
+        assert master.ask("init")["count"] == 6
+        assert master.ask("op")["al"] == [8] * 6
+        assert "did not match any configured ACL subject" not in rig.output()
+    finally:
+        if master is not None:
+            master.close()
+        rig.cleanup()
+        cable.remove()
+    assert_nothing_left(rig)

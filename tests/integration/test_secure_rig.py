@@ -25,7 +25,7 @@ from contract.access_control import AccessControl
 from contract.log_file import finished_recording
 from contract.rig_layout import ROLES
 from contract.session import SessionConfig, TlsIdentity, open_session
-from contract.wire import InputFrame, OutputFrame, RxPdo
+from contract.wire import InputFrame, OutputFrame, PlantCommand, RxPdo
 from controller.master.bus_cycle import MasterConfig
 from hil.certificates import CertificateAuthority, make_certificates, write_identity
 from hil.local_rig import local_experiment
@@ -44,10 +44,13 @@ STRANGER = "mallory"
 
 SET_POINTS, INPUTS, COMMANDS = "set-points", "inputs", "commands"
 SLAVE_ANSWERS, PLANT_ANSWERS = "answers as slave 1", "answers as the plant"
-ATTACKS = (SET_POINTS, INPUTS, COMMANDS, SLAVE_ANSWERS, PLANT_ANSWERS)
+SLAVE_ERRORS = "error replies as slave 1"
+FORGED_REPLIES = "slave 1's TxPDO and joint 1's command, each cycle"
+ATTACKS = (SET_POINTS, INPUTS, COMMANDS, SLAVE_ANSWERS, PLANT_ANSWERS, FORGED_REPLIES)
 """What an intruder tries: full-torque set-points on the master's frame key, a drive's
-inputs, the master's ``stop`` and a fault injection, and answering as slave 1's mailbox
-and as the plant's control."""
+inputs, the master's ``stop`` and a fault injection, answering as slave 1's mailbox and
+as the plant's control, and, on every frame the master sends, a forged TxPDO of slave 1
+for that cycle and a 25 N·m command for joint 1 (racing slave 1's drive)."""
 
 
 @pytest.fixture(scope="module")
@@ -97,21 +100,39 @@ class Intruder(threading.Thread):
         self.asked: list[str] = []
         """Queries of the rig that reached the intruder's queryables."""
         self.telemetry = 0
+        self.forged = 0
+        """Forged replies put (one per frame seen)."""
         self.attempts = 0
         """Rounds of attempts made (so that a refusal is not an intruder that never ran)."""
         self.halt = threading.Event()
 
     def _answer(self, query) -> None:
         self.asked.append(str(query.key_expr))
-        query.reply(query.key_expr, b"\x00" * 16)
+        if SLAVE_ERRORS in self.attacks:
+            query.reply_err(b"slave 1: mailbox busy")
+        else:
+            query.reply(query.key_expr, b"\x00" * 16)
         query.drop()
+
+    def _forge(self, session, sample) -> None:
+        """Slave 1's reply and joint 1's command for the frame's cycle, at once."""
+        cycle = OutputFrame.decode(sample.payload.to_bytes()).cycle
+        inputs = InputFrame(cycle, 1, 8, 0, 0x27, 10, 123_456, 0, 0, 0, 3, 0, 0)
+        session.put(f"{self.prefix}/ecat/in/1", inputs.encode())
+        command = PlantCommand(cycle, 1, False, 0, 25.0)
+        session.put(f"{self.prefix}/plant/cmd/1", command.encode())
+        self.forged += 1
 
     def run(self) -> None:
         session = open_session(self.config)
         p = self.prefix
         declared = [session.declare_subscriber(f"{p}/telemetry/master", self._on_telemetry)]
-        if SLAVE_ANSWERS in self.attacks:
+        if SLAVE_ANSWERS in self.attacks or SLAVE_ERRORS in self.attacks:
             declared.append(session.declare_queryable(f"{p}/ecat/sdo/1", self._answer))
+        if FORGED_REPLIES in self.attacks:
+            declared.append(
+                session.declare_subscriber(f"{p}/ecat/out", lambda s: self._forge(session, s))
+            )
         if PLANT_ANSWERS in self.attacks:
             declared.append(session.declare_queryable(f"{p}/plant/control", self._answer))
         try:
@@ -170,9 +191,14 @@ def _intruders(rig, certificates) -> dict[str, Intruder]:
         ),
         "no role": (tls(_files(rig_files, STRANGER)), ATTACKS),
         "observer": (tls(_files(rig_files, "observer")), ATTACKS),
-        # A drive may put inputs and answer as a slave: that is its role. It may not
-        # command the master, inject faults, put set-points or answer as the plant.
-        "a drive's certificate": (tls(_files(rig_files, "drive3")), (SET_POINTS, COMMANDS)),
+        # A drive speaks for its own slave only: drive 3's certificate may not speak for
+        # slave 1 (its inputs, mailbox, joint), command the master, inject faults, put
+        # set-points or answer as the plant.
+        "a drive's certificate": (tls(_files(rig_files, "drive3")), ATTACKS),
+        "a drive's certificate, erring as slave 1": (
+            tls(_files(rig_files, "drive3")),
+            (SLAVE_ERRORS,),
+        ),
     }
     return {
         name: Intruder(config, rig.prefix, attacks) for name, (config, attacks) in configs.items()
@@ -181,12 +207,6 @@ def _intruders(rig, certificates) -> dict[str, Intruder]:
 
 def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, certificates):
     intruders = _intruders(rig, certificates)
-    plant_answerer = Intruder(
-        SessionConfig(connect=_endpoints(rig, "tls"), tls=_files(certificates / "rig", "drive3")),
-        rig.prefix,
-        (PLANT_ANSWERS,),
-    )
-    intruders["a drive's certificate, as the plant"] = plant_answerer
     for intruder in intruders.values():
         intruder.start()
     try:
@@ -208,8 +228,8 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     assert summarize(recording).channels, "nothing recorded"
     nothing = {name: ([], []) for name in intruders}
     # Nobody's query answered, and none of the intruders' mailbox and plant queryables
-    # asked by the master (a drive's certificate may answer as a slave, so it tries
-    # only the plant's control, which the master asks at every start of run).
+    # asked by the master (it asks slave 1's mailbox at bring-up and the plant's control
+    # at every start of run).
     seen = {name: (i.answers, i.asked) for name, i in intruders.items()}
     assert seen == nothing
     # No process refused one of their queries either: the rig never saw them.
@@ -218,16 +238,29 @@ def test_a_secure_run_gives_the_plain_bits_and_intruders_change_nothing(rig, cer
     assert all(i.attempts > 10 for i in intruders.values()), {
         name: i.attempts for name, i in intruders.items()
     }
+    # The forger saw the master's frames and raced slave 1 on every one of them.
+    assert intruders["a drive's certificate"].forged > 100
     # Connected and reading: the observer and the drive's certificate receive the
     # telemetry; nobody else does.
     received = {name: i.telemetry > 0 for name, i in intruders.items()}
-    readers = {"observer", "a drive's certificate", "a drive's certificate, as the plant"}
+    readers = {"observer", "a drive's certificate", "a drive's certificate, erring as slave 1"}
     assert received == {name: name in readers for name in intruders}, received
     # What the rig's processes saw of it, in their logs: refused handshakes, and the
     # authenticated identity that has no role.
     output = rig.output()
     assert "zenoh_link_tls" in output, output[-3000:]
     assert "did not match any configured ACL subject" in output, output[-3000:]
+    assert_nothing_left(rig)
+
+
+def test_a_secure_drive_host_speaks_for_its_slaves_with_its_own_identity(rig, certificates):
+    """The drive host is ``drives1-6``: its batches and its six slaves' keys are its own."""
+    code = rig.run(
+        *("--drive-host", "--duration", "1", "--seed", "7", "--tls", str(certificates / "rig"))
+    )
+    assert code == 0, rig.output()[-3000:]
+    local = local_experiment(MasterConfig(duration_s=1.0, seed=7))
+    assert without_timing(rig.result()) == without_timing(local)
     assert_nothing_left(rig)
 
 
