@@ -46,7 +46,7 @@ from contract.rig_layout import (
 from contract.scenario import DEFAULT_PAYLOAD_OFFSET_M
 from contract.stop_signal import StopSignal
 from hil.campaigns.run_config import RIGS
-from hil.deployment import add_client_options, add_tls_option, client_layout
+from hil.deployment import RIG_OPTIONS, add_client_options, add_tls_option, client_layout
 from hil.launcher import Launcher, free_base_port
 from hil.one_shot import CLIENT_MARGIN_S, OneShot, client_watchdog, one_shot
 
@@ -78,23 +78,27 @@ def _add_rig_options(parser: argparse.ArgumentParser, default_base_port: int | N
     parser.add_argument(
         "--mode",
         choices=[p.value for p in Pacing],
-        default=Pacing.LOCKSTEP.value,
+        default=RIG_OPTIONS["mode"],
         help="pacing (default: lockstep)",
     )
     parser.add_argument(
         "--seed",
         type=int,
-        default=None,
+        default=RIG_OPTIONS["seed"],
         help="seed of every random draw (default: the case's, or 0)",
     )
-    parser.add_argument("--cycle-ms", type=float, default=1.0, help="bus cycle [ms] (default 1)")
     parser.add_argument(
-        "--jitter", default="none", help="drives' Sync0 jitter, e.g. gaussian:std=20us"
+        "--cycle-ms", type=float, default=RIG_OPTIONS["cycle_ms"], help="bus cycle [ms] (default 1)"
+    )
+    parser.add_argument(
+        "--jitter",
+        default=RIG_OPTIONS["jitter"],
+        help="drives' Sync0 jitter, e.g. gaussian:std=20us",
     )
     parser.add_argument(
         "--payload-kg",
         type=float,
-        default=None,
+        default=RIG_OPTIONS["payload_kg"],
         help="payload on the flange [kg], in place of a case's (default: the case's, or none)",
     )
     parser.add_argument(
@@ -157,6 +161,7 @@ def _resolve(args: argparse.Namespace, build: bool = True) -> None:
     from controller.master.process import experiment_spec
     from drive_emulator.drive import DriveConfig
 
+    _deployment(args)  # its [rig] table's values become the options (or one is refused)
     cycle_s = args.cycle_ms * 1e-3
     DriveConfig(slave=1, cycle_s=cycle_s, jitter=parse_jitter(args.jitter))
     MasterConfig(cycle_s=cycle_s, duration_s=args.duration)

@@ -19,6 +19,19 @@ A small TOML file (``hil run --deployment FILE``, ``hil up --deployment FILE``):
     recorder = "controller"   # optional (with --record)
     dashboard = "controller"  # optional (hil up): the page is served at that address
 
+    [rig]                  # optional: the rig's options, the same on every host
+    mode = "realtime"      # --mode
+    seed = 7               # --seed
+    cycle_ms = 2.0         # --cycle-ms
+    jitter = "gaussian:std=20us"   # --jitter
+    payload_kg = 1.5       # --payload-kg
+    profile = "realistic"  # --profile
+    drive_host = true      # --drive-host
+
+A value of ``[rig]`` is the rig's: a command given the deployment takes it, and an
+option given on its command line with another value is refused with both (so that
+``hil up --deployment FILE --host NAME`` on each host starts one rig, not several).
+
 Every process listens at its host's address and dials those before it
 (:class:`contract.rig_layout.RigLayout`), so the rig forms the same full mesh of zenoh
 peers as on one machine, over the hosts' network. ``drive3 = "other"`` puts one drive
@@ -55,7 +68,19 @@ DRIVES = "drives"
 PLACEABLE = (*ROLES, RECORDER_ROLE, DASHBOARD_ROLE, ROUTER_ROLE)
 """Every process a deployment may place."""
 
-_TOP_KEYS = {"prefix", "base_port", "hosts", "processes"}
+_TOP_KEYS = {"prefix", "base_port", "hosts", "processes", "rig"}
+
+RIG_OPTIONS: dict[str, object] = {
+    "mode": "lockstep",
+    "seed": None,
+    "cycle_ms": 1.0,
+    "jitter": "none",
+    "payload_kg": None,
+    "profile": None,
+    "drive_host": False,
+}
+"""The options a ``[rig]`` table may set, with the commands' defaults (which the
+commands' parsers take from here)."""
 _HOST_KEYS = {"address", "launch"}
 
 
@@ -87,6 +112,8 @@ class Deployment:
     """Port of the master; role i listens on base_port + i."""
     source: str = field(default="", compare=False)
     """Where it was read from, for messages."""
+    rig: dict[str, object] = field(default_factory=dict)
+    """The rig's options the file sets (its ``[rig]`` table, keys of :data:`RIG_OPTIONS`)."""
 
     def host_of(self, role: str) -> Host | None:
         """The host ``role`` runs on (None: not placed, it runs on this machine)."""
@@ -149,9 +176,47 @@ def parse_deployment(data: dict, source: str = "deployment") -> Deployment:
         raise ConfigError(f"{where}: base_port must be an integer, got {base_port!r}")
     hosts = _hosts(data.get("hosts"), where)
     placement = _placement(data.get("processes"), hosts, where)
-    deployment = Deployment(hosts, placement, prefix, base_port, source)
+    rig = _rig(data.get("rig", {}), where)
+    deployment = Deployment(hosts, placement, prefix, base_port, source, rig)
     deployment.layout(prefix or "hil")  # checks the port range and the addresses
     return deployment
+
+
+def _rig(table, where: str) -> dict[str, object]:
+    """The ``[rig]`` table, each value checked as its option would be."""
+    from contract.jitter import parse_jitter
+    from contract.pacing import Pacing
+
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where}: rig must be a table, got {table!r}")
+    unknown = set(table) - set(RIG_OPTIONS)
+    if unknown:
+        raise ConfigError(
+            f"{where}: rig: unknown keys {sorted(unknown)}; expected {sorted(RIG_OPTIONS)}"
+        )
+
+    def number(value) -> bool:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    checks = {
+        "mode": (lambda v: v in [p.value for p in Pacing], "lockstep or realtime"),
+        "seed": (
+            lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
+            "an integer ≥ 0",
+        ),
+        "cycle_ms": (lambda v: number(v) and 0.1 <= v <= 100, "a cycle in [0.1, 100] ms"),
+        "jitter": (lambda v: isinstance(v, str), "a jitter model, e.g. gaussian:std=20us"),
+        "payload_kg": (lambda v: number(v) and v >= 0, "a mass ≥ 0 kg"),
+        "profile": (lambda v: isinstance(v, str) and bool(v), "a profile's name or file"),
+        "drive_host": (lambda v: isinstance(v, bool), "true or false"),
+    }
+    for key, value in table.items():
+        good, expected = checks[key]
+        if not good(value):
+            raise ConfigError(f"{where}: rig.{key} must be {expected}, got {value!r}")
+    if "jitter" in table:
+        parse_jitter(table["jitter"])  # a ConfigError naming what is wrong
+    return {key: float(v) if key in ("cycle_ms", "payload_kg") else v for key, v in table.items()}
 
 
 def _hosts(table, where: str) -> dict[str, Host]:
@@ -221,6 +286,17 @@ def from_arguments(args) -> Deployment | None:
             f"--base-port {args.base_port} contradicts the deployment's base_port "
             f"{deployment.base_port} ({path})"
         )
+    for key, value in deployment.rig.items():
+        if not hasattr(args, key):
+            continue  # a command without that option (hil status, …)
+        given = getattr(args, key)
+        if given != RIG_OPTIONS[key] and given != value:
+            option = "--" + key.replace("_", "-")
+            raise ConfigError(
+                f"{option} {given} contradicts the deployment's rig.{key} = {value!r} ({path}): "
+                "the file's values are the rig's; leave the option out or change the file"
+            )
+        setattr(args, key, value)
     return deployment
 
 

@@ -115,3 +115,74 @@ def test_parse_takes_the_tables_of_a_file():
         .endpoint("plant")
         .startswith("tcp/127.0.0.1:")
     )
+
+
+RIG = """
+[rig]
+mode = "realtime"
+seed = 7
+cycle_ms = 2
+jitter = "gaussian:std=20us"
+payload_kg = 1.5
+profile = "realistic"
+drive_host = true
+"""
+
+
+def hil_arguments(*words: str) -> argparse.Namespace:
+    from hil.cli import build_parser
+
+    return build_parser().parse_args(["run", "--out", "x", *words])
+
+
+def test_the_rig_table_gives_every_host_the_same_options(tmp_path):
+    from hil.deployment import from_arguments
+
+    path = tmp_path / "rig.toml"
+    path.write_text(GOOD + RIG)
+    args = hil_arguments("--deployment", str(path))
+    from_arguments(args)
+    assert (args.mode, args.seed, args.cycle_ms, args.jitter) == (
+        "realtime",
+        7,
+        2.0,
+        "gaussian:std=20us",
+    )
+    assert (args.payload_kg, args.profile, args.drive_host) == (1.5, "realistic", True)
+    # The same value given again is no contradiction.
+    from_arguments(hil_arguments("--deployment", str(path), "--seed", "7", "--mode", "realtime"))
+
+
+@pytest.mark.parametrize(
+    ("words", "why"),
+    [
+        (("--seed", "3"), r"--seed 3 contradicts the deployment's rig.seed = 7"),
+        (("--cycle-ms", "1.5"), r"--cycle-ms 1.5 contradicts the deployment's rig.cycle_ms = 2.0"),
+        (("--profile", "ideal"), r"--profile ideal contradicts .*rig.profile = 'realistic'"),
+    ],
+)
+def test_an_option_against_the_rig_table_is_refused_with_both_values(tmp_path, words, why):
+    from hil.deployment import from_arguments
+
+    path = tmp_path / "rig.toml"
+    path.write_text(GOOD + RIG)
+    with pytest.raises(ConfigError, match=why):
+        from_arguments(hil_arguments("--deployment", str(path), *words))
+
+
+@pytest.mark.parametrize(
+    ("line", "why"),
+    [
+        ('mode = "fast"', "rig.mode must be lockstep or realtime, got 'fast'"),
+        ("seed = -1", "rig.seed must be an integer ≥ 0"),
+        ("cycle_ms = 0", r"rig.cycle_ms must be a cycle in \[0.1, 100\] ms"),
+        ('jitter = "wobbly"', "jitter"),
+        ("drive_host = 1", "rig.drive_host must be true or false"),
+        ("speed = 2", r"rig: unknown keys \['speed'\]"),
+    ],
+)
+def test_a_bad_rig_table_is_refused(tmp_path, line, why):
+    path = tmp_path / "rig.toml"
+    path.write_text(GOOD + "\n[rig]\n" + line + "\n")
+    with pytest.raises(ConfigError, match=why):
+        load_deployment(path)
