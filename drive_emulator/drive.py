@@ -451,6 +451,7 @@ class Drive:
                 set=self._choose_synchronization,
             )
             od.constant(index, 2, "Cycle time [ns]", u32, round(self.config.cycle_s * 1e9))
+            od.add_live(index, 4, "Sync modes supported", u16, self._synchronizations_word)
             od.add_live(
                 index,
                 0x0B,
@@ -585,6 +586,12 @@ class Drive:
             return SdoAbort.VALUE_RANGE
         self._requested_mode = value
         return SdoAbort.OK
+
+    def _synchronizations_word(self) -> int:
+        """0x1C32:04 / 0x1C33:04 (ETG.1020): bit 0 free run, bits 2–3 = 01 DC SYNC0."""
+        supported = self.synchronizations_supported
+        free_run = SYNCHRONIZATION_FREE_RUN in supported
+        return int(free_run) | (int(SYNCHRONIZATION_DC_SYNC0 in supported) << 2)
 
     def _choose_synchronization(self, value: int) -> SdoAbort:
         """0x1C32:01 / 0x1C33:01 written: in PRE-OP, a type the drive supports."""

@@ -333,7 +333,7 @@
               </DataType>
               <DataType>
                 <Name>DT1C32</Name>
-                <BitSize>88</BitSize>
+                <BitSize>104</BitSize>
                 <SubItem>
                   <SubIdx>0</SubIdx>
                   <Name>Output sync manager parameter: highest subindex</Name>
@@ -365,11 +365,21 @@
                   </Flags>
                 </SubItem>
                 <SubItem>
+                  <SubIdx>4</SubIdx>
+                  <Name>Sync modes supported</Name>
+                  <Type>UINT</Type>
+                  <BitSize>16</BitSize>
+                  <BitOffs>64</BitOffs>
+                  <Flags>
+                    <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
                   <SubIdx>11</SubIdx>
                   <Name>SM event missed counter</Name>
                   <Type>UINT</Type>
                   <BitSize>16</BitSize>
-                  <BitOffs>64</BitOffs>
+                  <BitOffs>80</BitOffs>
                   <Flags>
                     <Access>ro</Access>
                   </Flags>
@@ -379,7 +389,7 @@
                   <Name>Sync error</Name>
                   <Type>BOOL</Type>
                   <BitSize>8</BitSize>
-                  <BitOffs>80</BitOffs>
+                  <BitOffs>96</BitOffs>
                   <Flags>
                     <Access>ro</Access>
                   </Flags>
@@ -387,7 +397,7 @@
               </DataType>
               <DataType>
                 <Name>DT1C33</Name>
-                <BitSize>88</BitSize>
+                <BitSize>104</BitSize>
                 <SubItem>
                   <SubIdx>0</SubIdx>
                   <Name>Input sync manager parameter: highest subindex</Name>
@@ -419,11 +429,21 @@
                   </Flags>
                 </SubItem>
                 <SubItem>
+                  <SubIdx>4</SubIdx>
+                  <Name>Sync modes supported</Name>
+                  <Type>UINT</Type>
+                  <BitSize>16</BitSize>
+                  <BitOffs>64</BitOffs>
+                  <Flags>
+                    <Access>ro</Access>
+                  </Flags>
+                </SubItem>
+                <SubItem>
                   <SubIdx>11</SubIdx>
                   <Name>SM event missed counter</Name>
                   <Type>UINT</Type>
                   <BitSize>16</BitSize>
-                  <BitOffs>64</BitOffs>
+                  <BitOffs>80</BitOffs>
                   <Flags>
                     <Access>ro</Access>
                   </Flags>
@@ -433,7 +453,7 @@
                   <Name>Sync error</Name>
                   <Type>BOOL</Type>
                   <BitSize>8</BitSize>
-                  <BitOffs>80</BitOffs>
+                  <BitOffs>96</BitOffs>
                   <Flags>
                     <Access>ro</Access>
                   </Flags>
@@ -774,7 +794,7 @@
                 <Index>#x1C32</Index>
                 <Name>Output sync manager parameter</Name>
                 <Type>DT1C32</Type>
-                <BitSize>88</BitSize>
+                <BitSize>104</BitSize>
                 <Info>
                   <SubItem>
                     <Name>Output sync manager parameter: highest subindex</Name>
@@ -792,6 +812,9 @@
                     </Info>
                   </SubItem>
                   <SubItem>
+                    <Name>Sync modes supported</Name>
+                  </SubItem>
+                  <SubItem>
                     <Name>SM event missed counter</Name>
                   </SubItem>
                   <SubItem>
@@ -806,7 +829,7 @@
                 <Index>#x1C33</Index>
                 <Name>Input sync manager parameter</Name>
                 <Type>DT1C33</Type>
-                <BitSize>88</BitSize>
+                <BitSize>104</BitSize>
                 <Info>
                   <SubItem>
                     <Name>Input sync manager parameter: highest subindex</Name>
@@ -822,6 +845,9 @@
                     <Info>
                       <DefaultData>40420F00</DefaultData>
                     </Info>
+                  </SubItem>
+                  <SubItem>
+                    <Name>Sync modes supported</Name>
                   </SubItem>
                   <SubItem>
                     <Name>SM event missed counter</Name>

@@ -833,6 +833,7 @@ def test_the_rigs_drive_reports_dc_sync0_and_refuses_free_run() -> None:
         assert bench.download(index, 1, struct.pack("<H", 0)).abort_code == SdoAbort.VALUE_RANGE
         assert bench.download(index, 1, struct.pack("<H", 2)).abort_code == 0
         assert u32(bench.upload(index, 2)) == 1_000_000
+        assert bench.upload(index, 4).data == struct.pack("<H", 0b100)  # DC SYNC0 only
     bench.al(AlState.SAFE_OP)
     response = bench.download(0x1C32, 1, struct.pack("<H", 2))
     assert response.abort_code == SdoAbort.DEVICE_STATE

@@ -635,6 +635,7 @@ def test_the_sync_type_in_force_follows_the_escs_sync0(clock, segment) -> None:
     to_pre_op_with_process_data(segment)
     for index in (0x1C32, 0x1C33):
         assert sdo_read(segment, STATIONS[0], index, 1, 2) == 0  # free run
+        assert sdo_read(segment, STATIONS[0], index, 4, 2) == 0b101  # free run and DC SYNC0
     activate_sync0(segment, STATIONS[0], system_time(segment, STATIONS[0]), MILLISECOND)
     for index in (0x1C32, 0x1C33):
         assert sdo_read(segment, STATIONS[0], index, 1, 2) == 2  # DC SYNC0
