@@ -143,6 +143,18 @@ def _wait_inputs(master: SoemMaster, predicate, what: str, timeout_s: float = 10
     return inputs
 
 
+def _enable(master: SoemMaster) -> dict:
+    """The CiA 402 sequence to Operation enabled on every drive; the inputs then."""
+    for controlword in (0x0006, 0x0007, 0x000F):
+        master.ask("outputs", controlword=controlword, torques=[0] * 6)
+        time.sleep(0.1)
+    return _wait_inputs(
+        master,
+        lambda i: all(s & STATE_MASK == OPERATION_ENABLED for s in i["statusword"]),
+        "Operation enabled",
+    )
+
+
 def _esi_device() -> ElementTree.Element:
     return ElementTree.fromstring(esi_text(CYCLE_MS * 1e-3)).find("Descriptions/Devices/Device")
 
@@ -202,14 +214,7 @@ def test_a_soem_master_configures_enables_moves_and_loses_the_drives(bench):
         assert operational["al"] == [8] * 6
 
         # The CiA 402 sequence enables the six drives in CST.
-        for controlword in (0x0006, 0x0007, 0x000F):
-            master.ask("outputs", controlword=controlword, torques=[0] * 6)
-            time.sleep(0.1)
-        enabled = _wait_inputs(
-            master,
-            lambda i: all(s & STATE_MASK == OPERATION_ENABLED for s in i["statusword"]),
-            "Operation enabled",
-        )
+        enabled = _enable(master)
         assert enabled["mode_display"] == [10] * 6
         assert enabled["dc_time_ns"] > 0
 
@@ -449,14 +454,7 @@ def test_a_start_up_sdo_list_configures_the_drives_for_op(bench):
         values = [r["data"] for r in master.ask("sdo_read_many", reads=reads)["results"]]
         assert values == [data for _ in range(6) for *_, data in START_UP_DC]
         assert master.ask("op")["al"] == [8] * 6
-        for controlword in (0x0006, 0x0007, 0x000F):
-            master.ask("outputs", controlword=controlword, torques=[0] * 6)
-            time.sleep(0.1)
-        enabled = _wait_inputs(
-            master,
-            lambda i: all(s & STATE_MASK == OPERATION_ENABLED for s in i["statusword"]),
-            "Operation enabled",
-        )
+        enabled = _enable(master)
         assert enabled["mode_display"] == [10] * 6
         master.ask("outputs", controlword=0x000F, torques=[0, 0, 0, 0, 0, 40])
         pushed = _wait_inputs(master, lambda i: i["torque"][5] == 40, "joint 6's torque")
