@@ -219,6 +219,7 @@ class Drive:
         """The layers it was started with: what :data:`LAUNCH_PROFILE_NUMBER` restores."""
         self._make_layers()
         self.pdo_assigned = {2: True, 3: True}
+        """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.synchronizations_supported: tuple[int, ...] = (SYNCHRONIZATION_DC_SYNC0,)
         """The synchronisation types a master may choose (0x1C32:01): what the drive's
         trigger can do (the rig's master emulates SYNC0; an EtherCAT segment runs free
@@ -228,7 +229,6 @@ class Drive:
         self.synchronization_source: Callable[[], int] = lambda: SYNCHRONIZATION_DC_SYNC0
         """What the drive's cycle is synchronised to now, as what triggers it says (the
         rig's master: its SYNC0 instants; a segment: its ESC's SYNC0 activation)."""
-        """Sync manager → whether its one PDO is assigned (0x1C12:00, 0x1C13:00 = 1)."""
         self.od = self._build_dictionary()
 
     def _make_layers(self) -> None:
@@ -288,9 +288,13 @@ class Drive:
             if self._cycles_without_frame >= self._watchdog_cycles:
                 self.communication_lost()
                 al_state = al.state
-        if self._was_op and al_state is not AlState.OP:
+        in_op = al_state is AlState.OP
+        if in_op and not self._was_op:
+            # Into OP: the SDO values are in force until the first RxPDO is applied.
+            self._controlword, self._target_torque = self._sdo_controlword, self._sdo_target_torque
+        elif self._was_op and not in_op:
             self._leave_op()
-        self._was_op = al_state is AlState.OP
+        self._was_op = in_op
 
         if al_state is AlState.OP:
             latency_s = config.bus_latency_s

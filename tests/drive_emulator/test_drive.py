@@ -837,3 +837,16 @@ def test_the_rigs_drive_reports_dc_sync0_and_refuses_free_run() -> None:
     bench.al(AlState.SAFE_OP)
     response = bench.download(0x1C32, 1, struct.pack("<H", 2))
     assert response.abort_code == SdoAbort.DEVICE_STATE
+
+
+def test_into_op_the_sdo_values_hold_until_the_first_rxpdo_is_applied() -> None:
+    """A drive back in OP does not take the controlword of its previous stay there."""
+    bench = running(slave=5)
+    bench.send(0x0F, torque=300)
+    assert bench.al(AlState.SAFE_OP).index == AlState.SAFE_OP
+    bench.send(0)  # outputs valid again in SAFE-OP, so that OP may be asked
+    assert bench.al(AlState.OP).index == AlState.OP
+    _, command = bench.cycle(None)  # OP's first Sync0 without a frame
+    assert bench.upload(0x6040, 0).data == struct.pack("<H", 0)  # not the old 0x0F
+    assert bench.upload(0x6071, 0).data == i16(0)
+    assert command.brake_engaged and command.torque_nm == 0.0
