@@ -173,7 +173,8 @@ def make_certificates(
     if (directory / TLS_CA_FILE).exists() and not replace:
         raise ConfigError(
             f"{directory} already holds a CA ({TLS_CA_FILE}); certificates made from it "
-            "would stop working: give another directory, or --replace to make a new CA"
+            "would stop working: give another directory, --add to issue only the identities "
+            "it lacks from that CA, or --replace to make a new CA"
         )
     directory.mkdir(parents=True, exist_ok=True)
     os.chmod(directory, 0o700)
@@ -186,6 +187,23 @@ def make_certificates(
         written += write_identity(
             directory, authority, identity, (addresses or {}).get(identity, ())
         )
+    return written
+
+
+def add_missing_identities(
+    directory: Path, addresses: Mapping[str, Iterable[str]] | None = None
+) -> list[Path]:
+    """Issue, from ``directory``'s own CA, the identities of :data:`IDENTITIES` it has no
+    certificate for (a directory made by an older ``hil certs``), valid as long as the CA;
+    the others and the CA stay as they are. Returns the files written."""
+    directory = Path(directory)
+    authority = CertificateAuthority.load(directory)
+    written: list[Path] = []
+    for identity in IDENTITIES:
+        if not (directory / f"{identity}.pem").exists():
+            written += write_identity(
+                directory, authority, identity, (addresses or {}).get(identity, ())
+            )
     return written
 
 

@@ -1197,7 +1197,12 @@ def cmd_master_request(args: argparse.Namespace) -> int:
 
 
 def cmd_certs(args: argparse.Namespace) -> int:
-    from hil.certificates import IDENTITIES, PLACE_OF_IDENTITY, make_certificates
+    from hil.certificates import (
+        IDENTITIES,
+        PLACE_OF_IDENTITY,
+        add_missing_identities,
+        make_certificates,
+    )
 
     deployment = _deployment(args)
     addresses = {}
@@ -1206,6 +1211,17 @@ def cmd_certs(args: argparse.Namespace) -> int:
             host = deployment.host_of(PLACE_OF_IDENTITY.get(identity, identity))
             if host is not None:
                 addresses[identity] = [host.address]
+    if args.add:
+        if args.replace:
+            raise ConfigError("--add keeps the directory's CA, --replace makes a new one: not both")
+        written = add_missing_identities(args.out, addresses)
+        added = sorted({path.stem for path in written})
+        print(
+            f"hil certs: {len(added)} identities added to the CA in {args.out} "
+            f"({', '.join(added) or 'none was missing'}), valid as long as the CA",
+            file=sys.stderr,
+        )
+        return 0
     written = make_certificates(args.out, addresses, days=args.days, replace=args.replace)
     print(
         f"hil certs: a CA and {len(IDENTITIES)} identities ({', '.join(IDENTITIES)}) in "
@@ -1663,6 +1679,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--days", type=int, default=365, help="validity of the certificates (default 365)"
     )
     certs.add_argument("--replace", action="store_true", help="make a new CA over an existing one")
+    certs.add_argument(
+        "--add",
+        action="store_true",
+        help="issue only the identities the directory lacks, from its own CA (a directory "
+        "an older hil certs made; what was handed out keeps working)",
+    )
     certs.set_defaults(handler=cmd_certs)
 
     esi = commands.add_parser(

@@ -76,3 +76,21 @@ def test_an_identity_can_be_issued_later_with_its_own_validity(tmp_path):
     assert _load(tmp_path / "observer.pem").not_valid_after_utc == end
     with pytest.raises(ConfigError, match="no readable CA"):
         CertificateAuthority.load(tmp_path / "nowhere")
+
+
+def test_an_older_directory_gets_the_identities_it_lacks_from_its_own_ca(tmp_path):
+    from hil.certificates import add_missing_identities
+
+    make_certificates(tmp_path)
+    for identity in ("drives1-6", "segment"):  # as a directory made before they existed
+        (tmp_path / f"{identity}.pem").unlink()
+        (tmp_path / f"{identity}.key").unlink()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    written = add_missing_identities(tmp_path)
+    assert sorted(p.name for p in written) == sorted(
+        ["drives1-6.pem", "drives1-6.key", "segment.pem", "segment.key"]
+    )
+    assert all((tmp_path / name).read_bytes() == data for name, data in before.items())
+    # Signed by the directory's CA: the checks a process runs at start pass.
+    TlsIdentity.from_directory(str(tmp_path), "segment")
+    assert add_missing_identities(tmp_path) == []
