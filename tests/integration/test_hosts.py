@@ -45,9 +45,10 @@ def hosts():
         assert network.leftovers() == [], "the test's namespaces or bridge were left behind"
 
 
-def write_deployment(path, hosts, rig, launch: bool = True) -> str:
+def write_deployment(path, hosts, rig, launch: bool = True, rig_table: str = "") -> str:
     """A deployment file placing each process in its namespace (``launch``: with the
-    command that starts it there from this one)."""
+    command that starts it there from this one), with ``rig_table``'s lines as its
+    ``[rig]`` table."""
     lines = [f'prefix = "{rig.prefix}"', f"base_port = {rig.base_port}", ""]
     for name in HOSTS:
         lines += [f"[hosts.{name}]", f'address = "{hosts.addresses[name]}"']
@@ -62,6 +63,8 @@ def write_deployment(path, hosts, rig, launch: bool = True) -> str:
         'recorder = "observer"',
         'dashboard = "display"',
     ]
+    if rig_table:
+        lines += ["", "[rig]", rig_table]
     path.write_text("\n".join(lines) + "\n")
     return str(path)
 
@@ -119,12 +122,12 @@ def test_up_across_hosts_serves_the_dashboard_at_its_host_and_status_sees_every_
 
 def test_each_host_starts_its_own_processes_and_the_run_gives_the_same_bits(rig, hosts, tmp_path):
     """As a user deploys it: ``hil up --host NAME`` on each host, the run on the master's."""
-    deployment = write_deployment(tmp_path / "rig.toml", hosts, rig, launch=False)
-    same = ("--seed", "7")  # what describes the rig is given alike on every host
+    # What describes the rig is the file's, for every host: no option repeats it.
+    deployment = write_deployment(tmp_path / "rig.toml", hosts, rig, False, "seed = 7")
     servers = {}
     for name in ("arm", "drives", "observer"):
         log = (tmp_path / f"{name}.log").open("w")
-        command = rig.command("up", "--deployment", deployment, "--host", name, *same)
+        command = rig.command("up", "--deployment", deployment, "--host", name)
         command[command.index("--log-dir") + 1] = str(tmp_path / f"{name}-logs")
         servers[name] = (
             subprocess.Popen([*hosts.launch(name), *command], stdout=log, stderr=subprocess.STDOUT),
@@ -134,7 +137,6 @@ def test_each_host_starts_its_own_processes_and_the_run_gives_the_same_bits(rig,
         code = rig.run(
             "--duration",
             "2",
-            *same,
             "--deployment",
             deployment,
             "--host",
