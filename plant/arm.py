@@ -140,6 +140,8 @@ class ArmPlant:
         self._ramped = np.zeros((substeps, JOINT_COUNT))
         """Each sub-step's mean torque of each joint [N·m] (this cycle's, rewritten each
         cycle)."""
+        self._shares = np.zeros((substeps, JOINT_COUNT))
+        """Each sub-step's part after each joint's switch instant (this cycle's)."""
         self._state_fresh = False
         """Whether :attr:`_positions` and :attr:`_velocities` are the joint state as
         PyBullet last gave it and nothing has moved the arm since (the end of a cycle is
@@ -153,6 +155,7 @@ class ArmPlant:
             self._torques,
             self._substep_ends,
             self.substep_s,
+            self._shares,
             self._ramped,
             np.empty(JOINT_COUNT),
         )
@@ -335,15 +338,19 @@ class ArmPlant:
         # the cycle weighted by time; and the cycle's mean (one compiled call).
         ramped, applied = self._ramped, np.empty(JOINT_COUNT)
         ramped_torques(
-            self._torques, new_torques, offsets, self._substep_ends, self.substep_s, ramped, applied
+            self._torques,
+            new_torques,
+            offsets,
+            self._substep_ends,
+            self.substep_s,
+            self._shares,
+            ramped,
+            applied,
         )
         if self._brakes_commanded or any(braking):
             # The brake state of each sub-step: the new one from its middle on.
-            share = np.minimum(
-                np.maximum((self._substep_ends[:, None] - offsets) / self.substep_s, 0.0), 1.0
-            )
             new_brakes = np.array(braking)
-            motor_brakes = np.where(share >= 0.5, new_brakes, self._brakes)
+            motor_brakes = np.where(self._shares >= 0.5, new_brakes, self._brakes)
             torques = np.where(motor_brakes, 0.0, ramped)
             brakes = self._link_brakes(motor_brakes)
             # Which sub-steps have a brake closed, all brakes closed: once, not per

@@ -359,15 +359,17 @@ def ramped_torques(
     offsets_s: np.ndarray,
     substep_ends_s: np.ndarray,
     substep_s: float,
+    shares: np.ndarray,
     ramped_nm: np.ndarray,
     applied_nm: np.ndarray,
 ) -> None:
     """Each sub-step's (rows of ``ramped_nm``) mean torque of each joint [N·m], the
     torque switching from ``previous_nm`` to ``new_nm`` at the joint's offset in the
     cycle [s]: share·new + (1 − share)·previous, written previous + share·(new −
-    previous), where share is the part of the sub-step after the switch, clipped to
-    [0, 1]; ``applied_nm`` their mean over the cycle (rows summed first to last, then
-    divided by their count). NumPy's arithmetic, per element, in its order."""
+    previous), where share (written to ``shares``, same shape) is the part of the sub-step
+    after the switch, clipped to [0, 1]; ``applied_nm`` their mean over the cycle (rows
+    summed first to last, then divided by their count). NumPy's arithmetic, per element,
+    in its order."""
     substeps, joints = ramped_nm.shape
     for joint in range(joints):
         previous = previous_nm[joint]
@@ -378,6 +380,7 @@ def ramped_torques(
             # np.maximum(·, 0) then np.minimum(·, 1): NaN stays NaN, as there.
             share = share if (share >= 0.0 or share != share) else 0.0
             share = share if (share <= 1.0 or share != share) else 1.0
+            shares[row, joint] = share
             torque = previous + share * step
             ramped_nm[row, joint] = torque
             total = torque if row == 0 else total + torque
