@@ -190,11 +190,10 @@ class Drive:
         self._watchdog_cycles = max(1, round(config.watchdog_s / config.cycle_s))
         self._cycles_without_frame = 0
         self._controlword = 0
+        """0x6040 in force: an SDO value until the first RxPDO applied in OP, then each
+        applied RxPDO's; cleared on leaving OP."""
         self._target_torque = 0
-        self._sdo_controlword = 0
-        """0x6040 as written by SDO: in force outside OP (0, no command, unless written)."""
-        self._sdo_target_torque = 0
-        """0x6071 as written by SDO [per mille]: in force outside OP."""
+        """0x6071 in force [per mille], by the same rule."""
         self._was_op = False
         self._requested_mode = 0
         self._mode_display = 0
@@ -289,10 +288,7 @@ class Drive:
                 self.communication_lost()
                 al_state = al.state
         in_op = al_state is AlState.OP
-        if in_op and not self._was_op:
-            # Into OP: the SDO values are in force until the first RxPDO is applied.
-            self._controlword, self._target_torque = self._sdo_controlword, self._sdo_target_torque
-        elif self._was_op and not in_op:
+        if self._was_op and not in_op:
             self._leave_op()
         self._was_op = in_op
 
@@ -306,11 +302,9 @@ class Drive:
                 self._requested_mode = output.mode_of_operation
             else:
                 self._missed_sync_events = (self._missed_sync_events + 1) & 0xFFFF
-            controlword = self._controlword
-        else:
-            # Outside OP the outputs are not applied: the objects' SDO values are in force,
-            # no command unless a master wrote one (they are cleared on leaving OP).
-            controlword = self._sdo_controlword
+        # Outside OP the outputs are not applied: what is in force is an SDO value, no
+        # command unless a master wrote one (nothing survives leaving OP).
+        controlword = self._controlword
 
         sampled_s = age_s + offset_s - config.encoder.latency_s
         counts = position_counts(
@@ -337,7 +331,7 @@ class Drive:
         limited = False
         driving = power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
         if driving:
-            torque = self._target_torque if al_state is AlState.OP else self._sdo_target_torque
+            torque = self._target_torque
             maximum = self._max_torque
             if faults.torque_limit_per_mille is not None:
                 maximum = min(maximum, faults.torque_limit_per_mille)
@@ -378,10 +372,10 @@ class Drive:
         return inputs, command
 
     def _leave_op(self) -> None:
-        """Out of OP: no command survives it (the SDO values too go back to none)."""
+        """Out of OP: no command survives it, by PDO or SDO."""
         self._was_op = False
-        self._sdo_controlword = 0
-        self._sdo_target_torque = 0
+        self._controlword = 0
+        self._target_torque = 0
 
     def communication_lost(self) -> None:
         """The watchdog expired or the master vanished: leave OP, torque off, brake on."""
@@ -472,8 +466,8 @@ class Drive:
             0,
             "Controlword",
             u16,
-            get=lambda: self._controlword if self._was_op else self._sdo_controlword,
-            set=self._write_controlword,
+            get=lambda: self._controlword,
+            set=lambda value: self._write_in_force("_controlword", value),
         )
         od.add_live(0x6041, 0, "Statusword", u16, lambda: self.power.statusword)
         od.constant(0x605A, 0, "Quick stop option code", i16, self.config.quick_stop_option_code)
@@ -495,8 +489,8 @@ class Drive:
             0,
             "Target torque [per mille]",
             i16,
-            get=lambda: self._target_torque if self._was_op else self._sdo_target_torque,
-            set=self._write_target_torque,
+            get=lambda: self._target_torque,
+            set=lambda value: self._write_in_force("_target_torque", value),
         )
         od.add_writable(
             0x6072,
@@ -573,16 +567,9 @@ class Drive:
             maximum=pdo.index,
         )
 
-    def _write_controlword(self, value: int) -> SdoAbort:
-        self._sdo_controlword = value
-        if self._was_op:  # until the next RxPDO
-            self._controlword = value
-        return SdoAbort.OK
-
-    def _write_target_torque(self, value: int) -> SdoAbort:
-        self._sdo_target_torque = value
-        if self._was_op:
-            self._target_torque = value
+    def _write_in_force(self, attribute: str, value: int) -> SdoAbort:
+        """An SDO write of an RxPDO object: in force now (in OP, until the next RxPDO)."""
+        setattr(self, attribute, value)
         return SdoAbort.OK
 
     def _write_mode(self, value: int) -> SdoAbort:
