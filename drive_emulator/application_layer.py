@@ -15,12 +15,14 @@ from contract.ethercat import (
     AL_STATUS_INVALID_STATE_CHANGE,
     AL_STATUS_NO_ERROR,
     AL_STATUS_NO_VALID_OUTPUTS,
-    AL_STATUS_SYNC_MANAGER_WATCHDOG,
     AL_STATUS_UNKNOWN_STATE,
     LRW_WORKING_COUNTER_READ,
     LRW_WORKING_COUNTER_WRITE,
     AlState,
 )
+from drive_emulator import drive_state as layout
+from drive_emulator import sync0
+from drive_emulator.drive_state import StateRows
 
 ALLOWED_TRANSITIONS: Final[frozenset[tuple[AlState, AlState]]] = frozenset(
     {
@@ -45,15 +47,50 @@ class ApplicationLayer:
     """One slave's AL state machine, starting in INIT without error.
 
     ``outputs_valid`` is set by the slave when it has received a valid process data frame
-    recently; SAFE-OP -> OP needs it, and a watchdog expiry clears it.
+    recently; SAFE-OP -> OP needs it, and a watchdog expiry clears it. The state lives in
+    ``rows`` (:mod:`drive_emulator.drive_state`), its drive's when it has one.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, rows: StateRows | None = None) -> None:
         """Create the state machine of a slave just powered on."""
+        self._rows = StateRows() if rows is None else rows
         self._state = AlState.INIT
         self._error = False
         self._status_code = AL_STATUS_NO_ERROR
         self.outputs_valid = False
+
+    @property
+    def _state(self) -> AlState:
+        return AlState(self._rows.get(layout.AL_STATE))
+
+    @_state.setter
+    def _state(self, state: AlState) -> None:
+        self._rows.set(layout.AL_STATE, int(state))
+
+    @property
+    def _error(self) -> bool:
+        return bool(self._rows.get(layout.AL_ERROR))
+
+    @_error.setter
+    def _error(self, error: bool) -> None:
+        self._rows.set(layout.AL_ERROR, int(error))
+
+    @property
+    def _status_code(self) -> int:
+        return self._rows.get(layout.AL_STATUS_CODE)
+
+    @_status_code.setter
+    def _status_code(self, code: int) -> None:
+        self._rows.set(layout.AL_STATUS_CODE, code)
+
+    @property
+    def outputs_valid(self) -> bool:
+        """Whether a valid process data frame came since the outputs were last invalid."""
+        return bool(self._rows.get(layout.OUTPUTS_VALID))
+
+    @outputs_valid.setter
+    def outputs_valid(self, valid: bool) -> None:
+        self._rows.set(layout.OUTPUTS_VALID, int(valid))
 
     @property
     def state(self) -> AlState:
@@ -150,11 +187,7 @@ class ApplicationLayer:
 
         In any state the outputs stop being valid, so OP needs a new valid frame first.
         """
-        self.outputs_valid = False
-        if self._state is AlState.OP:
-            self._state = AlState.SAFE_OP
-            self._error = True
-            self._status_code = AL_STATUS_SYNC_MANAGER_WATCHDOG
+        sync0.al_watchdog_expired(self._rows.integers, self._rows.index)
 
     def _refuse(self, status_code: int) -> bool:
         """Refuse a request: keep the state, raise the error flag with ``status_code``."""

@@ -15,6 +15,11 @@ import math
 from dataclasses import dataclass
 
 from contract.errors import ConfigError
+from drive_emulator import drive_state as layout
+from drive_emulator.drive_state import StateRows
+from drive_emulator.sync0 import lagged_cycle, loop_torque, ripple
+
+__all__ = ["CurrentLoop", "CurrentLoopConfig", "lagged_cycle", "ripple"]
 
 
 @dataclass(frozen=True)
@@ -58,57 +63,42 @@ class CurrentLoopConfig:
         )
 
 
-def lagged_cycle(
-    asked: float, previous_end: float, cycle_s: float, time_constant_s: float
-) -> tuple[float, float]:
-    """A first-order lag driven by a set-point held over one cycle: (the cycle's mean
-    torque, the torque at its end), from the torque at the end of the previous one.
-
-    Exact for a held input: y(t) = u + (y₀ − u)·e^(−t/τ), averaged over [0, T].
-    """
-    decay = math.exp(-cycle_s / time_constant_s)
-    end = asked + (previous_end - asked) * decay
-    mean = asked + (previous_end - asked) * (time_constant_s / cycle_s) * (1.0 - decay)
-    return mean, end
-
-
-def ripple(motor_angle_rad: float, amplitude_nm: float, periods_per_revolution: int) -> float:
-    """Cogging and ripple torque at a motor angle [N·m]."""
-    return amplitude_nm * math.sin(periods_per_revolution * motor_angle_rad)
-
-
 class CurrentLoop:
-    """One drive's current loop, with the torque at the end of the last cycle as state."""
+    """One drive's current loop, with the torque at the end of the last cycle as state (in
+    ``rows``, :mod:`drive_emulator.drive_state`: its drive's when it has one; a new loop
+    starts from 0)."""
 
-    def __init__(self, config: CurrentLoopConfig, cycle_s: float, rated_torque_nm: float) -> None:
+    def __init__(
+        self,
+        config: CurrentLoopConfig,
+        cycle_s: float,
+        rated_torque_nm: float,
+        rows: StateRows | None = None,
+    ) -> None:
         self.config = config
         self.cycle_s = cycle_s
         self.rated_torque_nm = rated_torque_nm
-        self._time_constant_s = (
-            None if config.bandwidth_hz is None else 1.0 / (2.0 * math.pi * config.bandwidth_hz)
+        self._rows = StateRows() if rows is None else rows
+        rows = self._rows
+        rows.set(layout.LOOP_IDEAL, int(config.ideal))
+        rows.set(layout.LOOP_HAS_LAG, int(config.bandwidth_hz is not None))
+        rows.set(layout.RIPPLE_PERIODS, config.ripple_periods_per_motor_revolution)
+        rows.set_float(layout.CYCLE_S, cycle_s)
+        rows.set_float(layout.TORQUE_CONSTANT_ERROR, config.torque_constant_error)
+        rows.set_float(
+            layout.LOOP_TIME_CONSTANT_S,
+            0.0 if config.bandwidth_hz is None else 1.0 / (2.0 * math.pi * config.bandwidth_hz),
         )
-        self._end_nm = 0.0
+        rows.set_float(layout.RIPPLE_AMPLITUDE_NM, config.ripple_fraction * rated_torque_nm)
+        rows.set_float(layout.LOOP_END_NM, 0.0)
 
     def torque(self, asked_nm: float, motor_angle_rad: float, enabled: bool) -> float:
         """The joint torque made over this cycle (mean) [N·m] for the torque asked; with
-        the power stage off (not ``enabled``) there is none, and the loop starts from 0."""
-        config = self.config
-        if config.ideal:
-            return asked_nm
-        if not enabled:
-            self._end_nm = 0.0
-            return 0.0
-        made = asked_nm * (1.0 + config.torque_constant_error)
-        if self._time_constant_s is not None:
-            made, self._end_nm = lagged_cycle(
-                made, self._end_nm, self.cycle_s, self._time_constant_s
-            )
-        else:
-            self._end_nm = made
-        if config.ripple_fraction:
-            made += ripple(
-                motor_angle_rad,
-                config.ripple_fraction * self.rated_torque_nm,
-                config.ripple_periods_per_motor_revolution,
-            )
-        return made
+        the power stage off (not ``enabled``) there is none, and the loop starts from 0.
+
+        The lag's exact mean over the held cycle (:func:`lagged_cycle`), then the ripple
+        at the motor's angle (:func:`ripple`)."""
+        rows = self._rows
+        return loop_torque(
+            rows.integers, rows.floats, rows.index, asked_nm, motor_angle_rad, enabled
+        )

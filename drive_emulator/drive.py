@@ -27,7 +27,7 @@ is raised in the power state machine before it steps.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -47,26 +47,27 @@ from contract.wire import (
     RxPdo,
     trusted_builder,
 )
+from drive_emulator import drive_state as layout
+from drive_emulator import sync0 as compiled
 from drive_emulator.application_layer import ApplicationLayer
 from drive_emulator.current_loop import CurrentLoop, CurrentLoopConfig
-from drive_emulator.encoder import (
-    INT32_MAX,
-    INT32_MIN,
-    EncoderConfig,
-    latch_position,
-    position_counts,
-    velocity_counts_per_s,
-)
-from drive_emulator.fault_injection import NO_FAULTS, InjectedFaults
+from drive_emulator.drive_state import StateRows
+from drive_emulator.encoder import EncoderConfig
+from drive_emulator.fault_injection import NO_FAULTS, CycleFaults, InjectedFaults
 from drive_emulator.layers import current_loop_for, encoder_for
 from drive_emulator.object_dictionary import DataType, ObjectDictionary, SdoAbort
 from drive_emulator.pdo_mapping import RECEIVE_PDO, SYNC_MANAGER_ASSIGNMENT, TRANSMIT_PDO, Pdo
-from drive_emulator.power_state_machine import PowerStateMachine
+from drive_emulator.power_state_machine import (
+    COMMAND_TABLE,
+    EVENT_TABLE,
+    STATUSWORD_TABLE,
+    PowerStateMachine,
+)
 
-MODE_CYCLIC_SYNCHRONOUS_TORQUE = 10
+MODE_CYCLIC_SYNCHRONOUS_TORQUE = compiled.MODE_CYCLIC_SYNCHRONOUS_TORQUE
 """Modes of operation value of CST (0x6060)."""
 
-WATCHDOG_ERROR_CODE = 0x8130
+WATCHDOG_ERROR_CODE = compiled.WATCHDOG_ERROR_CODE
 """Error code (0x603F) after a process-data watchdog expiry: CiA 301's
 "life guard or heartbeat error", the communication-loss code drives report."""
 
@@ -94,8 +95,6 @@ SYNCHRONIZATION_DC_SYNC0 = 2
 """0x1C32:01 / 0x1C33:01 (ETG.1020): the drive cycles at the distributed clock's SYNC0."""
 MODES_OF_OPERATION = (0, MODE_CYCLIC_SYNCHRONOUS_TORQUE)
 """What 0x6060 takes: no mode, or CST (the one mode 0x6502 lists)."""
-
-_INTERNAL_LIMIT_BIT = 1 << 11
 
 _new_input_frame = trusted_builder(InputFrame)
 _new_plant_command = trusted_builder(PlantCommand)
@@ -184,34 +183,35 @@ class Drive:
     def __init__(self, config: DriveConfig) -> None:
         self.config = config
         self.joint = JOINTS[config.slave - 1]
-        self.application_layer = ApplicationLayer()
-        self.power = PowerStateMachine(quick_stop_option_code=config.quick_stop_option_code)
+        self.rows = StateRows()
+        """Where the drive's cyclic state lives (:mod:`drive_emulator.drive_state`)."""
+        self.application_layer = ApplicationLayer(self.rows)
+        self.power = PowerStateMachine(
+            quick_stop_option_code=config.quick_stop_option_code, rows=self.rows
+        )
         self._rng = np.random.default_rng(np.random.SeedSequence([config.seed, 0x64, config.slave]))
-        self._watchdog_cycles = max(1, round(config.watchdog_s / config.cycle_s))
-        self._cycles_without_frame = 0
-        self._controlword = 0
-        """0x6040 in force: an SDO value until the first RxPDO applied in OP, then each
-        applied RxPDO's; cleared on leaving OP."""
-        self._target_torque = 0
-        """0x6071 in force [per mille], by the same rule."""
-        self._was_op = False
-        self._requested_mode = 0
-        self._mode_display = 0
-        self._torque_actual = 0
-        self._counts: int | None = None
-        self._velocity_counts_s = 0
-        self._missed_sync_events = 0
-        self._cycles = 0
-        self._max_torque = self.joint.max_torque_per_mille
-        self._counts_per_rad = self.joint.counts_per_rad
-        self._standstill_counts = config.standstill_rad_s * self.joint.counts_per_rad
-        """Speed under which a quick stop counts as completed [counts/s]."""
-        self._rated_torque_nm = self.joint.rated_torque_nm
-        self._gear_ratio = self.joint.gear_ratio
+        rows = self.rows
+        rows.set(layout.WATCHDOG_CYCLES, max(1, round(config.watchdog_s / config.cycle_s)))
+        rows.set(layout.SLAVE, config.slave)
+        rows.set(layout.FAULTS_ON_THE_WIRE, int(config.faults_on_the_wire))
+        # 0x6040 and 0x6071 in force: an SDO value until the first RxPDO applied in OP,
+        # then each applied RxPDO's; cleared on leaving OP (all fields start at 0).
+        rows.set(layout.MAX_TORQUE, self.joint.max_torque_per_mille)
+        rows.set_float(layout.COUNTS_PER_RAD, self.joint.counts_per_rad)
+        rows.set_float(
+            layout.STANDSTILL_COUNTS_S, config.standstill_rad_s * self.joint.counts_per_rad
+        )
+        rows.set_float(layout.RATED_TORQUE_NM, self.joint.rated_torque_nm)
+        rows.set_float(layout.GEAR_RATIO, self.joint.gear_ratio)
+        rows.set_float(layout.CYCLE_S, config.cycle_s)
+        rows.set_float(layout.BUS_LATENCY_S, config.bus_latency_s)
+        rows.set_float(layout.OUTPUT_LEAD_S, config.output_lead_s)
         self.injected = InjectedFaults(config.slave, config.cycle_s, config.seed)
         """Faults injected at run time (:meth:`InjectedFaults.apply`), applied each cycle."""
         self.cycle_faults = NO_FAULTS
         """What the injected faults did to the latest cycle."""
+        self._buffers: Sync0Buffers | None = None
+        """The arrays of :meth:`cycle_at`'s Sync0 (made at its first call)."""
         self.profile_number = config.profile_number
         """Which profile's layers the drive has (:data:`contract.profile.PROFILE_NAMES`)."""
         self._launch_layers = (config.current_loop, config.encoder)
@@ -239,8 +239,9 @@ class Drive:
             if config.encoder.noise_counts
             else None
         )
+        self.rows.set_float(layout.ENCODER_LATENCY_S, config.encoder.latency_s)
         self.current_loop = CurrentLoop(
-            config.current_loop, config.cycle_s, self.joint.rated_torque_nm
+            config.current_loop, config.cycle_s, self.joint.rated_torque_nm, self.rows
         )
         """Turns the torque asked into the joint's (:mod:`drive_emulator.current_loop`)."""
 
@@ -261,133 +262,27 @@ class Drive:
         age_s: float,
     ) -> tuple[InputFrame, PlantCommand]:
         """:meth:`cycle` with the plant's state as numbers: the joint's position [rad] and
-        velocity [rad/s] at the state's instant, ``age_s`` before this cycle's k·T [s].
-
-        The cycle path of every drive host: the messages it returns are built from the
-        drive's own values, in range by construction (clamped where they are computed),
-        so their checks are not run again (:func:`contract.wire.trusted`)."""
-        config = self.config
-        self._cycles += 1
-        offset_s = config.jitter.draw(self._rng, cycle)
-        faults = self.injected.next_cycle(cycle)
-        if faults.sync0_offset_s is not None:
-            offset_s = faults.sync0_offset_s
-        self.cycle_faults = faults
-        if faults.frame_lost and not config.faults_on_the_wire:
-            output = None
-        al = self.application_layer
-        al_state = al.state
-        if output is not None:
-            self._cycles_without_frame = 0
-            # Only a frame the sync managers exchange (SAFE-OP, OP) validates the outputs.
-            if al_state is AlState.OP or al_state is AlState.SAFE_OP:
-                al.outputs_valid = True
-        else:
-            self._cycles_without_frame += 1
-            if self._cycles_without_frame >= self._watchdog_cycles:
-                self.communication_lost()
-                al_state = al.state
-        in_op = al_state is AlState.OP
-        if self._was_op and not in_op:
-            self._leave_op()
-        self._was_op = in_op
-
-        if al_state is AlState.OP:
-            latency_s = config.bus_latency_s
-            if not config.faults_on_the_wire:
-                latency_s += faults.added_latency_s
-            if output is not None and -config.output_lead_s + latency_s <= offset_s:
-                self._controlword = output.controlword
-                self._target_torque = output.target_torque_per_mille
-                self._requested_mode = output.mode_of_operation
-            else:
-                self._missed_sync_events = (self._missed_sync_events + 1) & 0xFFFF
-        # Outside OP the outputs are not applied: what is in force is an SDO value, no
-        # command unless a master wrote one (nothing survives leaving OP).
-        controlword = self._controlword
-
-        sampled_s = age_s + offset_s - config.encoder.latency_s
-        counts = position_counts(
-            latch_position(position_rad, velocity_rad_s, sampled_s), self._counts_per_rad
-        )
-        if self._encoder_rng is not None:
-            noise = round(float(self._encoder_rng.normal(0.0, config.encoder.noise_counts)))
-            counts = max(INT32_MIN, min(INT32_MAX, counts + noise))
-        if faults is not NO_FAULTS:
-            if faults.encoder_step_counts > 1:
-                counts = (counts // faults.encoder_step_counts) * faults.encoder_step_counts
-            if faults.encoder_noise_counts:
-                counts = max(INT32_MIN, min(INT32_MAX, counts + faults.encoder_noise_counts))
-            if faults.fault_code is not None:
-                self.power.raise_fault(faults.fault_code)
-        if self._counts is not None:
-            self._velocity_counts_s = velocity_counts_per_s(self._counts, counts, config.cycle_s)
-        self._counts = counts
-        power = self.power
-        power.step(controlword, standstill=abs(self._velocity_counts_s) < self._standstill_counts)
-
-        if self._requested_mode == MODE_CYCLIC_SYNCHRONOUS_TORQUE:
-            self._mode_display = self._requested_mode
-        limited = False
-        driving = power.torque_enabled and self._mode_display == MODE_CYCLIC_SYNCHRONOUS_TORQUE
-        if driving:
-            torque = self._target_torque
-            maximum = self._max_torque
-            if faults.torque_limit_per_mille is not None:
-                maximum = min(maximum, faults.torque_limit_per_mille)
-            limited = abs(torque) > maximum
-            self._torque_actual = max(-maximum, min(maximum, torque))
-        else:
-            self._torque_actual = 0
-        statusword = power.statusword | (_INTERNAL_LIMIT_BIT if limited else 0)
-
-        offset_ns = _ns(offset_s)
-        inputs = _new_input_frame(
+        velocity [rad/s] at the state's instant, ``age_s`` before this cycle's k·T [s]."""
+        rows = self.rows
+        if self._buffers is None:
+            self._buffers = Sync0Buffers(1)
+        inputs, commands = sync0(
+            (self,),
+            rows.integers,
+            rows.floats,
+            np.array([rows.index], dtype=np.int64),
+            self._buffers,
             cycle,
-            config.slave,
-            al.al_status_register,
-            al.status_code,
-            statusword,
-            self._mode_display,
-            counts,
-            self._velocity_counts_s,
-            self._torque_actual,
-            power.error_code,
-            al.working_counter_increment if output is not None else 0,
-            self._missed_sync_events,
-            offset_ns,
+            (output,),
+            (position_rad,),
+            (velocity_rad_s,),
+            (age_s,),
         )
-        command = _new_plant_command(
-            cycle,
-            config.slave,
-            # No torque without CST: the brake holds the joint then, too.
-            not driving,
-            offset_ns,
-            self.current_loop.torque(
-                self._torque_actual * self._rated_torque_nm / 1000.0,
-                self._gear_ratio * position_rad,  # the motor's true angle
-                driving,
-            ),
-        )
-        return inputs, command
-
-    def _leave_op(self) -> None:
-        """Out of OP: no command survives it, by PDO or SDO."""
-        self._was_op = False
-        self._controlword = 0
-        self._target_torque = 0
+        return inputs[0], commands[0]
 
     def communication_lost(self) -> None:
         """The watchdog expired or the master vanished: leave OP, torque off, brake on."""
-        if self.application_layer.state == AlState.OP:
-            self.application_layer.watchdog_expired()
-        self.application_layer.outputs_valid = False
-        if self.power.state in (
-            PowerState.OPERATION_ENABLED,
-            PowerState.QUICK_STOP_ACTIVE,
-            PowerState.SWITCHED_ON,
-        ):
-            self.power.raise_fault(WATCHDOG_ERROR_CODE)
+        compiled.communication_lost(self.rows.integers, self.rows.index, EVENT_TABLE)
 
     # -------------------------------------------------------------------- mailbox
 
@@ -455,7 +350,7 @@ class Drive:
                 0x0B,
                 "SM event missed counter",
                 u16,
-                lambda: self._missed_sync_events,
+                lambda: self.rows.get(layout.MISSED_SYNC_EVENTS),
             )
             od.add_live(index, 0x20, "Sync error", DataType.BOOLEAN, lambda: 0)
         od.add_live(0x603F, 0, "Error code", u16, lambda: self.power.error_code)
@@ -466,8 +361,8 @@ class Drive:
             0,
             "Controlword",
             u16,
-            get=lambda: self._controlword,
-            set=lambda value: self._write_in_force("_controlword", value),
+            get=lambda: self.rows.get(layout.CONTROLWORD),
+            set=lambda value: self._write_in_force(layout.CONTROLWORD, value),
         )
         od.add_live(0x6041, 0, "Statusword", u16, lambda: self.power.statusword)
         od.constant(0x605A, 0, "Quick stop option code", i16, self.config.quick_stop_option_code)
@@ -476,35 +371,47 @@ class Drive:
             0,
             "Modes of operation",
             i8,
-            get=lambda: self._requested_mode,
+            get=lambda: self.rows.get(layout.REQUESTED_MODE),
             set=self._write_mode,
         )
-        od.add_live(0x6061, 0, "Modes of operation display", i8, lambda: self._mode_display)
-        od.add_live(0x6064, 0, "Position actual value [counts]", i32, lambda: self._counts or 0)
         od.add_live(
-            0x606C, 0, "Velocity actual value [counts/s]", i32, lambda: self._velocity_counts_s
+            0x6061, 0, "Modes of operation display", i8, lambda: self.rows.get(layout.MODE_DISPLAY)
+        )
+        od.add_live(0x6064, 0, "Position actual value [counts]", i32, self._position_actual)
+        od.add_live(
+            0x606C,
+            0,
+            "Velocity actual value [counts/s]",
+            i32,
+            lambda: self.rows.get(layout.VELOCITY),
         )
         od.add_writable(
             0x6071,
             0,
             "Target torque [per mille]",
             i16,
-            get=lambda: self._target_torque,
-            set=lambda value: self._write_in_force("_target_torque", value),
+            get=lambda: self.rows.get(layout.TARGET_TORQUE),
+            set=lambda value: self._write_in_force(layout.TARGET_TORQUE, value),
         )
         od.add_writable(
             0x6072,
             0,
             "Max torque [per mille]",
             u16,
-            get=lambda: self._max_torque,
+            get=lambda: self.rows.get(layout.MAX_TORQUE),
             set=self._set_max_torque,
             maximum=joint.max_torque_per_mille,
         )
         od.constant(
             0x6076, 0, "Motor rated torque [mN·m]", u32, round(joint.motor_rated_torque_nm * 1000)
         )
-        od.add_live(0x6077, 0, "Torque actual value [per mille]", i16, lambda: self._torque_actual)
+        od.add_live(
+            0x6077,
+            0,
+            "Torque actual value [per mille]",
+            i16,
+            lambda: self.rows.get(layout.TORQUE_ACTUAL),
+        )
         od.constant(0x608F, 0, "Position encoder resolution: highest subindex", u8, 2)
         od.constant(0x608F, 1, "Encoder increments", u32, ENCODER_COUNTS_PER_MOTOR_REV)
         od.constant(0x608F, 2, "Motor revolutions", u32, 1)
@@ -567,15 +474,19 @@ class Drive:
             maximum=pdo.index,
         )
 
-    def _write_in_force(self, attribute: str, value: int) -> SdoAbort:
+    def _write_in_force(self, field: int, value: int) -> SdoAbort:
         """An SDO write of an RxPDO object: in force now (in OP, until the next RxPDO)."""
-        setattr(self, attribute, value)
+        self.rows.set(field, value)
         return SdoAbort.OK
+
+    def _position_actual(self) -> int:
+        """0x6064: the latched position [counts] (0 before the first Sync0)."""
+        return self.rows.get(layout.COUNTS) if self.rows.get(layout.HAS_COUNTS) else 0
 
     def _write_mode(self, value: int) -> SdoAbort:
         if value not in MODES_OF_OPERATION:
             return SdoAbort.VALUE_RANGE
-        self._requested_mode = value
+        self.rows.set(layout.REQUESTED_MODE, value)
         return SdoAbort.OK
 
     def _synchronizations_word(self) -> int:
@@ -594,7 +505,7 @@ class Drive:
         return SdoAbort.OK
 
     def _set_max_torque(self, value: int) -> SdoAbort:
-        self._max_torque = value
+        self.rows.set(layout.MAX_TORQUE, value)
         return SdoAbort.OK
 
     def _set_profile(self, number: int) -> SdoAbort:
@@ -621,6 +532,120 @@ class Drive:
         self._make_layers()
 
 
+class Sync0Buffers:
+    """The arrays one caller's :func:`sync0` fills and reads for ``count`` drives, made
+    once (a cycle's allocations would cost a tenth of its Sync0)."""
+
+    def __init__(self, count: int) -> None:
+        self.offsets_s = np.zeros(count)
+        """The jitter models' Sync0 offsets [s]."""
+        self.encoder_noise = np.zeros(count, dtype=np.int64)
+        """The noisy encoders' draws [counts]."""
+        self.fault_integers = np.zeros((count, compiled.FAULT_INTEGER_COUNT), dtype=np.int64)
+        """The injected faults of the cycle (``FAULT_*``; all 0: none)."""
+        self.fault_floats = np.zeros((count, compiled.FAULT_FLOAT_COUNT))
+        self.faulted = False
+        """Whether a fault row may be set (cleared before the next cycle)."""
+        self.inputs, self.commands, self.torques_nm = compiled.empty_outputs(count)
+        """What the compiled Sync0 writes: the TxPDOs' and commands' fields, the torques."""
+
+
+_NO_OUTPUT = (0, 0, 0, 0)
+
+
+def sync0(
+    drives: Sequence[Drive],
+    integers: np.ndarray,
+    floats: np.ndarray,
+    rows: np.ndarray,
+    buffers: Sync0Buffers,
+    cycle: int,
+    outputs: Sequence[RxPdo | None],
+    positions_rad: Sequence[float],
+    velocities_rad_s: Sequence[float],
+    ages_s: Sequence[float],
+) -> tuple[list[InputFrame], list[PlantCommand]]:
+    """Run Sync0 of ``cycle`` on ``drives``, whose state is row ``rows[k]`` of
+    ``integers`` and ``floats``: drive k's output (None: its frame never came), its
+    joint's position [rad] and velocity [rad/s] ``ages_s[k]`` before k·T [s]. Returns
+    their TxPDOs and plant commands.
+
+    The random draws and the injected faults' bookkeeping here, every drive's Sync0 in
+    one compiled call (:func:`drive_emulator.sync0.drives_sync0`). The messages are built
+    from the drives' own values, in range by construction (clamped where they are
+    computed), so their checks are not run again (:func:`contract.wire.trusted`)."""
+    if buffers.faulted:
+        buffers.fault_integers[:] = 0
+        buffers.fault_floats[:] = 0.0
+        buffers.faulted = False
+    offsets, noise = buffers.offsets_s, buffers.encoder_noise
+    for k, drive in enumerate(drives):
+        config = drive.config
+        # Drawn every cycle, so the random stream is the same whatever else happens.
+        if type(config.jitter) is not NoJitter:
+            offsets[k] = config.jitter.draw(drive._rng, cycle)
+        if drive._encoder_rng is not None:
+            noise[k] = round(float(drive._encoder_rng.normal(0.0, config.encoder.noise_counts)))
+        injected = drive.injected
+        faults = injected.next_cycle(cycle) if injected.active else NO_FAULTS
+        drive.cycle_faults = faults
+        if faults is not NO_FAULTS:
+            _put_faults(faults, buffers.fault_integers[k], buffers.fault_floats[k])
+            buffers.faulted = True
+    received = np.array(
+        [
+            _NO_OUTPUT
+            if output is None
+            else (output.controlword, output.target_torque_per_mille, output.mode_of_operation, 1)
+            for output in outputs
+        ],
+        dtype=np.int64,
+    )
+    compiled.drives_sync0(
+        integers,
+        floats,
+        rows,
+        cycle,
+        received,
+        np.array(positions_rad, dtype=float),
+        np.array(velocities_rad_s, dtype=float),
+        np.array(ages_s, dtype=float),
+        offsets,
+        noise,
+        buffers.fault_integers,
+        buffers.fault_floats,
+        COMMAND_TABLE,
+        EVENT_TABLE,
+        STATUSWORD_TABLE,
+        buffers.inputs,
+        buffers.commands,
+        buffers.torques_nm,
+    )
+    inputs = [_new_input_frame(*values) for values in buffers.inputs.tolist()]
+    commands = [
+        _new_plant_command(cycle, slave, brake == 1, offset_ns, torque)
+        for (_, slave, brake, offset_ns), torque in zip(
+            buffers.commands.tolist(), buffers.torques_nm.tolist(), strict=True
+        )
+    ]
+    return inputs, commands
+
+
+def _put_faults(faults: CycleFaults, integers: np.ndarray, floats: np.ndarray) -> None:
+    """One drive's faults of a cycle as :func:`drive_emulator.sync0.drives_sync0` takes them."""
+    integers[compiled.FAULT_ACTIVE] = 1
+    integers[compiled.FAULT_FRAME_LOST] = faults.frame_lost
+    integers[compiled.FAULT_ENCODER_NOISE] = faults.encoder_noise_counts
+    limit = faults.torque_limit_per_mille
+    integers[compiled.FAULT_TORQUE_LIMIT] = -1 if limit is None else limit
+    integers[compiled.FAULT_CODE] = 0 if faults.fault_code is None else faults.fault_code
+    integers[compiled.FAULT_ENCODER_STEP] = faults.encoder_step_counts
+    integers[compiled.FAULT_HAS_OFFSET] = faults.sync0_offset_s is not None
+    if faults.sync0_offset_s is not None:
+        floats[compiled.FAULT_OFFSET_S] = faults.sync0_offset_s
+    floats[compiled.FAULT_ADDED_LATENCY_S] = faults.added_latency_s
+
+
 def _gear_fraction(ratio: float) -> tuple[int, int]:
     """Gear ratio as motor : shaft revolutions in whole numbers (72.857 → 72857 : 1000)."""
     for shaft in (1, 10, 100, 1000, 10000):
@@ -628,7 +653,3 @@ def _gear_fraction(ratio: float) -> tuple[int, int]:
         if math.isclose(motor, round(motor), abs_tol=1e-9):
             return round(motor), shaft
     return round(ratio * 10000), 10000
-
-
-def _ns(seconds: float) -> int:
-    return max(-(1 << 31), min((1 << 31) - 1, round(seconds * 1e9)))

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from enum import Enum, auto
 from typing import Final
 
+import numpy as np
+
 from contract.cia402 import (
     CONTROLWORD_DISABLE_VOLTAGE,
     QUICK_STOP_OPTIONS_THEN_DISABLED,
@@ -27,6 +29,9 @@ from contract.cia402 import (
     decode_controlword,
     statusword_for,
 )
+from drive_emulator import drive_state as layout
+from drive_emulator import sync0
+from drive_emulator.drive_state import StateRows
 
 
 # Not an IntEnum: an event must never compare equal to a Command in the transition lookup.
@@ -134,12 +139,86 @@ _STATUSWORDS: Final[dict[PowerState, int]] = {
 """Statusword of each state (bit 12 set while torque is followed): a function of the state
 alone, so computed once."""
 
-MEMO_SIZE: Final = 256
-"""Most steps a machine remembers (far more than the words of an enabling sequence)."""
-
 
 class UnsupportedQuickStopOptionError(ValueError):
     """A quick stop option code (0x605A) this drive does not implement."""
+
+
+def _transitions_for(
+    option: QuickStopOption,
+) -> dict[tuple[PowerState | None, Command | Event], Transition]:
+    """The rows of :data:`TRANSITIONS` that hold for quick stop ``option``, by (source, trigger)."""
+    return {(row.source, row.trigger): row for row in TRANSITIONS if row.holds_for(option)}
+
+
+def _command_step(
+    transitions: dict, source: PowerState, controlword: int, previous: int
+) -> tuple[PowerState, int | None, bool]:
+    """A controlword's command from ``source``: (new state, last transition taken or None,
+    whether a fault reset was taken)."""
+    command = decode_controlword(controlword, previous, source)
+    state, number = source, None
+    taken = False
+    for part in COMPOUND_COMMANDS.get(command, (command,)):
+        row = transitions.get((state, part))
+        taken = row is not None
+        if not taken:
+            break
+        state, number = row.target, row.number
+    return state, number, taken and command is Command.FAULT_RESET
+
+
+_EVENTS: Final = {
+    Event.INITIALISED: sync0.EVENT_INITIALISED,
+    Event.FAULT_REACTION_COMPLETED: sync0.EVENT_FAULT_REACTION_COMPLETED,
+    Event.QUICK_STOP_COMPLETED: sync0.EVENT_QUICK_STOP_COMPLETED,
+    Event.FAULT_SIGNALLED: sync0.EVENT_FAULT_SIGNALLED,
+}
+
+CONTROLWORD_CODES: Final = 32
+"""What of a controlword decides its command: bits 0–3 and bit 7 (a fault reset, or no
+command while it stays set), :func:`contract.cia402.decode_controlword`; bit 7 of the
+previous word makes the edge."""
+
+
+def _tables() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The power state machine as lookup tables, for every quick stop option code:
+
+    * commands[option, state, code, previous bit 7] = (new state, transition or −1,
+      fault reset taken), code = bits 0–3 of the controlword | bit 7 << 4;
+    * events[option, state, event] = (new state or −1, transition);
+    * statuswords[state].
+
+    Decoded once here from :data:`TRANSITIONS` (a test checks the tables against the
+    decoding for every controlword)."""
+    states = len(PowerState)
+    options = max(int(option) for option in QuickStopOption) + 1
+    commands = np.full((options, states, CONTROLWORD_CODES, 2, 3), -1, dtype=np.int64)
+    events = np.full((options, states, sync0.EVENT_COUNT, 2), -1, dtype=np.int64)
+    for option in SUPPORTED_QUICK_STOP_OPTIONS:
+        transitions = _transitions_for(option)
+        for state in PowerState:
+            for code in range(CONTROLWORD_CODES):
+                controlword = (code & 0xF) | ((code >> 4) << 7)
+                for edge in (0, 1):
+                    target, number, reset = _command_step(
+                        transitions, state, controlword, edge << 7
+                    )
+                    commands[option, state, code, edge] = (
+                        target,
+                        -1 if number is None else number,
+                        int(reset),
+                    )
+            for event, column in _EVENTS.items():
+                row = transitions.get((state, event))
+                if row is not None:
+                    events[option, state, column] = (row.target, row.number)
+    statuswords = np.array([_STATUSWORDS[state] for state in PowerState], dtype=np.int64)
+    return commands, events, statuswords
+
+
+COMMAND_TABLE, EVENT_TABLE, STATUSWORD_TABLE = _tables()
+"""The machine's tables (:func:`_tables`), which the drives' compiled Sync0 steps with."""
 
 
 class PowerStateMachine:
@@ -148,9 +227,16 @@ class PowerStateMachine:
     Transition 0 is taken at construction (the machine starts in Not ready to switch on);
     transition 1 on the first :meth:`step`, whatever its controlword, which is not
     interpreted as a command (it still counts as the previous word for the bit 7 edge).
+    Its state lives in ``rows`` (:mod:`drive_emulator.drive_state`), its drive's when it
+    has one.
     """
 
-    def __init__(self, quick_stop_option_code: int = 2, fault_reaction_cycles: int = 1) -> None:
+    def __init__(
+        self,
+        quick_stop_option_code: int = 2,
+        fault_reaction_cycles: int = 1,
+        rows: StateRows | None = None,
+    ) -> None:
         """Create the machine of a freshly powered drive.
 
         ``quick_stop_option_code`` is object 0x605A, one of
@@ -167,39 +253,32 @@ class PowerStateMachine:
         if fault_reaction_cycles < 0:
             raise ValueError(f"fault_reaction_cycles must be >= 0, got {fault_reaction_cycles}")
         self._quick_stop_option = QuickStopOption(quick_stop_option_code)
-        self._fault_reaction_cycles = fault_reaction_cycles
-        self._transitions: dict[tuple[PowerState | None, Command | Event], Transition] = {
-            (row.source, row.trigger): row
-            for row in TRANSITIONS
-            if row.holds_for(self._quick_stop_option)
-        }
-        self._error_code = 0
-        self._previous_controlword = CONTROLWORD_DISABLE_VOLTAGE
-        self._fault_reaction_steps_left = 0
-        start = self._transitions[(None, Event.POWER_ON)]
-        self._state = start.target
-        self._last_transition: int | None = start.number
-        self._steps: dict[tuple[PowerState, int, int], tuple[PowerState, int | None, bool]] = {}
-        """What a controlword and the previous one do from a state (the new state, the
-        transition taken, whether the error was reset): a pure function of the three,
-        looked up instead of decoded again each cycle (a drive sends the same word for
-        thousands of cycles). Not ready to switch on and Fault reaction active, which end
-        by themselves, and a quick stop's end at standstill are taken apart from it."""
+        self._rows = StateRows() if rows is None else rows
+        start = _transitions_for(self._quick_stop_option)[(None, Event.POWER_ON)]
+        rows = self._rows
+        rows.set(layout.QUICK_STOP_OPTION, int(self._quick_stop_option))
+        rows.set(layout.FAULT_REACTION_STEPS, fault_reaction_cycles)
+        rows.set(layout.FAULT_REACTION_STEPS_LEFT, 0)
+        rows.set(layout.ERROR_CODE, 0)
+        rows.set(layout.PREVIOUS_CONTROLWORD, CONTROLWORD_DISABLE_VOLTAGE)
+        rows.set(layout.POWER_STATE, int(start.target))
+        rows.set(layout.LAST_TRANSITION, start.number)
 
     @property
     def state(self) -> PowerState:
         """Current state."""
-        return self._state
+        return _POWER_STATES[self._rows.get(layout.POWER_STATE)]
 
     @property
     def error_code(self) -> int:
         """Error code, object 0x603F, of the fault being handled; 0 = no error."""
-        return self._error_code
+        return self._rows.get(layout.ERROR_CODE)
 
     @property
     def last_transition(self) -> int | None:
         """Number of the latest transition the last step() or raise_fault() took, or None."""
-        return self._last_transition
+        number = self._rows.get(layout.LAST_TRANSITION)
+        return None if number < 0 else number
 
     @property
     def quick_stop_option(self) -> QuickStopOption:
@@ -209,12 +288,12 @@ class PowerStateMachine:
     @property
     def statusword(self) -> int:
         """Statusword (0x6041) of the current state; bit 12 set while torque is followed."""
-        return _STATUSWORDS[self._state]
+        return _STATUSWORDS[self.state]
 
     @property
     def torque_enabled(self) -> bool:
         """Whether the target torque reaches the motor (Operation enabled only)."""
-        return self._state is PowerState.OPERATION_ENABLED
+        return self.state is PowerState.OPERATION_ENABLED
 
     @property
     def brake_engaged(self) -> bool:
@@ -229,50 +308,11 @@ class PowerStateMachine:
         """
         if not 0 <= controlword <= 0xFFFF:
             raise ValueError(f"controlword must be a 16-bit unsigned value, got {controlword}")
-        source = self._state
-        previous = self._previous_controlword
-        self._previous_controlword = controlword
-        if source is PowerState.NOT_READY_TO_SWITCH_ON:
-            self._last_transition = None
-            self._take(Event.INITIALISED)
-        elif source is PowerState.FAULT_REACTION_ACTIVE:
-            # The fault reaction ignores the controlword; only its duration ends it.
-            self._last_transition = None
-            if self._fault_reaction_steps_left > 0:
-                self._fault_reaction_steps_left -= 1
-            else:
-                self._take(Event.FAULT_REACTION_COMPLETED)
-        else:
-            key = (source, controlword, previous)
-            known = self._steps.get(key)
-            if known is None:
-                known = self._step_on_command(source, controlword, previous)
-                if len(self._steps) < MEMO_SIZE:  # a master sending every word fills no memory
-                    self._steps[key] = known
-            self._state, self._last_transition, reset = known
-            if reset:
-                self._error_code = 0
-            # Tested only on the state the step began in, so Quick stop active is reported
-            # for at least one cycle even when the quick stop starts at standstill.
-            if self._last_transition is None and standstill:
-                self._take(Event.QUICK_STOP_COMPLETED)
-        return self._state
-
-    def _step_on_command(
-        self, source: PowerState, controlword: int, previous: int
-    ) -> tuple[PowerState, int | None, bool]:
-        """The controlword's command from ``source``: (new state, last transition taken or
-        None, whether a fault reset was taken), changing nothing."""
-        command = decode_controlword(controlword, previous, source)
-        state, number = source, None
-        taken = False
-        for part in COMPOUND_COMMANDS.get(command, (command,)):
-            row = self._transitions.get((state, part))
-            taken = row is not None
-            if not taken:
-                break
-            state, number = row.target, row.number
-        return state, number, taken and command is Command.FAULT_RESET
+        rows = self._rows
+        sync0.power_step(
+            rows.integers, rows.index, controlword, bool(standstill), COMMAND_TABLE, EVENT_TABLE
+        )
+        return self.state
 
     def raise_fault(self, error_code: int) -> PowerState:
         """Signal a fault with ``error_code`` (0x603F, nonzero): transition 13.
@@ -282,17 +322,10 @@ class PowerStateMachine:
         """
         if not 0 < error_code <= 0xFFFF:
             raise ValueError(f"error code must be in 0x0001..0xFFFF, got {error_code:#x}")
-        self._last_transition = None
-        if self._take(Event.FAULT_SIGNALLED):
-            self._error_code = error_code
-            self._fault_reaction_steps_left = self._fault_reaction_cycles
-        return self._state
+        rows = self._rows
+        sync0.power_raise_fault(rows.integers, rows.index, error_code, EVENT_TABLE)
+        return self.state
 
-    def _take(self, trigger: Command | Event) -> bool:
-        """Take the transition ``trigger`` fires from the current state, if there is one."""
-        row = self._transitions.get((self._state, trigger))
-        if row is None:
-            return False
-        self._state = row.target
-        self._last_transition = row.number
-        return True
+
+_POWER_STATES: Final = tuple(PowerState)
+"""The states by value (a test checks that the values are 0 to 7)."""

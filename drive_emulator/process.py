@@ -25,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
@@ -59,11 +60,11 @@ from contract.wire import (
     OutputFrame,
     PlantState,
 )
-from drive_emulator.drive import Drive, DriveConfig
-from drive_emulator.drive_bank import DriveBank
-from drive_emulator.layers import current_loop_for, encoder_for
 from drive_emulator.state_age import StateAges
 from drive_emulator.wall_watchdog import WallWatchdog
+
+if TYPE_CHECKING:  # the drives' Sync0 loads numba (some 0.2 s): not for building a parser
+    from drive_emulator.drive import Drive
 
 WATCH_S = 0.01
 """The longest the main loop waits for a message before it looks at the watchdog and
@@ -104,6 +105,8 @@ class DriveNode:
         stop: StopSignal,
         batch: bool = False,
     ) -> None:
+        from drive_emulator.drive_bank import DriveBank
+
         self.drives = drives
         self.bank = DriveBank(drives)
         self.keys = keys
@@ -530,6 +533,8 @@ def add_layer_arguments(parser: argparse.ArgumentParser) -> None:
 
 def layer_options(args: argparse.Namespace, slave: int) -> dict:
     """:class:`~drive_emulator.drive.DriveConfig`'s layers for ``slave`` from the options."""
+    from drive_emulator.layers import current_loop_for, encoder_for
+
     profile = profile_from_arguments(args)
     latency_us = args.encoder_latency_us
     return {
@@ -594,6 +599,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run the drive(s) until SIGINT or SIGTERM."""
+    from drive_emulator.drive import Drive, DriveConfig
+
     stop = StopSignal()
     stop.install()
     try:

@@ -8,7 +8,9 @@ module's own tables, so a slip in either shows as a disagreement.
 from __future__ import annotations
 
 import itertools
+import random
 
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -21,11 +23,16 @@ from contract.cia402 import (
     power_state_from_statusword,
     statusword_for,
 )
+from drive_emulator.drive_state import FLOAT_COUNT, INTEGER_COUNT, StateRows
 from drive_emulator.power_state_machine import (
+    COMMAND_TABLE,
+    SUPPORTED_QUICK_STOP_OPTIONS,
     TRANSITIONS,
     Event,
     PowerStateMachine,
     UnsupportedQuickStopOptionError,
+    _command_step,
+    _transitions_for,
 )
 
 NRTSO = PowerState.NOT_READY_TO_SWITCH_ON
@@ -546,23 +553,49 @@ def test_random_sequences_keep_the_invariants(
             assert edge in STANDARD_EDGES or edge == (4, RTSO, OE), edge
 
 
-def test_a_step_from_memory_is_the_step_decoded_afresh() -> None:
-    """The memo of steps changes nothing: two machines fed the same words, one of which
-    forgets what it learnt before every step, agree on state, transition and error code
-    (a fault, its reset and a full enabling sequence included)."""
+def test_the_tables_are_the_transitions_decoded_for_every_controlword() -> None:
+    """The machine steps by table (what the drives' compiled Sync0 looks up): for every
+    quick stop option, state and controlword of bits 0–9, and 3,000 random words, with
+    the previous word's bit 7 clear and set (its other bits random), the table's step is
+    the one decoded afresh from the transitions."""
+    rng = random.Random(7)
+    words = list(range(0x400)) + [rng.randrange(0x10000) for _ in range(3000)]
+    for option in SUPPORTED_QUICK_STOP_OPTIONS:
+        transitions = _transitions_for(option)
+        for state in PowerState:
+            if state in (PowerState.NOT_READY_TO_SWITCH_ON, PowerState.FAULT_REACTION_ACTIVE):
+                continue  # they end by themselves, whatever the word
+            for word in words:
+                for previous in (rng.randrange(0x10000) & ~0x80, rng.randrange(0x10000) | 0x80):
+                    target, number, reset = _command_step(transitions, state, word, previous)
+                    code = (word & 0xF) | (((word >> 7) & 1) << 4)
+                    row = COMMAND_TABLE[option, state, code, (previous >> 7) & 1]
+                    assert tuple(row) == (target, -1 if number is None else number, reset), (
+                        option,
+                        state,
+                        hex(word),
+                        hex(previous),
+                    )
+
+
+def test_a_machine_in_a_drive_and_one_alone_step_alike() -> None:
+    """A machine whose state lives in a bank's rows steps as one of its own (the same
+    words, a fault and its reset, a quick stop at standstill)."""
     words = [0x00, 0x06, 0x07, 0x0F, 0x0F, 0x0F, 0x02, 0x00, 0x80, 0x80, 0x06, 0x0F, 0x0F]
     words += [0x06, 0x07, 0x0F] * 3 + [0x0B, 0x0F, 0x00, 0x06]
-    remembering, forgetting = PowerStateMachine(), PowerStateMachine()
+    rows = StateRows()
+    rows.move(np.zeros((3, INTEGER_COUNT), dtype=np.int64), np.zeros((3, FLOAT_COUNT)), 2)
+    alone, in_rows = PowerStateMachine(), PowerStateMachine(rows=rows)
     for index, word in enumerate(words):
         if index == 5:
-            remembering.raise_fault(0x2310)
-            forgetting.raise_fault(0x2310)
-        forgetting._steps.clear()
-        for machine in (remembering, forgetting):
+            alone.raise_fault(0x2310)
+            in_rows.raise_fault(0x2310)
+        for machine in (alone, in_rows):
             machine.step(word, standstill=index % 3 == 0)
-        assert (remembering.state, remembering.last_transition, remembering.error_code) == (
-            forgetting.state,
-            forgetting.last_transition,
-            forgetting.error_code,
+        assert (alone.state, alone.last_transition, alone.error_code, alone.statusword) == (
+            in_rows.state,
+            in_rows.last_transition,
+            in_rows.error_code,
+            in_rows.statusword,
         ), f"after word {index} (0x{word:02X})"
-        assert remembering.statusword == forgetting.statusword
+    assert not rows.integers[:2].any()  # the other rows untouched

@@ -132,17 +132,17 @@ def _next_run(previous: Master, bus, trajectory, duration_s: float) -> Master:
 def test_runs_after_a_fault_reset_go_on_counting_cycles_and_hold_where_the_arm_is():
     first, bus = local_master(MasterConfig(duration_s=1.0))
     drive = bus.drives[2]
-    original_cycle = drive.cycle_at
+    original_cycle = bus.bank.cycle
     faulted = []
 
-    def faulting_cycle(cycle, output, *state):
+    def faulting_cycle(cycle, *frame_and_state):
         # A drive fault in the middle of the run: the master quick-stops every drive.
         if cycle == 900 and not faulted:
             drive.power.raise_fault(0x5530)
             faulted.append(cycle)
-        return original_cycle(cycle, output, *state)
+        return original_cycle(cycle, *frame_and_state)
 
-    drive.cycle_at = faulting_cycle
+    bus.bank.cycle = faulting_cycle
     result = first.run()
     assert faulted and result["error"] is not None and first.phase is MasterPhase.STOPPED
     assert drive.power.state is PowerState.FAULT
