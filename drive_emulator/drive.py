@@ -181,6 +181,7 @@ class Drive:
     """A CST drive: AL and CiA 402 state machines, object dictionary, encoder, Sync0."""
 
     def __init__(self, config: DriveConfig) -> None:
+        compiled.load()
         self.config = config
         self.joint = JOINTS[config.slave - 1]
         self.rows = StateRows()

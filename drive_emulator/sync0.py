@@ -401,3 +401,50 @@ def empty_outputs(count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         np.zeros((count, COMMAND_FIELD_COUNT), dtype=np.int64),
         np.zeros(count),
     )
+
+
+def load() -> None:
+    """Load the compiled code now (numba's cache, a few tenths of a second; a first run
+    compiles it, some seconds more), not in a realtime process's first cycles, where it
+    made the replies late: the cycle's, and those a drive process calls from Python, with
+    the types they are called with."""
+    global _loaded
+    if _loaded:
+        return
+    integers = np.zeros((1, layout.INTEGER_COUNT), dtype=np.int64)
+    floats = np.zeros((1, layout.FLOAT_COUNT))
+    integers[0, layout.LOOP_IDEAL] = 1
+    floats[0, layout.CYCLE_S] = 1e-3
+    options, states = 8, 8
+    commands = np.zeros((options, states, 32, 2, 3), dtype=np.int64)
+    events = np.full((options, states, EVENT_COUNT, 2), -1, dtype=np.int64)
+    inputs, commands_out, torques = empty_outputs(1)
+    one, scratch = np.zeros(1), np.zeros((1, FAULT_INTEGER_COUNT), dtype=np.int64)
+    drives_sync0(
+        integers,
+        floats,
+        np.zeros(1, dtype=np.int64),
+        0,
+        np.zeros((1, 4), dtype=np.int64),
+        one,
+        one,
+        one,
+        one,
+        np.zeros(1, dtype=np.int64),
+        scratch,
+        np.zeros((1, FAULT_FLOAT_COUNT)),
+        commands,
+        events,
+        np.zeros(states, dtype=np.int64),
+        inputs,
+        commands_out,
+        torques,
+    )
+    # What a drive process calls from Python in a run (a stale plant state, a lost master).
+    power_raise_fault(integers, 0, 1, events)
+    al_watchdog_expired(integers, 0)
+    communication_lost(integers, 0, events)
+    _loaded = True
+
+
+_loaded = False
