@@ -22,7 +22,7 @@ from contract.ethercat import (
 )
 from drive_emulator import drive_state as layout
 from drive_emulator import sync0
-from drive_emulator.drive_state import StateRows
+from drive_emulator.drive_state import RowField, StateRows
 
 ALLOWED_TRANSITIONS: Final[frozenset[tuple[AlState, AlState]]] = frozenset(
     {
@@ -51,6 +51,12 @@ class ApplicationLayer:
     ``rows`` (:mod:`drive_emulator.drive_state`), its drive's when it has one.
     """
 
+    _state = RowField(layout.AL_STATE, AlState)
+    _error = RowField(layout.AL_ERROR, bool)
+    _status_code = RowField(layout.AL_STATUS_CODE)
+    outputs_valid = RowField(layout.OUTPUTS_VALID, bool)
+    """Whether a valid process data frame came since the outputs were last invalid."""
+
     def __init__(self, rows: StateRows | None = None) -> None:
         """Create the state machine of a slave just powered on."""
         self._rows = StateRows() if rows is None else rows
@@ -58,39 +64,6 @@ class ApplicationLayer:
         self._error = False
         self._status_code = AL_STATUS_NO_ERROR
         self.outputs_valid = False
-
-    @property
-    def _state(self) -> AlState:
-        return AlState(self._rows.get(layout.AL_STATE))
-
-    @_state.setter
-    def _state(self, state: AlState) -> None:
-        self._rows.set(layout.AL_STATE, int(state))
-
-    @property
-    def _error(self) -> bool:
-        return bool(self._rows.get(layout.AL_ERROR))
-
-    @_error.setter
-    def _error(self, error: bool) -> None:
-        self._rows.set(layout.AL_ERROR, int(error))
-
-    @property
-    def _status_code(self) -> int:
-        return self._rows.get(layout.AL_STATUS_CODE)
-
-    @_status_code.setter
-    def _status_code(self, code: int) -> None:
-        self._rows.set(layout.AL_STATUS_CODE, code)
-
-    @property
-    def outputs_valid(self) -> bool:
-        """Whether a valid process data frame came since the outputs were last invalid."""
-        return bool(self._rows.get(layout.OUTPUTS_VALID))
-
-    @outputs_valid.setter
-    def outputs_valid(self, valid: bool) -> None:
-        self._rows.set(layout.OUTPUTS_VALID, int(valid))
 
     @property
     def state(self) -> AlState:

@@ -15,6 +15,9 @@ so that the bank and the drive's own methods see one state.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 
 # Integer row ------------------------------------------------------------------------
@@ -122,3 +125,20 @@ class StateRows:
     def set_float(self, field: int, value: float) -> None:
         """Set a float field."""
         self.floats[self.index, field] = value
+
+
+class RowField:
+    """An attribute of an object with a ``_rows`` (:class:`StateRows`) that lives in an
+    integer field of them, read back through ``kind`` (``bool``, an enum, ``int``)."""
+
+    def __init__(self, field: int, kind: Callable[[int], Any] = int) -> None:
+        self.field = field
+        self.kind = kind
+
+    def __get__(self, instance: Any, owner: type | None = None) -> Any:
+        if instance is None:
+            return self
+        return self.kind(instance._rows.get(self.field))
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        instance._rows.set(self.field, int(value))

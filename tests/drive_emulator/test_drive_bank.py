@@ -73,6 +73,15 @@ def _to_op(drives: list[Drive]) -> None:
         drive.mailbox(MailboxRequest(MailboxService.AL_CONTROL, int(AlState.OP), 0))
 
 
+def _master_side(drives: list[Drive], cycle: int) -> None:
+    """What the master does besides the frame: OP at cycle 1, the faults of FAULTS_AT."""
+    if cycle == 1:
+        _to_op(drives)
+    if cycle in FAULTS_AT:
+        slave, request = FAULTS_AT[cycle]
+        drives[slave - 1].injected.apply(request)
+
+
 def _run(step) -> list[tuple]:
     """400 cycles of a master's words through ``step(cycle, outputs, q, dq, age)``."""
     history = []
@@ -104,20 +113,12 @@ def test_a_bank_and_drives_alone_send_the_same_messages(pair) -> None:
     bank = DriveBank(banked)
 
     def on_bank(cycle, outputs, positions, velocities, age):
-        if cycle == 1:
-            _to_op(banked)
-        if cycle in FAULTS_AT:
-            slave, request = FAULTS_AT[cycle]
-            banked[slave - 1].injected.apply(request)
+        _master_side(banked, cycle)
         inputs, commands = bank.cycle(cycle, outputs, positions, velocities, age)
         return list(inputs.frames), list(commands.commands)
 
     def one_by_one(cycle, outputs, positions, velocities, age):
-        if cycle == 1:
-            _to_op(alone)
-        if cycle in FAULTS_AT:
-            slave, request = FAULTS_AT[cycle]
-            alone[slave - 1].injected.apply(request)
+        _master_side(alone, cycle)
         frames, commands = [], []
         for index, drive in enumerate(alone):
             output = None if outputs is None else outputs[index]
