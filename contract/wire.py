@@ -25,9 +25,11 @@ cycle path that halves the cost of decoding (docs/benchmark.md).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 import operator
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
@@ -291,7 +293,7 @@ class InputFrame:
         _check_int("sync0_offset_ns", self.sync0_offset_ns, -(1 << 31), (1 << 31) - 1)
 
     def encode(self) -> bytes:
-        return _header(MessageType.INPUT_FRAME, self.cycle) + self.LAYOUT.pack(*_INPUT_BODY(self))
+        return pack_input_frame(self.cycle, _INPUT_BODY(self))
 
     @classmethod
     def decode(cls, payload: bytes) -> InputFrame:
@@ -307,6 +309,14 @@ class InputFrame:
 
 _INPUT_BODY = operator.attrgetter(*list(InputFrame.__dataclass_fields__)[1:])
 """The values of an input frame's body, in LAYOUT's order (every field but the cycle)."""
+
+
+def pack_input_frame(cycle: int, body: Sequence[int]) -> bytes:
+    """An :class:`InputFrame`'s payload from its cycle and body (its other fields, in
+    order), unchecked: for a producer whose values are in range by construction (see
+    :func:`trusted`), which need not make the message to send it."""
+    return _header(MessageType.INPUT_FRAME, cycle) + InputFrame.LAYOUT.pack(*body)
+
 
 # ------------------------------------------------------------------------ the plant
 
@@ -341,9 +351,7 @@ class PlantCommand:
         _check_finite("torque_nm", (self.torque_nm,), 1)
 
     def encode(self) -> bytes:
-        return _header(MessageType.PLANT_COMMAND, self.cycle) + self.LAYOUT.pack(
-            *_COMMAND_BODY(self)
-        )
+        return pack_plant_command(self.cycle, _COMMAND_BODY(self))
 
     @classmethod
     def decode(cls, payload: bytes) -> PlantCommand:
@@ -363,6 +371,12 @@ class PlantCommand:
 
 
 _COMMAND_BODY = operator.attrgetter("joint", "brake_engaged", "offset_ns", "torque_nm")
+
+
+def pack_plant_command(cycle: int, body: Sequence[float]) -> bytes:
+    """A :class:`PlantCommand`'s payload from its cycle and body (joint, brake engaged,
+    offset [ns], torque [N·m]), unchecked (see :func:`pack_input_frame`)."""
+    return _header(MessageType.PLANT_COMMAND, cycle) + PlantCommand.LAYOUT.pack(*body)
 
 
 @dataclass(frozen=True)
@@ -484,11 +498,7 @@ class InputBatch:
             raise FieldOutOfRangeError(f"every frame of a batch must be for cycle {self.cycle}")
 
     def encode(self) -> bytes:
-        count = len(self.frames)
-        values = [value for frame in self.frames for value in _INPUT_BODY(frame)]
-        return _repeated("B3x", "BBHHbxiihHBxHi", count).pack(
-            MAGIC, WIRE_VERSION, MessageType.INPUT_BATCH, self.cycle, count, *values
-        )
+        return pack_input_batch(self.cycle, [_INPUT_BODY(frame) for frame in self.frames])
 
     @classmethod
     def decode(cls, payload: bytes) -> InputBatch:
@@ -522,10 +532,8 @@ class PlantCommandBatch:
             raise FieldOutOfRangeError(f"every command of a batch must be for cycle {self.cycle}")
 
     def encode(self) -> bytes:
-        count = len(self.commands)
-        values = [value for command in self.commands for value in _COMMAND_BODY(command)]
-        return _repeated("B3x", "BBxxid", count).pack(
-            MAGIC, WIRE_VERSION, MessageType.PLANT_COMMAND_BATCH, self.cycle, count, *values
+        return pack_plant_command_batch(
+            self.cycle, [_COMMAND_BODY(command) for command in self.commands]
         )
 
     @classmethod
@@ -540,6 +548,30 @@ class PlantCommandBatch:
             from_body(cycle, values[start : start + 4]) for start in range(5, 5 + 4 * count, 4)
         )
         return _decoded(cls, (cycle, commands))
+
+
+def pack_input_batch(cycle: int, bodies: Sequence[Sequence[int]]) -> bytes:
+    """An :class:`InputBatch`'s payload from its cycle and its frames' bodies (each
+    frame's fields but the cycle, in order), unchecked (see :func:`pack_input_frame`)."""
+    count = len(bodies)
+    return _repeated("B3x", "BBHHbxiihHBxHi", count).pack(
+        MAGIC, WIRE_VERSION, MessageType.INPUT_BATCH, cycle, count, *itertools.chain(*bodies)
+    )
+
+
+def pack_plant_command_batch(cycle: int, bodies: Sequence[Sequence[float]]) -> bytes:
+    """A :class:`PlantCommandBatch`'s payload from its cycle and its commands' bodies
+    (joint, brake engaged, offset [ns], torque [N·m]), unchecked (see
+    :func:`pack_input_frame`)."""
+    count = len(bodies)
+    return _repeated("B3x", "BBxxid", count).pack(
+        MAGIC,
+        WIRE_VERSION,
+        MessageType.PLANT_COMMAND_BATCH,
+        cycle,
+        count,
+        *itertools.chain(*bodies),
+    )
 
 
 # ------------------------------------------------------------------------- mailbox

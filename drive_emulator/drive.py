@@ -22,6 +22,11 @@ act inside this same sequence: an injected jitter model replaces j_k, a lost fra
 a frame that never came (working counter 0, the watchdog counting), encoder noise is
 added to the latched counts, a torque limit clamps as 0x6072 does, and a drive fault
 is raised in the power state machine before it steps.
+
+The sequence's arithmetic runs compiled, for every drive a host has in one call
+(:mod:`drive_emulator.sync0`), over the drives' state rows
+(:mod:`drive_emulator.drive_state`); :func:`sync0` here draws the random numbers and
+asks the injected faults first, and :func:`messages` or :func:`bodies` take the replies.
 """
 
 from __future__ import annotations
@@ -267,7 +272,7 @@ class Drive:
         rows = self.rows
         if self._buffers is None:
             self._buffers = Sync0Buffers(1)
-        inputs, commands = sync0(
+        sync0(
             (self,),
             rows.integers,
             rows.floats,
@@ -279,6 +284,7 @@ class Drive:
             (velocity_rad_s,),
             (age_s,),
         )
+        inputs, commands = messages(self._buffers, cycle)
         return inputs[0], commands[0]
 
     def communication_lost(self) -> None:
@@ -565,16 +571,14 @@ def sync0(
     positions_rad: Sequence[float],
     velocities_rad_s: Sequence[float],
     ages_s: Sequence[float],
-) -> tuple[list[InputFrame], list[PlantCommand]]:
+) -> None:
     """Run Sync0 of ``cycle`` on ``drives``, whose state is row ``rows[k]`` of
     ``integers`` and ``floats``: drive k's output (None: its frame never came), its
-    joint's position [rad] and velocity [rad/s] ``ages_s[k]`` before k·T [s]. Returns
-    their TxPDOs and plant commands.
+    joint's position [rad] and velocity [rad/s] ``ages_s[k]`` before k·T [s]. Their
+    TxPDOs and plant commands are in ``buffers`` then (:func:`messages`, :func:`bodies`).
 
     The random draws and the injected faults' bookkeeping here, every drive's Sync0 in
-    one compiled call (:func:`drive_emulator.sync0.drives_sync0`). The messages are built
-    from the drives' own values, in range by construction (clamped where they are
-    computed), so their checks are not run again (:func:`contract.wire.trusted`)."""
+    one compiled call (:func:`drive_emulator.sync0.drives_sync0`)."""
     if buffers.faulted:
         buffers.fault_integers[:] = 0
         buffers.fault_floats[:] = 0.0
@@ -622,14 +626,32 @@ def sync0(
         buffers.commands,
         buffers.torques_nm,
     )
-    inputs = [_new_input_frame(*values) for values in buffers.inputs.tolist()]
+
+
+def bodies(buffers: Sync0Buffers) -> tuple[list[list[int]], list[tuple]]:
+    """The last :func:`sync0`'s TxPDOs and plant commands as message bodies (every field
+    but the cycle, in order): what :func:`contract.wire.pack_input_batch` and its kin
+    send, in range by construction (clamped where they are computed)."""
     commands = [
-        _new_plant_command(cycle, slave, brake == 1, offset_ns, torque)
-        for (_, slave, brake, offset_ns), torque in zip(
+        (slave, brake, offset_ns, torque)
+        for (slave, brake, offset_ns), torque in zip(
             buffers.commands.tolist(), buffers.torques_nm.tolist(), strict=True
         )
     ]
-    return inputs, commands
+    return buffers.inputs.tolist(), commands
+
+
+def messages(buffers: Sync0Buffers, cycle: int) -> tuple[list[InputFrame], list[PlantCommand]]:
+    """The last :func:`sync0`'s TxPDOs and plant commands, built from the drives' own
+    values without their checks (:func:`contract.wire.trusted`)."""
+    inputs, commands = bodies(buffers)
+    return (
+        [_new_input_frame(cycle, *body) for body in inputs],
+        [
+            _new_plant_command(cycle, slave, brake == 1, offset_ns, torque)
+            for slave, brake, offset_ns, torque in commands
+        ],
+    )
 
 
 def _put_faults(faults: CycleFaults, integers: np.ndarray, floats: np.ndarray) -> None:

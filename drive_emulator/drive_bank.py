@@ -13,8 +13,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from contract.wire import InputBatch, PlantCommandBatch, RxPdo, trusted_builder
-from drive_emulator.drive import Drive, Sync0Buffers, sync0
+from contract.wire import (
+    InputBatch,
+    PlantCommandBatch,
+    RxPdo,
+    pack_input_batch,
+    pack_input_frame,
+    pack_plant_command,
+    pack_plant_command_batch,
+    trusted_builder,
+)
+from drive_emulator.drive import Drive, Sync0Buffers, bodies, messages, sync0
 from drive_emulator.drive_state import FLOAT_COUNT, INTEGER_COUNT
 
 _new_input_batch = trusted_builder(InputBatch)
@@ -36,20 +45,24 @@ class DriveBank:
             drive.rows.move(self._integers, self._floats, index)
         self._rows = np.arange(count, dtype=np.int64)
         self._buffers = Sync0Buffers(count)
+        self._cycle = 0
+        """The cycle of the last :meth:`run`."""
 
-    def cycle(
+    def run(
         self,
         cycle: int,
         outputs: Sequence[RxPdo] | None,
         positions_rad: Sequence[float],
         velocities_rad_s: Sequence[float],
         age_s: float,
-    ) -> tuple[InputBatch, PlantCommandBatch]:
+    ) -> None:
         """Run Sync0 of ``cycle`` on every drive: ``outputs`` the frame's RxPDOs, slave 1
         first (None: the frame never came); the plant's joint positions [rad] and
-        velocities [rad/s], joint 1 first, taken ``age_s`` before k·T [s]."""
+        velocities [rad/s], joint 1 first, taken ``age_s`` before k·T [s]. The replies
+        are then :meth:`messages` or :meth:`payloads`."""
         joints = self._joints
-        inputs, commands = sync0(
+        self._cycle = cycle
+        sync0(
             self.drives,
             self._integers,
             self._floats,
@@ -61,4 +74,35 @@ class DriveBank:
             [velocities_rad_s[joint] for joint in joints],
             [age_s] * len(joints),
         )
-        return _new_input_batch(cycle, tuple(inputs)), _new_command_batch(cycle, tuple(commands))
+
+    def messages(self) -> tuple[InputBatch, PlantCommandBatch]:
+        """The last :meth:`run`'s TxPDOs and plant commands as the two batches."""
+        inputs, commands = messages(self._buffers, self._cycle)
+        return _new_input_batch(self._cycle, tuple(inputs)), _new_command_batch(
+            self._cycle, tuple(commands)
+        )
+
+    def payloads(self, batch: bool) -> tuple[list[bytes], list[bytes]]:
+        """The last :meth:`run`'s TxPDOs and plant commands as the payloads the wire
+        carries, without making the messages: one batch each (``batch``) or one message
+        per slave."""
+        cycle = self._cycle
+        inputs, commands = bodies(self._buffers)
+        if batch:
+            return [pack_input_batch(cycle, inputs)], [pack_plant_command_batch(cycle, commands)]
+        return (
+            [pack_input_frame(cycle, body) for body in inputs],
+            [pack_plant_command(cycle, body) for body in commands],
+        )
+
+    def cycle(
+        self,
+        cycle: int,
+        outputs: Sequence[RxPdo] | None,
+        positions_rad: Sequence[float],
+        velocities_rad_s: Sequence[float],
+        age_s: float,
+    ) -> tuple[InputBatch, PlantCommandBatch]:
+        """:meth:`run`, then its :meth:`messages`."""
+        self.run(cycle, outputs, positions_rad, velocities_rad_s, age_s)
+        return self.messages()

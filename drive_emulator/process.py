@@ -324,16 +324,11 @@ class DriveNode:
         age_s = (cycle - state.cycle) * self.drives[0].config.cycle_s
         if age_s > STALE_STATE_S and self.pacing is Pacing.REALTIME:
             fault_on_stale_state(self.drives, cycle - state.cycle, age_s, self._said_stale)
-        inputs, commands = self.bank.cycle(
-            cycle, outputs or None, state.positions_rad, state.velocities_rad_s, age_s
-        )
-        if self.batch:
-            payloads = [inputs.encode(), commands.encode()]
-            publishers = [self._input_publishers[0], self._plant_publishers[0]]
-        else:
-            payloads = [f.encode() for f in inputs.frames] + [c.encode() for c in commands.commands]
-            publishers = self._input_publishers + self._plant_publishers
-        replies = list(zip(publishers, payloads, strict=True))
+        self.bank.run(cycle, outputs or None, state.positions_rad, state.velocities_rad_s, age_s)
+        # Sent as they come out of the drives, without making the messages.
+        inputs, commands = self.bank.payloads(self.batch)
+        publishers = self._input_publishers + self._plant_publishers
+        replies = list(zip(publishers, inputs + commands, strict=True))
         self._replies[cycle] = replies
         self._replies.pop(cycle - REPLY_CACHE_CYCLES, None)
         for publisher, payload in replies:

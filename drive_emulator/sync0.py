@@ -79,10 +79,10 @@ FAULT_OFFSET_S = 0
 FAULT_ADDED_LATENCY_S = 1
 FAULT_FLOAT_COUNT = 2
 
-INPUT_FIELD_COUNT = 13
-"""The fields of an InputFrame, in order (contract.wire.InputFrame)."""
-COMMAND_FIELD_COUNT = 4
-"""cycle, slave, brake, Sync0 offset [ns] of a PlantCommand (its torque apart)."""
+INPUT_FIELD_COUNT = 12
+"""The fields of an InputFrame but its cycle, in order (contract.wire.InputFrame)."""
+COMMAND_FIELD_COUNT = 3
+"""slave, brake, Sync0 offset [ns] of a PlantCommand (its cycle and torque apart)."""
 
 
 @njit(cache=True)
@@ -268,8 +268,8 @@ def drives_sync0(
     frame and 1, or 0s if it never came; the plant's joint position [rad] and velocity
     [rad/s] ``ages_s[k]`` before k·T [s]; the jitter model's Sync0 offset [s]; the
     encoder noise drawn [counts]; this cycle's injected faults (``FAULT_*``). Writes each
-    drive's TxPDO fields (``inputs_out[k]``, an InputFrame's in order), its command's
-    (``commands_out[k]``) and torque [N·m] (``torques_out[k]``).
+    drive's TxPDO fields but the cycle (``inputs_out[k]``, an InputFrame's in order),
+    its command's (``commands_out[k]``) and torque [N·m] (``torques_out[k]``).
     """
     for k in range(rows.shape[0]):
         row = rows[k]
@@ -364,26 +364,24 @@ def drives_sync0(
         offset_ns = _int32(round(offset_s * 1e9))
         al_state = integers[row, layout.AL_STATE]
         out = inputs_out[k]
-        out[0] = cycle
-        out[1] = integers[row, layout.SLAVE]
-        out[2] = al_state | (AL_STATUS_ERROR_FLAG if integers[row, layout.AL_ERROR] else 0)
-        out[3] = integers[row, layout.AL_STATUS_CODE]
-        out[4] = statusword
-        out[5] = integers[row, layout.MODE_DISPLAY]
-        out[6] = counts
-        out[7] = integers[row, layout.VELOCITY]
-        out[8] = integers[row, layout.TORQUE_ACTUAL]
-        out[9] = integers[row, layout.ERROR_CODE]
+        out[0] = integers[row, layout.SLAVE]
+        out[1] = al_state | (AL_STATUS_ERROR_FLAG if integers[row, layout.AL_ERROR] else 0)
+        out[2] = integers[row, layout.AL_STATUS_CODE]
+        out[3] = statusword
+        out[4] = integers[row, layout.MODE_DISPLAY]
+        out[5] = counts
+        out[6] = integers[row, layout.VELOCITY]
+        out[7] = integers[row, layout.TORQUE_ACTUAL]
+        out[8] = integers[row, layout.ERROR_CODE]
         sends_inputs = al_state in (AL_SAFE_OP, AL_OP)
-        out[10] = WORKING_COUNTER_INCREMENT if frame and sends_inputs else 0
-        out[11] = integers[row, layout.MISSED_SYNC_EVENTS]
-        out[12] = offset_ns
+        out[9] = WORKING_COUNTER_INCREMENT if frame and sends_inputs else 0
+        out[10] = integers[row, layout.MISSED_SYNC_EVENTS]
+        out[11] = offset_ns
         command = commands_out[k]
-        command[0] = cycle
-        command[1] = integers[row, layout.SLAVE]
+        command[0] = integers[row, layout.SLAVE]
         # No torque without CST: the brake holds the joint then, too.
-        command[2] = 0 if driving else 1
-        command[3] = offset_ns
+        command[1] = 0 if driving else 1
+        command[2] = offset_ns
         torques_out[k] = loop_torque(
             integers,
             floats,

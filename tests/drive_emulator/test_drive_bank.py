@@ -3,8 +3,9 @@
 The bank runs every drive's Sync0 in one compiled call over its rows; a drive alone runs
 the same call over its own. Six drives with jitter, noisy encoders and every kind of
 injected drive fault, enabled and driven by a master's words, cycled both ways from the
-same inputs: every TxPDO and plant command equal, and each drive's object dictionary
-reads the same afterwards.
+same inputs: every TxPDO and plant command equal, the payloads a drive host packs
+without making them those messages' bytes, and each drive's object dictionary reads
+the same afterwards.
 """
 
 from __future__ import annotations
@@ -115,6 +116,12 @@ def test_a_bank_and_drives_alone_send_the_same_messages(pair) -> None:
     def on_bank(cycle, outputs, positions, velocities, age):
         _master_side(banked, cycle)
         inputs, commands = bank.cycle(cycle, outputs, positions, velocities, age)
+        # What a drive host sends, packed from the drives' values, is the messages' bytes.
+        assert bank.payloads(batch=True) == ([inputs.encode()], [commands.encode()])
+        assert bank.payloads(batch=False) == (
+            [frame.encode() for frame in inputs.frames],
+            [command.encode() for command in commands.commands],
+        )
         return list(inputs.frames), list(commands.commands)
 
     def one_by_one(cycle, outputs, positions, velocities, age):
