@@ -59,6 +59,7 @@ class ApplicationLayer:
 
     def __init__(self, rows: StateRows | None = None) -> None:
         """Create the state machine of a slave just powered on."""
+        sync0.load()
         self._rows = StateRows() if rows is None else rows
         self._state = AlState.INIT
         self._error = False

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from contract.errors import ConfigError
 from drive_emulator import drive_state as layout
 from drive_emulator.drive_state import StateRows
-from drive_emulator.sync0 import lagged_cycle, loop_torque, ripple
+from drive_emulator.sync0 import lagged_cycle, load, loop_torque, ripple
 
 __all__ = ["CurrentLoop", "CurrentLoopConfig", "lagged_cycle", "ripple"]
 
@@ -75,6 +75,7 @@ class CurrentLoop:
         rated_torque_nm: float,
         rows: StateRows | None = None,
     ) -> None:
+        load()
         self.config = config
         self.cycle_s = cycle_s
         self.rated_torque_nm = rated_torque_nm

@@ -253,6 +253,7 @@ class PowerStateMachine:
         if fault_reaction_cycles < 0:
             raise ValueError(f"fault_reaction_cycles must be >= 0, got {fault_reaction_cycles}")
         self._quick_stop_option = QuickStopOption(quick_stop_option_code)
+        sync0.load()
         self._rows = StateRows() if rows is None else rows
         start = _transitions_for(self._quick_stop_option)[(None, Event.POWER_ON)]
         rows = self._rows

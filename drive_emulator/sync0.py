@@ -14,6 +14,9 @@ place they are decoded), and that module's and the application layer's Python me
 call the functions here for what they share with the cycle (a step, a fault, a watchdog
 expiry), so that each rule is written once. Every function the kernel calls lives in
 this file: numba's cache notices an edit only in the file of the function it compiled.
+The constants it takes from elsewhere (the rows' layout, the states' values) are
+frozen into the compiled code, so :func:`load` compares their digest with the one the
+cache was compiled with and compiles again when they differ.
 
 Bits: the arithmetic is the Python code's, operation for operation, in IEEE double
 precision; ``round`` rounds half to even as Python's does, and ``math.exp`` and
@@ -401,14 +404,49 @@ def empty_outputs(count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     )
 
 
+def _constants() -> int:
+    """A digest of the constants the compiled code took from other modules: the rows'
+    layout and the state values (numba freezes them in at compile time)."""
+    names = [name for name in vars(layout) if name.isupper()]
+    ours = [
+        POWER_NOT_READY_TO_SWITCH_ON,
+        POWER_SWITCHED_ON,
+        POWER_OPERATION_ENABLED,
+        POWER_QUICK_STOP_ACTIVE,
+        POWER_FAULT_REACTION_ACTIVE,
+        AL_SAFE_OP,
+        AL_OP,
+        AL_STATUS_ERROR_FLAG,
+        AL_STATUS_SYNC_MANAGER_WATCHDOG,
+        WORKING_COUNTER_INCREMENT,
+    ]
+    # Ints hash alike in every process (only strings' hashes are salted).
+    return hash((*(getattr(layout, name) for name in sorted(names)), *ours))
+
+
+CONSTANTS = _constants()
+
+
+@njit(cache=True)
+def _constants_compiled_with():
+    return CONSTANTS
+
+
 def load() -> None:
     """Load the compiled code now (numba's cache, a few tenths of a second; a first run
     compiles it, some seconds more), not in a realtime process's first cycles, where it
     made the replies late: the cycle's, and those a drive process calls from Python, with
-    the types they are called with."""
+    the types they are called with.
+
+    numba's cache notices an edit only in this file; compiled code that took the rows'
+    layout (:mod:`drive_emulator.drive_state`) or a state's value before it changed is
+    compiled again here."""
     global _loaded
     if _loaded:
         return
+    if _constants_compiled_with() != CONSTANTS:
+        for function in _COMPILED:
+            function.recompile()
     integers = np.zeros((1, layout.INTEGER_COUNT), dtype=np.int64)
     floats = np.zeros((1, layout.FLOAT_COUNT))
     integers[0, layout.LOOP_IDEAL] = 1
@@ -446,3 +484,21 @@ def load() -> None:
 
 
 _loaded = False
+
+_COMPILED = (
+    _constants_compiled_with,
+    take_event,
+    power_step,
+    power_raise_fault,
+    al_watchdog_expired,
+    communication_lost,
+    lagged_cycle,
+    ripple,
+    loop_torque,
+    _int32,
+    position_counts,
+    velocity_counts_per_s,
+    latch_position,
+    drives_sync0,
+)
+"""Every compiled function of this module."""
