@@ -186,7 +186,6 @@ class Drive:
     """A CST drive: AL and CiA 402 state machines, object dictionary, encoder, Sync0."""
 
     def __init__(self, config: DriveConfig) -> None:
-        compiled.load()
         self.config = config
         self.joint = JOINTS[config.slave - 1]
         self.rows = StateRows()
@@ -276,7 +275,7 @@ class Drive:
             (self,),
             rows.integers,
             rows.floats,
-            np.array([rows.index], dtype=np.int64),
+            rows.selection,
             self._buffers,
             cycle,
             (output,),

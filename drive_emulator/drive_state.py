@@ -103,12 +103,15 @@ class StateRows:
         """The float rows."""
         self.index = 0
         """The drive's row."""
+        self.selection = np.zeros(1, dtype=np.int64)
+        """The drive's row as the compiled Sync0 takes which rows to run."""
 
     def move(self, integers: np.ndarray, floats: np.ndarray, index: int) -> None:
         """Copy the state into row ``index`` of a bank's arrays and live there from now."""
         integers[index] = self.integers[self.index]
         floats[index] = self.floats[self.index]
         self.integers, self.floats, self.index = integers, floats, index
+        self.selection = np.array([index], dtype=np.int64)
 
     def get(self, field: int) -> int:
         """An integer field, as a Python int."""
@@ -117,10 +120,6 @@ class StateRows:
     def set(self, field: int, value: int) -> None:
         """Set an integer field."""
         self.integers[self.index, field] = value
-
-    def get_float(self, field: int) -> float:
-        """A float field, as a Python float."""
-        return float(self.floats[self.index, field])
 
     def set_float(self, field: int, value: float) -> None:
         """Set a float field."""
